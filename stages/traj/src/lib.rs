@@ -1,0 +1,333 @@
+//! Trajectory records of the simulator, one row per vehicle per step, written to Parquet with
+//! arrow-rs so that pyarrow and polars read them as they are. The file is written beside its
+//! destination and renamed into place when complete, so a reader never sees half a file.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::builder::{
+    BooleanBuilder, Float32Builder, Float64Builder, ListBuilder, StringBuilder, UInt16Builder, UInt32Builder,
+};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field, Schema, SchemaRef};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+
+/// Errors of the trajectory writer.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// File-system trouble, with the path.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Arrow or Parquet refused the data.
+    #[error("{path}: {source}")]
+    Parquet {
+        /// The file concerned.
+        path: PathBuf,
+        /// The cause.
+        source: parquet::errors::ParquetError,
+    },
+    /// Arrow refused a batch.
+    #[error("{path}: {source}")]
+    Arrow {
+        /// The file concerned.
+        path: PathBuf,
+        /// The cause.
+        source: arrow_schema::ArrowError,
+    },
+}
+
+/// Result with this crate's error.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// One vehicle at one step: the state s_t, the action a_t and what followed (eq 23).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row<'a> {
+    /// Episode index within the file.
+    pub episode: u32,
+    /// Agent index (pursuers first).
+    pub agent: u16,
+    /// "pursuer" or "evader".
+    pub role: &'a str,
+    /// Step index t.
+    pub step: u32,
+    /// Time t * dt (s).
+    pub t: f64,
+    /// Position x (m).
+    pub x: f64,
+    /// Position y (m).
+    pub y: f64,
+    /// Heading psi (rad).
+    pub heading: f64,
+    /// Surge speed through the water u (m/s).
+    pub surge: f64,
+    /// Sway speed through the water v (m/s).
+    pub sway: f64,
+    /// Yaw rate r (rad/s).
+    pub yaw_rate: f64,
+    /// True current x at (x, y) (m/s).
+    pub current_x: f64,
+    /// True current y at (x, y) (m/s).
+    pub current_y: f64,
+    /// Observation s_t (eq 14).
+    pub obs: &'a [f32],
+    /// Commanded surge speed, after clamping (m/s).
+    pub action_v: f64,
+    /// Commanded yaw rate, after clamping (rad/s).
+    pub action_w: f64,
+    /// Reward r_t (eq 22).
+    pub reward: f64,
+    /// The vehicle's episode ended for real after this step.
+    pub terminated: bool,
+    /// The vehicle's episode was cut off after this step.
+    pub truncated: bool,
+    /// Why it ended, when it did.
+    pub end_reason: Option<&'a str>,
+    /// Captures during this step.
+    pub captures: u32,
+    /// Clearance after the step (m).
+    pub clearance: f64,
+}
+
+/// The Arrow schema of a trajectory file.
+pub fn schema() -> SchemaRef {
+    let f = |n: &str, t: DataType| Field::new(n, t, false);
+    Arc::new(Schema::new(vec![
+        f("episode", DataType::UInt32),
+        f("agent", DataType::UInt16),
+        f("role", DataType::Utf8),
+        f("step", DataType::UInt32),
+        f("t", DataType::Float64),
+        f("x", DataType::Float64),
+        f("y", DataType::Float64),
+        f("heading", DataType::Float64),
+        f("surge", DataType::Float64),
+        f("sway", DataType::Float64),
+        f("yaw_rate", DataType::Float64),
+        f("current_x", DataType::Float64),
+        f("current_y", DataType::Float64),
+        f("obs", DataType::List(Arc::new(Field::new("item", DataType::Float32, true)))),
+        f("action_v", DataType::Float64),
+        f("action_w", DataType::Float64),
+        f("reward", DataType::Float64),
+        f("terminated", DataType::Boolean),
+        f("truncated", DataType::Boolean),
+        Field::new("end_reason", DataType::Utf8, true),
+        f("captures", DataType::UInt32),
+        f("clearance", DataType::Float64),
+    ]))
+}
+
+#[derive(Default)]
+struct Columns {
+    episode: UInt32Builder,
+    agent: UInt16Builder,
+    role: StringBuilder,
+    step: UInt32Builder,
+    f64s: [Float64Builder; 13],
+    obs: ListBuilder<Float32Builder>,
+    terminated: BooleanBuilder,
+    truncated: BooleanBuilder,
+    end_reason: StringBuilder,
+    captures: UInt32Builder,
+    len: usize,
+}
+
+/// Streams rows into a Parquet file; `finish` publishes it atomically.
+pub struct TrajectoryWriter {
+    dest: PathBuf,
+    tmp: PathBuf,
+    writer: Option<ArrowWriter<File>>,
+    cols: Columns,
+    rows: u64,
+}
+
+/// Rows buffered before a record batch is written.
+const BATCH_ROWS: usize = 65_536;
+
+impl TrajectoryWriter {
+    /// Start a file at `dest`, with `metadata` stored as Parquet key-value metadata.
+    pub fn create(dest: &Path, metadata: Vec<(String, String)>) -> Result<Self> {
+        let io = |source| Error::Io { path: dest.to_path_buf(), source };
+        if let Some(dir) = dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let tmp = dest.with_file_name(format!(".{name}.{}.partial", std::process::id()));
+        let file = File::create(&tmp).map_err(|source| Error::Io { path: tmp.clone(), source })?;
+        let kv = metadata.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
+        let props =
+            WriterProperties::builder().set_compression(Compression::SNAPPY).set_key_value_metadata(Some(kv)).build();
+        let writer = ArrowWriter::try_new(file, schema(), Some(props))
+            .map_err(|source| Error::Parquet { path: tmp.clone(), source })?;
+        Ok(Self { dest: dest.to_path_buf(), tmp, writer: Some(writer), cols: Columns::default(), rows: 0 })
+    }
+
+    /// Append one row.
+    pub fn push(&mut self, r: &Row<'_>) -> Result<()> {
+        let c = &mut self.cols;
+        c.episode.append_value(r.episode);
+        c.agent.append_value(r.agent);
+        c.role.append_value(r.role);
+        c.step.append_value(r.step);
+        let vals = [
+            r.t,
+            r.x,
+            r.y,
+            r.heading,
+            r.surge,
+            r.sway,
+            r.yaw_rate,
+            r.current_x,
+            r.current_y,
+            r.action_v,
+            r.action_w,
+            r.reward,
+            r.clearance,
+        ];
+        for (b, v) in c.f64s.iter_mut().zip(vals) {
+            b.append_value(v);
+        }
+        c.obs.values().append_slice(r.obs);
+        c.obs.append(true);
+        c.terminated.append_value(r.terminated);
+        c.truncated.append_value(r.truncated);
+        c.end_reason.append_option(r.end_reason);
+        c.captures.append_value(r.captures);
+        c.len += 1;
+        self.rows += 1;
+        if c.len >= BATCH_ROWS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<()> {
+        if self.cols.len == 0 {
+            return Ok(());
+        }
+        let c = &mut self.cols;
+        let f: Vec<ArrayRef> = c.f64s.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef).collect();
+        let columns: Vec<ArrayRef> = vec![
+            Arc::new(c.episode.finish()),
+            Arc::new(c.agent.finish()),
+            Arc::new(c.role.finish()),
+            Arc::new(c.step.finish()),
+            f[0].clone(),
+            f[1].clone(),
+            f[2].clone(),
+            f[3].clone(),
+            f[4].clone(),
+            f[5].clone(),
+            f[6].clone(),
+            f[7].clone(),
+            f[8].clone(),
+            Arc::new(c.obs.finish()),
+            f[9].clone(),
+            f[10].clone(),
+            f[11].clone(),
+            Arc::new(c.terminated.finish()),
+            Arc::new(c.truncated.finish()),
+            Arc::new(c.end_reason.finish()),
+            Arc::new(c.captures.finish()),
+            f[12].clone(),
+        ];
+        c.len = 0;
+        let batch = RecordBatch::try_new(schema(), columns)
+            .map_err(|source| Error::Arrow { path: self.tmp.clone(), source })?;
+        let w = self.writer.as_mut().expect("writer is open until finish");
+        w.write(&batch).map_err(|source| Error::Parquet { path: self.tmp.clone(), source })
+    }
+
+    /// Rows pushed so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Write the footer, fsync and rename the file into place; returns the row count.
+    pub fn finish(mut self) -> Result<u64> {
+        self.flush()?;
+        let w = self.writer.take().expect("writer is open until finish");
+        let file = w.into_inner().map_err(|source| Error::Parquet { path: self.tmp.clone(), source })?;
+        file.sync_all().map_err(|source| Error::Io { path: self.tmp.clone(), source })?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.dest).map_err(|source| Error::Io { path: self.dest.clone(), source })?;
+        Ok(self.rows)
+    }
+}
+
+impl Drop for TrajectoryWriter {
+    fn drop(&mut self) {
+        // An unfinished file never reaches its destination.
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+
+    fn row(obs: &[f32]) -> Row<'_> {
+        Row {
+            episode: 0,
+            agent: 1,
+            role: "evader",
+            step: 3,
+            t: 0.75,
+            x: 1.0,
+            y: 2.0,
+            heading: 0.5,
+            surge: 1.5,
+            sway: 0.0,
+            yaw_rate: 0.1,
+            current_x: 0.2,
+            current_y: -0.1,
+            obs,
+            action_v: 2.0,
+            action_w: -0.5,
+            reward: 0.025,
+            terminated: false,
+            truncated: true,
+            end_reason: Some("step-limit"),
+            captures: 0,
+            clearance: 40.0,
+        }
+    }
+
+    #[test]
+    fn writes_rows_and_metadata_atomically() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut w = TrajectoryWriter::create(&path, vec![("mmots.scenario".into(), "{}".into())]).unwrap();
+        for _ in 0..10 {
+            w.push(&row(&[0.1, 0.2, 0.3])).unwrap();
+        }
+        assert!(!path.exists(), "nothing is published before finish");
+        assert_eq!(w.finish().unwrap(), 10);
+        let r = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+        let meta = r.metadata().file_metadata();
+        assert_eq!(meta.num_rows(), 10);
+        let kv = meta.key_value_metadata().unwrap();
+        assert!(kv.iter().any(|k| k.key == "mmots.scenario" && k.value.as_deref() == Some("{}")));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left");
+    }
+
+    #[test]
+    fn dropped_writer_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut w = TrajectoryWriter::create(&path, vec![]).unwrap();
+        w.push(&row(&[1.0])).unwrap();
+        drop(w);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}
