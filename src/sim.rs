@@ -1,0 +1,362 @@
+//! `mmots sim` and `mmots scenario`: episodes of the game with the built-in policies,
+//! written one row per vehicle per step to Parquet, with a summary and an optional picture.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use mmots_plot::Track;
+use mmots_sim::policy::Policy;
+use mmots_sim::{obs_names, Action, BuiltinPolicy, DynamicsMode, EndReason, Env, Role, ScenarioConfig};
+use mmots_traj::{Row, TrajectoryWriter};
+
+/// The policies `mmots sim` can run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PolicyArg {
+    /// Pure pursuit / flight with obstacle and vortex avoidance.
+    Scripted,
+    /// Uniform random commands.
+    Random,
+}
+
+impl From<PolicyArg> for BuiltinPolicy {
+    fn from(p: PolicyArg) -> Self {
+        match p {
+            PolicyArg::Scripted => BuiltinPolicy::Scripted,
+            PolicyArg::Random => BuiltinPolicy::Random,
+        }
+    }
+}
+
+/// Vehicle model on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DynamicsArg {
+    /// Fossen's 3-DOF model with the velocity controller.
+    Fossen,
+    /// Body velocity equals the command.
+    Kinematic,
+}
+
+/// Which scenario, shared by `sim` and `scenario`.
+#[derive(Debug, Args)]
+pub struct ScenarioArgs {
+    /// Scenario preset: table-i, simple or complex.
+    #[arg(long, default_value = "simple")]
+    pub scenario: String,
+    /// Stage of MMOTS: 1 (each pursuer chases its own slow evader) or 2 (N pursuers, 1 evader).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub stage: u8,
+    /// Number of pursuers.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u16).range(1..=16))]
+    pub pursuers: u16,
+    /// Vehicle model.
+    #[arg(long, value_enum, default_value = "fossen")]
+    pub dynamics: DynamicsArg,
+    /// Step limit of an episode (default: the scenario's, 6000).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_steps: Option<u32>,
+}
+
+impl ScenarioArgs {
+    /// The resolved scenario.
+    pub fn build(&self) -> Result<ScenarioConfig> {
+        let mut c = ScenarioConfig::preset(&self.scenario, self.stage, self.pursuers as usize)
+            .with_context(|| format!("--scenario {}", self.scenario))?;
+        c.dynamics.mode = match self.dynamics {
+            DynamicsArg::Fossen => DynamicsMode::Fossen,
+            DynamicsArg::Kinematic => DynamicsMode::Kinematic,
+        };
+        if let Some(n) = self.max_steps {
+            c.max_steps = n;
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// Arguments of `mmots sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Policy of the pursuers (and of the evaders unless --evader-policy is given).
+    #[arg(long, value_enum, default_value = "scripted")]
+    pub policy: PolicyArg,
+    /// Policy of the evaders.
+    #[arg(long, value_enum)]
+    pub evader_policy: Option<PolicyArg>,
+    /// Number of episodes; episode i runs with seed S + i.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub episodes: u32,
+    /// Base seed S.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Parquet file to write (one row per vehicle per step).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Picture of one episode's tracks (.png or .svg).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Episode drawn by --plot.
+    #[arg(long, default_value_t = 0)]
+    pub plot_episode: u32,
+}
+
+#[derive(Debug, Default, Clone)]
+struct RoleStats {
+    vehicles: usize,
+    reward: f64,
+    captures: u64,
+    collisions: u64,
+    boundary: u64,
+    vortex_entries: u64,
+    vortex_ends: u64,
+}
+
+/// `mmots scenario`: print the resolved scenario.
+pub fn show_scenario(a: &ScenarioArgs) -> Result<()> {
+    let c = a.build()?;
+    println!("{}", serde_json::to_string_pretty(&c)?);
+    Ok(())
+}
+
+/// Seed of agent `i`'s random policy in the episode with seed `s`.
+fn policy_seed(s: u64, i: usize) -> u64 {
+    s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(i as u64 + 1)
+}
+
+/// `mmots sim`.
+pub fn run(a: &SimArgs) -> Result<()> {
+    if a.plot.is_some() && a.plot_episode >= a.episodes {
+        anyhow::bail!("--plot-episode {} is not among the {} episodes (0..{})", a.plot_episode, a.episodes, a.episodes);
+    }
+    if let Some(p) = &a.plot {
+        let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if !matches!(ext, "png" | "svg") {
+            anyhow::bail!("--plot {}: expected a .png or .svg file name", p.display());
+        }
+    }
+    let cfg = a.scenario.build()?;
+    let mut env = Env::new(cfg.clone())?;
+    let evader_policy = a.evader_policy.unwrap_or(a.policy);
+    let k = cfg.sonar.beams;
+    let metadata = vec![
+        ("mmots.scenario".to_string(), serde_json::to_string(&cfg)?),
+        ("mmots.obs_names.pursuer".to_string(), serde_json::to_string(&obs_names(Role::Pursuer, k))?),
+        ("mmots.obs_names.evader".to_string(), serde_json::to_string(&obs_names(Role::Evader, k))?),
+        ("mmots.policy.pursuer".to_string(), format!("{:?}", a.policy).to_lowercase()),
+        ("mmots.policy.evader".to_string(), format!("{evader_policy:?}").to_lowercase()),
+        ("mmots.seed".to_string(), a.seed.to_string()),
+        ("mmots.episodes".to_string(), a.episodes.to_string()),
+        ("mmots.detection_radius_m".to_string(), format!("{:.6}", env.detection_radius())),
+        ("mmots.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+    ];
+    let mut writer = TrajectoryWriter::create(&a.out, metadata)?;
+    let n = env.n_agents();
+    let names = env.agent_names();
+    let mut stats = [RoleStats::default(), RoleStats::default()];
+    let mut tracks: Vec<Track> = Vec::new();
+    let mut episode_ends: Vec<(u32, u32, Vec<Option<EndReason>>)> = Vec::new();
+    let started = Instant::now();
+    let mut obs_before: Vec<f32> = Vec::new();
+    let mut acts = vec![Action::default(); n];
+    for ep in 0..a.episodes {
+        let seed = a.seed.wrapping_add(ep as u64);
+        env.reset_in_place(seed).with_context(|| format!("episode {ep} (seed {seed})"))?;
+        let mut policies: Vec<Box<dyn Policy + Send>> = (0..n)
+            .map(|i| {
+                let p = if env.role(i) == Role::Pursuer { a.policy } else { evader_policy };
+                let mut p = BuiltinPolicy::from(p).build(env.role(i), policy_seed(seed, i));
+                p.reset(seed);
+                p
+            })
+            .collect();
+        let drawing = a.plot.is_some() && ep == a.plot_episode;
+        if drawing {
+            tracks = (0..n)
+                .map(|i| Track { label: names[i].clone(), role: env.role(i), points: vec![pos(&env, i)], end: None })
+                .collect();
+        }
+        let mut ends = vec![None; n];
+        while env.running() {
+            let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
+            let before: Vec<_> = (0..n).map(|i| *env.state(i)).collect();
+            let currents: Vec<_> = (0..n).map(|i| env.true_current(i)).collect();
+            obs_before.clear();
+            obs_before.extend_from_slice(env.obs_flat());
+            for i in 0..n {
+                acts[i] = if active[i] { policies[i].act(&env, i) } else { Action::default() };
+            }
+            let step = env.t();
+            env.step_in_place(&acts)?;
+            let mut off = 0;
+            for i in 0..n {
+                let size = env.obs_size(env.role(i));
+                let obs = &obs_before[off..off + size];
+                off += size;
+                if !active[i] {
+                    continue;
+                }
+                let info = env.infos()[i];
+                let cmd = env.last_action(i);
+                let s = before[i];
+                writer.push(&Row {
+                    episode: ep,
+                    agent: i as u16,
+                    role: env.role(i).as_str(),
+                    step,
+                    t: step as f64 * cfg.dt,
+                    x: s.eta.x,
+                    y: s.eta.y,
+                    heading: s.eta.z,
+                    surge: s.nu.x,
+                    sway: s.nu.y,
+                    yaw_rate: s.nu.z,
+                    current_x: currents[i].x,
+                    current_y: currents[i].y,
+                    obs,
+                    action_v: cmd.v,
+                    action_w: cmd.w,
+                    reward: env.rewards()[i],
+                    terminated: env.terminated()[i],
+                    truncated: env.truncated()[i],
+                    end_reason: info.end.map(EndReason::as_str),
+                    captures: info.captures,
+                    clearance: info.clearance,
+                })?;
+                let st = &mut stats[role_index(env.role(i))];
+                st.reward += env.rewards()[i];
+                st.captures += info.captures as u64;
+                st.vortex_entries += info.entered_vortex as u64;
+                match info.end {
+                    Some(EndReason::Collision) => st.collisions += 1,
+                    Some(EndReason::Boundary) => st.boundary += 1,
+                    Some(EndReason::Vortex) => st.vortex_ends += 1,
+                    _ => {}
+                }
+                if info.end.is_some() {
+                    ends[i] = info.end;
+                }
+                if drawing {
+                    let t = &mut tracks[i];
+                    if info.respawned {
+                        t.points.push((f64::NAN, f64::NAN));
+                    }
+                    t.points.push(pos(&env, i));
+                    t.end = info.end.map(|e| e.as_str().to_string());
+                }
+            }
+        }
+        episode_ends.push((ep, env.t(), ends));
+    }
+    for i in 0..n {
+        stats[role_index(env.role(i))].vehicles += 1;
+    }
+    let rows = writer.finish()?;
+    let secs = started.elapsed().as_secs_f64();
+    if let Some(p) = &a.plot {
+        // A respawn breaks the evader's line: split tracks at the NaN markers.
+        let split: Vec<Track> = tracks.into_iter().flat_map(split_track).collect();
+        let title = format!(
+            "{} scenario, stage {}, {} pursuer(s), {} policy, episode {} (seed {})",
+            cfg.name,
+            cfg.stage,
+            cfg.pursuers,
+            format!("{:?}", a.policy).to_lowercase(),
+            a.plot_episode,
+            a.seed + a.plot_episode as u64
+        );
+        mmots_plot::draw_tracks(p, &cfg, &split, &title)?;
+    }
+    print_summary(a, &cfg, &env, &stats, &episode_ends, rows, secs);
+    Ok(())
+}
+
+fn pos(env: &Env, i: usize) -> (f64, f64) {
+    let p = env.state(i).position();
+    (p.x, p.y)
+}
+
+fn role_index(r: Role) -> usize {
+    match r {
+        Role::Pursuer => 0,
+        Role::Evader => 1,
+    }
+}
+
+fn split_track(t: Track) -> Vec<Track> {
+    let mut out = Vec::new();
+    let mut cur = Vec::new();
+    for p in &t.points {
+        if p.0.is_nan() {
+            if !cur.is_empty() {
+                out.push(Track { points: std::mem::take(&mut cur), end: None, ..t.clone() });
+            }
+        } else {
+            cur.push(*p);
+        }
+    }
+    out.push(Track { points: cur, ..t });
+    out
+}
+
+fn print_summary(
+    a: &SimArgs,
+    cfg: &ScenarioConfig,
+    env: &Env,
+    stats: &[RoleStats; 2],
+    ends: &[(u32, u32, Vec<Option<EndReason>>)],
+    rows: u64,
+    secs: f64,
+) {
+    println!(
+        "scenario {} (stage {}, {} pursuer(s), {} evader(s), {:?} dynamics), r_c = {:.1} m",
+        cfg.name,
+        cfg.stage,
+        cfg.pursuers,
+        cfg.evaders(),
+        cfg.dynamics.mode,
+        env.detection_radius()
+    );
+    println!("{} episode(s) from seed {}: {} rows -> {} ({:.2} s)", a.episodes, a.seed, rows, a.out.display(), secs);
+    println!(
+        "{:<8} {:>8} {:>14} {:>16} {:>9} {:>11} {:>9} {:>15} {:>13}",
+        "role",
+        "vehicles",
+        "total reward",
+        "reward/episode",
+        "captures",
+        "collisions",
+        "boundary",
+        "vortex entries",
+        "vortex ends"
+    );
+    for (name, s) in ["pursuer", "evader"].iter().zip(stats) {
+        println!(
+            "{:<8} {:>8} {:>14.2} {:>16.2} {:>9} {:>11} {:>9} {:>15} {:>13}",
+            name,
+            s.vehicles,
+            s.reward,
+            s.reward / a.episodes as f64,
+            s.captures,
+            s.collisions,
+            s.boundary,
+            s.vortex_entries,
+            s.vortex_ends
+        );
+    }
+    let mut by_reason = std::collections::BTreeMap::new();
+    for (_, _, e) in ends {
+        for r in e.iter().flatten() {
+            *by_reason.entry(r.as_str()).or_insert(0u32) += 1;
+        }
+    }
+    let reasons: Vec<String> = by_reason.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+    let steps: u64 = ends.iter().map(|e| e.1 as u64).sum();
+    println!(
+        "vehicle episode ends: {}; mean episode length {:.1} steps",
+        reasons.join(", "),
+        steps as f64 / ends.len() as f64
+    );
+}
