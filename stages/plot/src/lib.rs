@@ -141,24 +141,31 @@ where
         .label("obstacle")
         .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], RGBColor(120, 120, 120).filled()));
 
+    // Pieces of one vehicle's track (split at respawns) share its colour and legend entry.
+    let mut seen: Vec<(String, RGBColor)> = Vec::new();
     let (mut np, mut ne) = (0, 0);
     for t in tracks {
-        let colour = match t.role {
-            Role::Pursuer => {
-                np += 1;
-                PURSUER_COLOURS[(np - 1) % PURSUER_COLOURS.len()]
-            }
-            Role::Evader => {
-                ne += 1;
-                EVADER_COLOURS[(ne - 1) % EVADER_COLOURS.len()]
-            }
-        };
-        let style = colour.stroke_width(2);
-        chart
-            .draw_series(LineSeries::new(t.points.iter().copied(), style))
-            .map_err(e)?
-            .label(t.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
+        let known = seen.iter().find(|(l, _)| *l == t.label).map(|(_, c)| *c);
+        let colour = known.unwrap_or_else(|| {
+            let c = match t.role {
+                Role::Pursuer => {
+                    np += 1;
+                    PURSUER_COLOURS[(np - 1) % PURSUER_COLOURS.len()]
+                }
+                Role::Evader => {
+                    ne += 1;
+                    EVADER_COLOURS[(ne - 1) % EVADER_COLOURS.len()]
+                }
+            };
+            seen.push((t.label.clone(), c));
+            c
+        });
+        let series = chart.draw_series(LineSeries::new(t.points.iter().copied(), colour.stroke_width(2))).map_err(e)?;
+        if known.is_none() {
+            series
+                .label(t.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
+        }
         if let (Some(first), Some(last)) = (t.points.first(), t.points.last()) {
             chart.draw_series([Circle::new(*first, 5, colour.filled())]).map_err(e)?;
             chart.draw_series([TriangleMarker::new(*last, 7, colour.filled())]).map_err(e)?;
