@@ -274,3 +274,45 @@ fn batch_matches_single_environments() {
     assert_eq!(after.iter().filter(|&&k| k >= 3).count(), n);
     assert_eq!(before, [0, 1, 2]);
 }
+
+mod invariants {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Random starts are clear of obstacles, walls and dangerous current; observations stay
+        /// finite with beams in [0, 1]; a flag is never both terminated and truncated.
+        #[test]
+        fn episodes_keep_their_invariants(seed in 0u64..10_000, complex in any::<bool>(), stage in 1u8..=2, n in 1usize..=4) {
+            let mut c = ScenarioConfig::preset(if complex { "complex" } else { "simple" }, stage, n).unwrap();
+            c.max_steps = 200;
+            let mut env = Env::new(c.clone()).unwrap();
+            env.reset(seed).unwrap();
+            for i in 0..env.n_agents() {
+                let p = env.state(i).position();
+                prop_assert!(p.x >= 20.0 && p.y >= 20.0 && p.x <= 380.0 && p.y <= 380.0);
+                for o in &c.obstacles {
+                    prop_assert!((p - nalgebra::Vector2::new(o.x, o.y)).norm() - o.radius >= 20.0);
+                }
+                prop_assert!(env.true_current(i).norm() < c.reward.safe_current);
+            }
+            let mut pol = BuiltinPolicy::Random.build(Role::Pursuer, seed);
+            while env.running() {
+                let acts: Vec<Action> = (0..env.n_agents()).map(|i| pol.act(&env, i)).collect();
+                env.step_in_place(&acts).unwrap();
+                for i in 0..env.n_agents() {
+                    let o = env.obs(i);
+                    prop_assert!(o.iter().all(|x| x.is_finite()));
+                    prop_assert!(o[..16].iter().all(|l| (0.0..=1.0).contains(l)));
+                    prop_assert!(!(env.terminated()[i] && env.truncated()[i]));
+                    let a = env.last_action(i);
+                    let l = env.limits(env.role(i));
+                    prop_assert!(a.v >= l.v_min && a.v <= l.v_max && a.w.abs() <= l.w_max);
+                }
+            }
+            prop_assert!(env.t() <= 200);
+        }
+    }
+}
