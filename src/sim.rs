@@ -42,18 +42,23 @@ pub enum DynamicsArg {
 #[derive(Debug, Args)]
 pub struct ScenarioArgs {
     /// Scenario preset: table-i, simple or complex.
-    #[arg(long, default_value = "simple")]
+    #[arg(long, default_value = "simple", conflicts_with = "scenario_file")]
     pub scenario: String,
+    /// A scenario as YAML or JSON (`mmots scenario` prints one to start from); keys it leaves
+    /// out take the `simple` preset's values, unknown keys are an error.
+    #[arg(long)]
+    pub scenario_file: Option<PathBuf>,
     /// Stage of MMOTS: 1 (each pursuer chases its own slow evader) or 2 (N pursuers, 1 evader).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
-    pub stage: u8,
-    /// Number of pursuers.
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u16).range(1..=16))]
-    pub pursuers: u16,
-    /// Vehicle model.
-    #[arg(long, value_enum, default_value = "fossen")]
-    pub dynamics: DynamicsArg,
-    /// Step limit of an episode (default: the scenario's, 6000).
+    /// Default: 2, or the file's.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub stage: Option<u8>,
+    /// Number of pursuers. Default: 4, or the file's.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=16))]
+    pub pursuers: Option<u16>,
+    /// Vehicle model. Default: fossen, or the file's.
+    #[arg(long, value_enum)]
+    pub dynamics: Option<DynamicsArg>,
+    /// Step limit of an episode. Default: the scenario's (6000).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_steps: Option<u32>,
 }
@@ -61,12 +66,31 @@ pub struct ScenarioArgs {
 impl ScenarioArgs {
     /// The resolved scenario.
     pub fn build(&self) -> Result<ScenarioConfig> {
-        let mut c = ScenarioConfig::preset(&self.scenario, self.stage, self.pursuers as usize)
-            .with_context(|| format!("--scenario {}", self.scenario))?;
-        c.dynamics.mode = match self.dynamics {
-            DynamicsArg::Fossen => DynamicsMode::Fossen,
-            DynamicsArg::Kinematic => DynamicsMode::Kinematic,
+        let mut c = match &self.scenario_file {
+            Some(path) => {
+                let text =
+                    std::fs::read_to_string(path).with_context(|| format!("--scenario-file {}", path.display()))?;
+                let mut c: ScenarioConfig =
+                    serde_yaml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+                if let Some(s) = self.stage {
+                    c.stage = s;
+                }
+                if let Some(n) = self.pursuers {
+                    c.pursuers = n as usize;
+                }
+                c.validate().with_context(|| format!("{}", path.display()))?;
+                c
+            }
+            None => {
+                ScenarioConfig::preset(&self.scenario, self.stage.unwrap_or(2), self.pursuers.unwrap_or(4) as usize)
+                    .with_context(|| format!("--scenario {}", self.scenario))?
+            }
         };
+        match self.dynamics {
+            Some(DynamicsArg::Fossen) => c.dynamics.mode = DynamicsMode::Fossen,
+            Some(DynamicsArg::Kinematic) => c.dynamics.mode = DynamicsMode::Kinematic,
+            None => {}
+        }
         if let Some(n) = self.max_steps {
             c.max_steps = n;
         }

@@ -165,6 +165,44 @@ fn bad_arguments_give_clear_errors_and_write_nothing() {
 }
 
 #[test]
+fn scenario_files_are_read_and_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.parquet");
+    let good = dir.path().join("good.yaml");
+    std::fs::write(&good, "name: mine\nstage: 2\npursuers: 1\nobstacles: [{x: 200, y: 200, radius: 30}]\nvortices: []\nreward:\n  w_approach: 0.2\n").unwrap();
+    let o =
+        mmots(&["sim", "--scenario-file", good.to_str().unwrap(), "--max-steps", "50", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, kv) = read(&out);
+    let v: serde_json::Value =
+        serde_json::from_str(&kv.iter().find(|(k, _)| k == "mmots.scenario").unwrap().1).unwrap();
+    assert_eq!(v["name"], "mine");
+    assert_eq!(v["reward"]["w_approach"], 0.2);
+    assert_eq!(v["reward"]["w_capture"], 1.0, "keys left out take the defaults");
+    assert_eq!(v["obstacles"][0]["radius"], 30.0);
+
+    let cases = [
+        ("name: x\nrewrad:\n  w_capture: 2\n", "unknown field `rewrad`"),
+        ("name: x\nreward:\n  w_capture: -1\n", "reward.w_capture"),
+        ("name: x\nsonar:\n  beams: many\n", "line 3"),
+        ("name: x\nobstacles: [{x: 900, y: 1, radius: 5}]\n", "obstacles[0]"),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let f = dir.path().join(format!("bad{i}.yaml"));
+        std::fs::write(&f, text).unwrap();
+        let bad_out = dir.path().join(format!("bad{i}.parquet"));
+        let r = mmots(&["sim", "--scenario-file", f.to_str().unwrap(), "--out", bad_out.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success());
+        assert!(
+            err.contains(want) && err.contains(&format!("bad{i}.yaml")),
+            "case {i}: stderr lacks '{want}' or the file:\n{err}"
+        );
+        assert!(!bad_out.exists());
+    }
+}
+
+#[test]
 fn every_subcommand_has_help() {
     for args in [&["--help"][..], &["sim", "--help"], &["scenario", "--help"]] {
         let o = mmots(args);
