@@ -1,7 +1,6 @@
 # Sourced by scripts/run and scripts/test: make sure libtorch is there and point the build at it.
 # The venv lives outside the clone so that every clone on the machine (CI's too) shares it.
-
-MMOTS_CACHE="${MMOTS_CACHE:-$HOME/.cache/mmots}"
+MMOTS_CACHE="${MMOTS_CACHE:-${HOME:-/tmp}/.cache/mmots}"
 TORCH_VERSION=2.13.0
 TORCH_VENV="${MMOTS_TORCH_VENV:-$MMOTS_CACHE/torch-$TORCH_VERSION}"
 if [ ! -f "$TORCH_VENV/.complete" ]; then
