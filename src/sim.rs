@@ -183,7 +183,12 @@ pub fn run(a: &SimArgs) -> Result<()> {
     let mut tracks: Vec<Track> = Vec::new();
     let mut episode_ends: Vec<(u32, u32, Vec<Option<EndReason>>)> = Vec::new();
     let started = Instant::now();
+    // Snapshots of s_t, reused across steps: a row pairs the state before a step with what
+    // followed it.
     let mut obs_before: Vec<f32> = Vec::new();
+    let mut active = vec![false; n];
+    let mut before = Vec::with_capacity(n);
+    let mut currents = Vec::with_capacity(n);
     let mut acts = vec![Action::default(); n];
     for ep in 0..a.episodes {
         let seed = a.seed.wrapping_add(ep as u64);
@@ -204,9 +209,13 @@ pub fn run(a: &SimArgs) -> Result<()> {
         }
         let mut ends = vec![None; n];
         while env.running() {
-            let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
-            let before: Vec<_> = (0..n).map(|i| *env.state(i)).collect();
-            let currents: Vec<_> = (0..n).map(|i| env.true_current(i)).collect();
+            for (i, a) in active.iter_mut().enumerate() {
+                *a = env.active(i);
+            }
+            before.clear();
+            before.extend((0..n).map(|i| *env.state(i)));
+            currents.clear();
+            currents.extend((0..n).map(|i| env.true_current(i)));
             obs_before.clear();
             obs_before.extend_from_slice(env.obs_flat());
             for i in 0..n {

@@ -213,7 +213,8 @@ impl Fossen {
         &self.m
     }
 
-    /// Coriolis-centripetal matrix C_U(nu) = C_RB(nu) + C_A(nu) (eq 2; Fossen 2011, eqs 6.43, 6.47).
+    /// Coriolis-centripetal matrix C_U(nu) = C_RB(nu) + C_A(nu) (eq 2; Fossen 2011, ch. 6, with the
+    /// added-mass derivatives' SNAME signs).
     #[inline]
     pub fn coriolis(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
         let p = &self.p;

@@ -215,31 +215,22 @@ impl TrajectoryWriter {
             return Ok(());
         }
         let c = &mut self.cols;
-        let f: Vec<ArrayRef> = c.f64s.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef).collect();
-        let columns: Vec<ArrayRef> = vec![
+        // The f64 builders are in schema order; the other columns sit between them.
+        let mut f = c.f64s.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef);
+        let mut columns: Vec<ArrayRef> = vec![
             Arc::new(c.episode.finish()),
             Arc::new(c.agent.finish()),
             Arc::new(c.role.finish()),
             Arc::new(c.step.finish()),
-            f[0].clone(),
-            f[1].clone(),
-            f[2].clone(),
-            f[3].clone(),
-            f[4].clone(),
-            f[5].clone(),
-            f[6].clone(),
-            f[7].clone(),
-            f[8].clone(),
-            Arc::new(c.obs.finish()),
-            f[9].clone(),
-            f[10].clone(),
-            f[11].clone(),
-            Arc::new(c.terminated.finish()),
-            Arc::new(c.truncated.finish()),
-            Arc::new(c.end_reason.finish()),
-            Arc::new(c.captures.finish()),
-            f[12].clone(),
         ];
+        columns.extend(f.by_ref().take(9)); // t .. current_y
+        columns.push(Arc::new(c.obs.finish()));
+        columns.extend(f.by_ref().take(3)); // action_v, action_w, reward
+        columns.push(Arc::new(c.terminated.finish()));
+        columns.push(Arc::new(c.truncated.finish()));
+        columns.push(Arc::new(c.end_reason.finish()));
+        columns.push(Arc::new(c.captures.finish()));
+        columns.extend(f); // clearance
         c.len = 0;
         let batch = RecordBatch::try_new(schema(), columns)
             .map_err(|source| Error::Arrow { path: self.tmp.clone(), source })?;
