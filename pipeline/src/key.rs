@@ -1,0 +1,203 @@
+//! Stage keys: sha256 over a versioned canonical encoding of everything that determines a
+//! stage's output (its kind and the kind's version, the code identity, its resolved
+//! parameters, its seed, the scenario if it reads it, and the content digests of its inputs).
+//!
+//! The encoding is JSON with object keys sorted (serde_json's map is ordered) behind a format
+//! tag; raise [`KEY_FORMAT`] if the encoding itself ever changes. Because inputs enter by
+//! content digest, an upstream stage that reruns and produces the same bytes leaves every key
+//! below it unchanged (early cutoff).
+
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+use crate::error::{io, Result};
+
+/// Version of the key encoding.
+pub const KEY_FORMAT: u32 = 1;
+
+/// Everything a key is made of; kept in manifests and lockfiles so that `status` can say
+/// which part changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KeyMaterial {
+    /// [`KEY_FORMAT`].
+    pub format: u32,
+    /// Kind name.
+    pub kind: String,
+    /// The kind's behaviour version.
+    pub kind_version: u32,
+    /// Code identity of the stage crate (its version).
+    pub code: String,
+    /// Resolved parameters.
+    pub params: Value,
+    /// Seed.
+    pub seed: u64,
+    /// Scenario block (`Null` for kinds that do not read it).
+    pub scenario: Value,
+    /// Input name -> content digests of the upstream artifacts, in plan order.
+    pub inputs: BTreeMap<String, Vec<String>>,
+}
+
+impl KeyMaterial {
+    /// The canonical bytes that are hashed.
+    pub fn canonical(&self) -> Vec<u8> {
+        let mut out = format!("mmots-stage-key/v{KEY_FORMAT}\n").into_bytes();
+        out.extend(serde_json::to_vec(&serde_json::to_value(self).expect("serialisable")).expect("serialisable"));
+        out
+    }
+
+    /// The key: lower-case hex sha256 of [`KeyMaterial::canonical`].
+    pub fn key(&self) -> String {
+        hex(&Sha256::digest(self.canonical()))
+    }
+
+    /// What differs from `old`, in words, for `mmots status`.
+    pub fn diff(&self, old: &KeyMaterial) -> Vec<String> {
+        let mut why = Vec::new();
+        if self.format != old.format {
+            why.push(format!("key format {} -> {}", old.format, self.format));
+        }
+        if self.kind != old.kind {
+            why.push(format!("kind {} -> {}", old.kind, self.kind));
+        }
+        if self.kind_version != old.kind_version || self.code != old.code {
+            why.push(format!(
+                "code changed ({} v{} -> {} v{})",
+                old.code, old.kind_version, self.code, self.kind_version
+            ));
+        }
+        if self.params != old.params {
+            let mut d = Vec::new();
+            diff_values("", &old.params, &self.params, &mut d);
+            why.push(format!("params changed: {}", d.join(", ")));
+        }
+        if self.seed != old.seed {
+            why.push(format!("seed {} -> {}", old.seed, self.seed));
+        }
+        if self.scenario != old.scenario {
+            let mut d = Vec::new();
+            diff_values("scenario", &old.scenario, &self.scenario, &mut d);
+            why.push(format!("scenario changed: {}", d.join(", ")));
+        }
+        for (name, digests) in &self.inputs {
+            if old.inputs.get(name) != Some(digests) {
+                why.push(format!("input '{name}' changed"));
+            }
+        }
+        why
+    }
+}
+
+fn diff_values(path: &str, old: &Value, new: &Value, out: &mut Vec<String>) {
+    match (old, new) {
+        (Value::Object(a), Value::Object(b)) => {
+            let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+            for k in keys {
+                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                diff_values(&p, a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null), out);
+            }
+        }
+        (a, b) if a != b => out.push(format!("{path} {a} -> {b}")),
+        _ => {}
+    }
+}
+
+/// Lower-case hex of bytes.
+pub fn hex(bytes: &[u8]) -> String {
+    use std::fmt::Write;
+    bytes.iter().fold(String::with_capacity(bytes.len() * 2), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    })
+}
+
+/// sha256 of bytes, hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+/// sha256 and size of a file, streamed.
+pub fn hash_file(path: &Path) -> Result<(String, u64)> {
+    let mut f = std::fs::File::open(path).map_err(io(path))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut size = 0u64;
+    loop {
+        let n = f.read(&mut buf).map_err(io(path))?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+        size += n as u64;
+    }
+    Ok((hex(&h.finalize()), size))
+}
+
+/// Digest of a set of output files (name -> sha256): what downstream keys depend on.
+pub fn outputs_digest(files: &BTreeMap<String, String>) -> String {
+    sha256_hex(&serde_json::to_vec(files).expect("serialisable"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use serde_json::json;
+
+    fn base() -> KeyMaterial {
+        KeyMaterial {
+            format: KEY_FORMAT,
+            kind: "rollout".into(),
+            kind_version: 1,
+            code: "0.1.0".into(),
+            params: json!({"episodes": 4, "policy": "scripted"}),
+            seed: 0,
+            scenario: Value::Null,
+            inputs: BTreeMap::from([("scenario".to_string(), vec!["ab".to_string()])]),
+        }
+    }
+
+    #[test]
+    fn object_key_order_does_not_matter() {
+        let a: Value = serde_json::from_str(r#"{"b": 1, "a": {"y": 2, "x": 3}}"#).unwrap();
+        let b: Value = serde_json::from_str(r#"{"a": {"x": 3, "y": 2}, "b": 1}"#).unwrap();
+        let (mut ka, mut kb) = (base(), base());
+        ka.params = a;
+        kb.params = b;
+        assert_eq!(ka.key(), kb.key());
+    }
+
+    #[test]
+    fn diff_names_what_changed() {
+        let mut b = base();
+        b.params["episodes"] = json!(6);
+        b.kind_version = 2;
+        let why = b.diff(&base());
+        assert_eq!(why, ["code changed (0.1.0 v1 -> 0.1.0 v2)", "params changed: episodes 4 -> 6"]);
+    }
+
+    proptest! {
+        /// A key changes exactly when one of its inputs changes.
+        #[test]
+        fn key_changes_exactly_when_an_input_changes(
+            field in 0usize..7, episodes in 0u64..1000, seed in 0u64..1000, digest in "[0-9a-f]{8}", v in 1u32..5,
+        ) {
+            let a = base();
+            let mut b = base();
+            match field {
+                0 => b.params["episodes"] = json!(episodes),
+                1 => b.seed = seed,
+                2 => b.inputs.insert("scenario".into(), vec![digest.clone()]).map(|_| ()).unwrap_or(()),
+                3 => b.kind_version = v,
+                4 => b.code = format!("0.{v}.0"),
+                5 => b.scenario = json!({"base": "simple", "max_steps": episodes}),
+                _ => {}
+            }
+            prop_assert_eq!(a == b, a.key() == b.key());
+        }
+    }
+}

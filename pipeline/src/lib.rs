@@ -1,0 +1,28 @@
+//! The experiment pipeline: a YAML spec becomes a plan (a DAG of stage instances, sweeps
+//! expanded), each instance gets a content key, the executor runs what is not in the store,
+//! artifacts are published atomically, a lockfile records the keys, and data sets are
+//! registered. It knows nothing about AUVs: stages plug in through [`StageKind`].
+
+pub mod error;
+pub mod executor;
+pub mod key;
+pub mod lockfile;
+pub mod plan;
+pub mod progress;
+pub mod registry;
+pub mod run;
+pub mod spec;
+pub mod stage;
+pub mod store;
+
+pub use error::{Error, Result, SpecError};
+pub use executor::{Executor, LocalExecutor, TaskState};
+pub use key::{KeyMaterial, KEY_FORMAT};
+pub use lockfile::Lockfile;
+pub use plan::{plan, Instance, Plan};
+pub use progress::{reporter, Progress, StageProgress};
+pub use registry::{DatasetManifest, Registry};
+pub use run::{Outcome, RunOptions, RunReport, Runner, StatusLine};
+pub use spec::{Spec, SpecFile};
+pub use stage::{DatasetOut, InputArtifact, InputSpec, Kinds, ParamError, StageContext, StageKind, StageOutput};
+pub use store::{Manifest, Store};

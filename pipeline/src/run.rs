@@ -1,0 +1,426 @@
+//! Running a plan: every instance's key from its inputs' content digests, the action cache
+//! looked up before anything runs, a per-key lock around each computation, outputs ingested
+//! into the store and the manifest published last, data sets registered, the lockfile written.
+//! `status` answers, without running anything, what is cached and why the rest would run.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::executor::{Executor, TaskState};
+use crate::key::{KeyMaterial, KEY_FORMAT};
+use crate::lockfile::{LockedInstance, Lockfile, LOCK_FORMAT};
+use crate::plan::{Instance, Plan};
+use crate::progress::Progress;
+use crate::registry::{now_unix, DatasetFile, DatasetManifest, Producer, Registry, DATASET_FORMAT};
+use crate::stage::{InputArtifact, Kinds, StageContext};
+use crate::store::{Manifest, Store};
+
+/// Options of a run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Stage names whose instances are recomputed even when cached.
+    pub force: BTreeSet<String>,
+    /// Run only this instance id; its inputs must be in the store (what a cluster job does).
+    pub only: Option<String>,
+}
+
+/// How an instance ended in a run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Outcome {
+    /// Computed now.
+    Ran,
+    /// Found in the store.
+    Cached,
+    /// Failed, with the message.
+    Failed(String),
+    /// An input did not finish.
+    Skipped,
+    /// Interrupted before it finished.
+    Cancelled,
+    /// Not part of this run (`--only`).
+    NotSelected,
+}
+
+/// One instance in a report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InstanceReport {
+    /// Instance id.
+    pub id: String,
+    /// Its key, when known.
+    pub key: Option<String>,
+    /// How it ended.
+    pub outcome: Outcome,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunReport {
+    /// Per instance, in plan order.
+    pub instances: Vec<InstanceReport>,
+    /// Data sets registered: id and whether the version is new.
+    pub datasets: Vec<(String, bool)>,
+}
+
+impl RunReport {
+    /// Instances that ran.
+    pub fn ran(&self) -> usize {
+        self.instances.iter().filter(|i| i.outcome == Outcome::Ran).count()
+    }
+
+    /// Instances found in the store.
+    pub fn cached(&self) -> usize {
+        self.instances.iter().filter(|i| i.outcome == Outcome::Cached).count()
+    }
+}
+
+/// The key material of `inst` given its inputs' manifests.
+pub fn material(inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<String, Vec<&Manifest>>) -> KeyMaterial {
+    let kind = kinds.get(&inst.kind).expect("planned kinds exist");
+    KeyMaterial {
+        format: KEY_FORMAT,
+        kind: inst.kind.clone(),
+        kind_version: kind.version(),
+        code: kinds.code_identity().to_string(),
+        params: inst.params.clone(),
+        seed: inst.seed,
+        scenario: inst.scenario.clone(),
+        inputs: inputs.iter().map(|(k, v)| (k.clone(), v.iter().map(|m| m.output_digest.clone()).collect())).collect(),
+    }
+}
+
+/// The whole context of a run.
+pub struct Runner<'a> {
+    /// The plan.
+    pub plan: &'a Plan,
+    /// Kinds by name.
+    pub kinds: &'a Kinds,
+    /// The store.
+    pub store: &'a Store,
+    /// Where data sets are registered (none: not registered).
+    pub registry: Option<&'a Registry>,
+    /// Progress reporter.
+    pub progress: &'a dyn Progress,
+    /// Set on Ctrl-C.
+    pub cancel: &'a AtomicBool,
+}
+
+impl Runner<'_> {
+    fn inputs_of<'m>(
+        &self,
+        inst: &Instance,
+        manifests: &'m [Option<Manifest>],
+    ) -> Option<BTreeMap<String, Vec<&'m Manifest>>> {
+        let mut out = BTreeMap::new();
+        for (name, ups) in &inst.inputs {
+            let ms: Option<Vec<&Manifest>> = ups.iter().map(|&u| manifests[u].as_ref()).collect();
+            out.insert(name.clone(), ms?);
+        }
+        Some(out)
+    }
+
+    /// Compute one instance (or find it cached) given its inputs' manifests.
+    fn compute(
+        &self,
+        inst: &Instance,
+        inputs: &BTreeMap<String, Vec<&Manifest>>,
+        force: bool,
+    ) -> std::result::Result<(Manifest, Outcome), String> {
+        let mat = material(inst, self.kinds, inputs);
+        let key = mat.key();
+        if !force {
+            if let Some(m) = self.store.cached(&key) {
+                return Ok((m, Outcome::Cached));
+            }
+        }
+        let started = Instant::now();
+        let _lock = self.store.lock(&key).map_err(|e| e.to_string())?;
+        if !force {
+            // Another run may have computed it while we waited for the lock.
+            if let Some(m) = self.store.cached(&key) {
+                return Ok((m, Outcome::Cached));
+            }
+        }
+        self.store.clean_scratch(&key);
+        let kind = self.kinds.get(&inst.kind).expect("planned kinds exist");
+        let scratch = self.store.scratch(&key).map_err(|e| e.to_string())?;
+        let stage_inputs = inputs
+            .iter()
+            .map(|(name, ms)| {
+                let arts = ms
+                    .iter()
+                    .map(|m| InputArtifact {
+                        instance: m.instance.clone(),
+                        files: m.outputs.iter().map(|(f, e)| (f.clone(), self.store.blob_path(&e.sha256))).collect(),
+                    })
+                    .collect();
+                (name.clone(), arts)
+            })
+            .collect();
+        let sp = self.progress.start(&inst.id, kind.work_units(&inst.params));
+        let ctx = StageContext {
+            instance: &inst.id,
+            params: &inst.params,
+            seed: inst.seed,
+            scenario: &inst.scenario,
+            inputs: stage_inputs,
+            out_dir: &scratch,
+            progress: sp.as_ref(),
+            cancel: self.cancel,
+        };
+        let result = kind.run(&ctx);
+        drop(sp);
+        let out = match result {
+            Ok(o) => o,
+            Err(e) => {
+                let _ = std::fs::remove_dir_all(&scratch);
+                return Err(e);
+            }
+        };
+        let mut outputs = BTreeMap::new();
+        let entries = std::fs::read_dir(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if !e.path().is_file() {
+                return Err(format!("wrote '{name}', which is not a plain file"));
+            }
+            outputs.insert(name, self.store.ingest(&e.path()).map_err(|e| e.to_string())?);
+        }
+        for d in &out.datasets {
+            if let Some(f) = d.files.iter().find(|f| !outputs.contains_key(*f)) {
+                return Err(format!("data set {} names file '{f}', which the stage did not write", d.name));
+            }
+        }
+        let m = self.store.publish(&key, &inst.id, outputs, out.datasets, mat).map_err(|e| e.to_string())?;
+        let _ = std::fs::remove_dir_all(&scratch);
+        self.progress.done(&inst.id, "ran", started.elapsed());
+        Ok((m, Outcome::Ran))
+    }
+
+    /// Manifests of the instances that are in the store, found by walking the plan (the
+    /// instances below a missing one stay `None`).
+    pub fn cached_manifests(&self) -> Vec<Option<Manifest>> {
+        let mut ms: Vec<Option<Manifest>> = vec![None; self.plan.instances.len()];
+        for (i, inst) in self.plan.instances.iter().enumerate() {
+            if let Some(inputs) = self.inputs_of(inst, &ms) {
+                let key = material(inst, self.kinds, &inputs).key();
+                ms[i] = self.store.cached(&key);
+            }
+        }
+        ms
+    }
+
+    /// Run the plan with `exec`; writes the lockfile `lock` (if given) with every instance
+    /// that has an artifact.
+    pub fn run(&self, exec: &impl Executor, opts: &RunOptions, lock: Option<&Path>) -> Result<RunReport> {
+        let n = self.plan.instances.len();
+        let selected: Vec<bool> = match &opts.only {
+            None => vec![true; n],
+            Some(id) => {
+                if !self.plan.instances.iter().any(|i| &i.id == id) {
+                    return Err(Error::Stage {
+                        instance: id.clone(),
+                        message: "no such instance in the plan (see `mmots status`)".into(),
+                    });
+                }
+                self.plan.instances.iter().map(|i| &i.id == id).collect()
+            }
+        };
+        let pre = if opts.only.is_some() { self.cached_manifests() } else { vec![None; n] };
+        let manifests: Mutex<Vec<Option<Manifest>>> = Mutex::new(pre);
+        let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; n]);
+        let deps: Vec<Vec<usize>> = self
+            .plan
+            .instances
+            .iter()
+            .enumerate()
+            .map(|(i, inst)| {
+                if selected[i] && opts.only.is_none() {
+                    inst.inputs.values().flatten().copied().collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        self.progress.begin(selected.iter().filter(|s| **s).count());
+        let work = |i: usize| -> std::result::Result<(), String> {
+            if !selected[i] {
+                return Ok(());
+            }
+            let inst = &self.plan.instances[i];
+            let snapshot = manifests.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            let inputs = self.inputs_of(inst, &snapshot).ok_or_else(|| {
+                let missing: Vec<&str> = inst
+                    .inputs
+                    .values()
+                    .flatten()
+                    .filter(|&&u| snapshot[u].is_none())
+                    .map(|&u| self.plan.instances[u].id.as_str())
+                    .collect();
+                format!("inputs not in the store: {}", missing.join(", "))
+            })?;
+            let started = Instant::now();
+            let (m, outcome) = self.compute(inst, &inputs, opts.force.contains(&inst.stage)).inspect_err(|e| {
+                self.progress.done(&inst.id, &format!("failed: {e}"), started.elapsed());
+            })?;
+            if outcome == Outcome::Cached {
+                self.progress.done(&inst.id, "cached", started.elapsed());
+            }
+            manifests.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(m);
+            outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(outcome);
+            Ok(())
+        };
+        let states = exec.execute(&deps, &work, self.cancel);
+        let manifests = manifests.into_inner().unwrap_or_else(|e| e.into_inner());
+        let outcomes = outcomes.into_inner().unwrap_or_else(|e| e.into_inner());
+        let mut report = RunReport::default();
+        for (i, (state, inst)) in states.into_iter().zip(&self.plan.instances).enumerate() {
+            let outcome = match state {
+                _ if !selected[i] => Outcome::NotSelected,
+                TaskState::Done(()) => outcomes[i].clone().unwrap_or(Outcome::Cached),
+                TaskState::Failed(e) if self.cancel.load(std::sync::atomic::Ordering::Relaxed) => {
+                    let _ = e;
+                    Outcome::Cancelled
+                }
+                TaskState::Failed(e) => Outcome::Failed(e),
+                TaskState::Skipped => Outcome::Skipped,
+                TaskState::Cancelled => Outcome::Cancelled,
+            };
+            report.instances.push(InstanceReport {
+                id: inst.id.clone(),
+                key: manifests[i].as_ref().map(|m| m.key.clone()),
+                outcome,
+            });
+        }
+        // Data sets, once their stage is in the store (cached ones too: registering the same
+        // content again is a no-op).
+        if let Some(reg) = self.registry {
+            for (i, m) in manifests.iter().enumerate() {
+                let Some(m) = m else { continue };
+                if !selected[i] {
+                    continue;
+                }
+                for d in &m.datasets {
+                    let dm = DatasetManifest {
+                        id: String::new(),
+                        name: d.name.clone(),
+                        version: 0,
+                        format_version: DATASET_FORMAT,
+                        files: d
+                            .files
+                            .iter()
+                            .map(|f| DatasetFile {
+                                name: f.clone(),
+                                sha256: m.outputs[f].sha256.clone(),
+                                size: m.outputs[f].size,
+                            })
+                            .collect(),
+                        rows: d.rows,
+                        episodes: d.episodes,
+                        schema: d.schema.clone(),
+                        producer: Producer {
+                            stage_key: m.key.clone(),
+                            instance: m.instance.clone(),
+                            spec: self.plan.name.clone(),
+                        },
+                        info: d.info.clone(),
+                        created_unix: now_unix(),
+                    };
+                    let (dm, new) = reg.register(dm)?;
+                    report.datasets.push((dm.id, new));
+                }
+            }
+            self.store.add_root(None, Some(reg.dir()))?;
+        }
+        if let Some(lock) = lock {
+            let old = Lockfile::read_optional(lock).ok().flatten();
+            let mut instances = Vec::new();
+            for (i, inst) in self.plan.instances.iter().enumerate() {
+                match &manifests[i] {
+                    Some(m) => instances.push(LockedInstance {
+                        id: inst.id.clone(),
+                        key: m.key.clone(),
+                        output_digest: m.output_digest.clone(),
+                        outputs: m.outputs.clone(),
+                        material: m.material.clone(),
+                    }),
+                    // Keep what an earlier run locked for instances this run did not reach.
+                    None => {
+                        if let Some(e) = old.as_ref().and_then(|o| o.get(&inst.id)) {
+                            instances.push(e.clone());
+                        }
+                    }
+                }
+            }
+            let lf = Lockfile {
+                format: LOCK_FORMAT,
+                spec: self.plan.name.clone(),
+                profile: self.plan.profile.clone(),
+                instances,
+            };
+            lf.write(lock)?;
+            self.store.add_root(Some(lock), None)?;
+        }
+        let interrupted = report.instances.iter().filter(|i| i.outcome == Outcome::Cancelled).count();
+        if interrupted > 0 {
+            return Err(Error::Interrupted(interrupted));
+        }
+        Ok(report)
+    }
+
+    /// What each instance would do now: cached, or why it would run.
+    pub fn status(&self, lock: Option<&Lockfile>, force: &BTreeSet<String>) -> Vec<StatusLine> {
+        let ms = self.cached_manifests();
+        let mut out = Vec::new();
+        for (i, inst) in self.plan.instances.iter().enumerate() {
+            let Some(inputs) = self.inputs_of(inst, &ms) else {
+                let waits: Vec<String> = inst
+                    .inputs
+                    .values()
+                    .flatten()
+                    .filter(|&&u| ms[u].is_none())
+                    .map(|&u| self.plan.instances[u].id.clone())
+                    .collect();
+                out.push(StatusLine {
+                    id: inst.id.clone(),
+                    key: None,
+                    cached: false,
+                    why: vec![format!("after {}", waits.join(", "))],
+                });
+                continue;
+            };
+            let mat = material(inst, self.kinds, &inputs);
+            let key = mat.key();
+            let cached = ms[i].is_some() && !force.contains(&inst.stage);
+            let why = if cached {
+                Vec::new()
+            } else if force.contains(&inst.stage) && ms[i].is_some() {
+                vec!["forced".into()]
+            } else {
+                match lock.and_then(|l| l.get(&inst.id)) {
+                    None => vec!["new: not in the lockfile".into()],
+                    Some(old) if old.key == key => vec!["not in the store (removed or quarantined)".into()],
+                    Some(old) => mat.diff(&old.material),
+                }
+            };
+            out.push(StatusLine { id: inst.id.clone(), key: Some(key), cached, why });
+        }
+        out
+    }
+}
+
+/// One line of `mmots status`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatusLine {
+    /// Instance id.
+    pub id: String,
+    /// Key, when its inputs are known.
+    pub key: Option<String>,
+    /// In the store.
+    pub cached: bool,
+    /// Why it would run (empty when cached).
+    pub why: Vec<String>,
+}

@@ -1,0 +1,186 @@
+//! How stages plug into the pipeline: a [`StageKind`] checks its parameters before anything
+//! runs and, given its inputs' files, writes its output files into a fresh folder. The
+//! pipeline knows nothing else about what a stage does.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::progress::StageProgress;
+
+/// One named input of a kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InputSpec {
+    /// Name under `inputs:` in the spec.
+    pub name: &'static str,
+    /// Whether the stage takes every instance of the upstream stage (a fan-in, e.g. a summary
+    /// over a sweep) rather than the one that matches it.
+    pub all: bool,
+}
+
+/// A parameter problem found by a kind; `path` is relative to the stage's `params`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParamError {
+    /// Key path below `params`, e.g. `episodes` (empty for the whole block).
+    pub path: String,
+    /// What was expected and what was found.
+    pub message: String,
+}
+
+impl ParamError {
+    /// A problem at `path`.
+    pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { path: path.into(), message: message.into() }
+    }
+
+    /// From a serde error on the params block (unknown keys, wrong types).
+    pub fn from_serde(e: impl std::fmt::Display) -> Self {
+        Self { path: String::new(), message: e.to_string() }
+    }
+}
+
+/// A data set that a stage asks the registry to record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DatasetOut {
+    /// Registry name.
+    pub name: String,
+    /// Output file names that make up the data set.
+    pub files: Vec<String>,
+    /// Number of rows.
+    pub rows: u64,
+    /// Number of episodes.
+    pub episodes: u64,
+    /// Column names and types.
+    pub schema: Value,
+    /// Anything else worth recording (scenario, policy, seeds, training reward...).
+    pub info: Value,
+}
+
+/// What a stage reports besides its files.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StageOutput {
+    /// Data sets to register.
+    pub datasets: Vec<DatasetOut>,
+}
+
+/// One upstream artifact as a stage sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputArtifact {
+    /// Instance id of the producer.
+    pub instance: String,
+    /// Its files, by name, as read-only paths in the store.
+    pub files: BTreeMap<String, PathBuf>,
+}
+
+impl InputArtifact {
+    /// Path of file `name`, or an error message naming what exists.
+    pub fn file(&self, name: &str) -> Result<&Path, String> {
+        self.files.get(name).map(PathBuf::as_path).ok_or_else(|| {
+            format!(
+                "input {} has no file '{name}' (has: {})",
+                self.instance,
+                self.files.keys().cloned().collect::<Vec<_>>().join(", ")
+            )
+        })
+    }
+}
+
+/// Everything a running stage gets.
+pub struct StageContext<'a> {
+    /// The instance id.
+    pub instance: &'a str,
+    /// Resolved parameters (as returned by [`StageKind::resolve`]).
+    pub params: &'a Value,
+    /// The instance's seed.
+    pub seed: u64,
+    /// The spec's scenario block, for kinds that use it (`Null` otherwise).
+    pub scenario: &'a Value,
+    /// Inputs by name; a single artifact unless the input is a fan-in.
+    pub inputs: BTreeMap<String, Vec<InputArtifact>>,
+    /// Empty folder where the stage writes its output files (flat, no sub-folders).
+    pub out_dir: &'a Path,
+    /// Progress of this stage.
+    pub progress: &'a dyn StageProgress,
+    /// Set when the run is interrupted; long stages check it and return early.
+    pub cancel: &'a AtomicBool,
+}
+
+impl StageContext<'_> {
+    /// Whether the run was interrupted.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// The single artifact of input `name`.
+    pub fn input(&self, name: &str) -> Result<&InputArtifact, String> {
+        match self.inputs.get(name).map(Vec::as_slice) {
+            Some([one]) => Ok(one),
+            Some(v) => Err(format!("input '{name}' has {} artifacts, expected one", v.len())),
+            None => Err(format!("no input named '{name}'")),
+        }
+    }
+}
+
+/// A kind of stage. Raise [`StageKind::version`] on every change of behaviour: it is part of
+/// every key of that kind, so old artifacts are not reused.
+pub trait StageKind: Send + Sync {
+    /// Name used as `kind:` in specs.
+    fn name(&self) -> &'static str;
+    /// Behaviour version of this kind.
+    fn version(&self) -> u32;
+    /// The inputs it needs.
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[]
+    }
+    /// Whether it reads the spec's `scenario` block (then that block is part of its key).
+    fn uses_scenario(&self) -> bool {
+        false
+    }
+    /// Check the parameters (and the scenario block if used) and return them resolved, with
+    /// defaults filled in and only what the stage uses: that value goes into the key.
+    fn resolve(&self, params: &Value, scenario: &Value) -> Result<Value, ParamError>;
+    /// Units of work, for progress (episodes, steps...).
+    fn work_units(&self, _params: &Value) -> u64 {
+        1
+    }
+    /// Run: read the inputs, write the outputs into `ctx.out_dir`.
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String>;
+}
+
+/// The kinds a pipeline knows, by name.
+#[derive(Default)]
+pub struct Kinds {
+    kinds: BTreeMap<&'static str, Box<dyn StageKind>>,
+    code_identity: String,
+}
+
+impl Kinds {
+    /// An empty set; `code_identity` (e.g. the stage crate's version) enters every key.
+    pub fn new(code_identity: impl Into<String>) -> Self {
+        Self { kinds: BTreeMap::new(), code_identity: code_identity.into() }
+    }
+
+    /// Add a kind.
+    pub fn with(mut self, k: impl StageKind + 'static) -> Self {
+        self.kinds.insert(k.name(), Box::new(k));
+        self
+    }
+
+    /// A kind by name.
+    pub fn get(&self, name: &str) -> Option<&dyn StageKind> {
+        self.kinds.get(name).map(|b| b.as_ref())
+    }
+
+    /// Names, for error messages.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.kinds.keys().copied().collect()
+    }
+
+    /// The code identity that enters every key.
+    pub fn code_identity(&self) -> &str {
+        &self.code_identity
+    }
+}
