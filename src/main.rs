@@ -1,5 +1,6 @@
 //! `mmots`: the command line of the multi-AUV pursuit-evasion project.
 
+mod pipeline;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -18,6 +19,18 @@ enum Command {
     Sim(sim::SimArgs),
     /// Print a scenario preset, resolved, as JSON.
     Scenario(sim::ScenarioArgs),
+    /// Run an experiment spec: every stage instance that is not in the store.
+    Run(pipeline::RunArgs),
+    /// List a spec's stage instances: cached, or why they would run.
+    Status(pipeline::StatusArgs),
+    /// List the output files of a spec's last run and where they are in the store.
+    Outputs(pipeline::StatusArgs),
+    /// Check or clean the artifact store.
+    #[command(subcommand)]
+    Store(pipeline::StoreCmd),
+    /// The data-set registry.
+    #[command(subcommand)]
+    Datasets(pipeline::DatasetsCmd),
 }
 
 fn main() -> std::process::ExitCode {
@@ -25,6 +38,11 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Sim(a) => sim::run(&a),
         Command::Scenario(a) => sim::show_scenario(&a),
+        Command::Run(a) => pipeline::run(&a),
+        Command::Status(a) => pipeline::status(&a, &Default::default()),
+        Command::Outputs(a) => pipeline::outputs(&a),
+        Command::Store(c) => pipeline::store_cmd(&c),
+        Command::Datasets(c) => pipeline::datasets_cmd(&c),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use mmots_flow::game::policy_name;
+use mmots_flow::rollout::write_rollout;
 use mmots_plot::Track;
-use mmots_sim::policy::Policy;
-use mmots_sim::{obs_names, Action, BuiltinPolicy, DynamicsMode, EndReason, Env, Role, ScenarioConfig};
-use mmots_traj::{Row, TrajectoryWriter};
+use mmots_sim::{BuiltinPolicy, DynamicsMode, EndReason, Env, Role, ScenarioConfig};
 
 /// The policies `mmots sim` can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -145,11 +145,6 @@ pub fn show_scenario(a: &ScenarioArgs) -> Result<()> {
     Ok(())
 }
 
-/// Seed of agent `i`'s random policy in the episode with seed `s`.
-fn policy_seed(s: u64, i: usize) -> u64 {
-    s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(i as u64 + 1)
-}
-
 /// `mmots sim`.
 pub fn run(a: &SimArgs) -> Result<()> {
     if a.plot.is_some() && a.plot_episode >= a.episodes {
@@ -162,131 +157,60 @@ pub fn run(a: &SimArgs) -> Result<()> {
         }
     }
     let cfg = a.scenario.build()?;
-    let mut env = Env::new(cfg.clone())?;
+    let env = Env::new(cfg.clone())?;
     let evader_policy = a.evader_policy.unwrap_or(a.policy);
-    let k = cfg.sonar.beams;
-    let metadata = vec![
-        ("mmots.scenario".to_string(), serde_json::to_string(&cfg)?),
-        ("mmots.obs_names.pursuer".to_string(), serde_json::to_string(&obs_names(Role::Pursuer, k))?),
-        ("mmots.obs_names.evader".to_string(), serde_json::to_string(&obs_names(Role::Evader, k))?),
-        ("mmots.policy.pursuer".to_string(), format!("{:?}", a.policy).to_lowercase()),
-        ("mmots.policy.evader".to_string(), format!("{evader_policy:?}").to_lowercase()),
-        ("mmots.seed".to_string(), a.seed.to_string()),
-        ("mmots.episodes".to_string(), a.episodes.to_string()),
-        ("mmots.detection_radius_m".to_string(), format!("{:.6}", env.detection_radius())),
-        ("mmots.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-    ];
-    let mut writer = TrajectoryWriter::create(&a.out, metadata)?;
     let n = env.n_agents();
     let names = env.agent_names();
+    let roles: Vec<Role> = (0..n).map(|i| env.role(i)).collect();
     let mut stats = [RoleStats::default(), RoleStats::default()];
+    for r in &roles {
+        stats[role_index(*r)].vehicles += 1;
+    }
     let mut tracks: Vec<Track> = Vec::new();
     let mut episode_ends: Vec<(u32, u32, Vec<Option<EndReason>>)> = Vec::new();
     let started = Instant::now();
-    // Snapshots of s_t, reused across steps: a row pairs the state before a step with what
-    // followed it.
-    let mut obs_before: Vec<f32> = Vec::new();
-    let mut active = vec![false; n];
-    let mut before = Vec::with_capacity(n);
-    let mut currents = Vec::with_capacity(n);
-    let mut acts = vec![Action::default(); n];
-    for ep in 0..a.episodes {
-        let seed = a.seed.wrapping_add(ep as u64);
-        env.reset_in_place(seed).with_context(|| format!("episode {ep} (seed {seed})"))?;
-        let mut policies: Vec<Box<dyn Policy + Send>> = (0..n)
-            .map(|i| {
-                let p = if env.role(i) == Role::Pursuer { a.policy } else { evader_policy };
-                let mut p = BuiltinPolicy::from(p).build(env.role(i), policy_seed(seed, i));
-                p.reset(seed);
-                p
-            })
-            .collect();
-        let drawing = a.plot.is_some() && ep == a.plot_episode;
-        if drawing {
-            tracks = (0..n)
-                .map(|i| Track { label: names[i].clone(), role: env.role(i), points: vec![pos(&env, i)], end: None })
-                .collect();
-        }
-        let mut ends = vec![None; n];
-        while env.running() {
-            for (i, a) in active.iter_mut().enumerate() {
-                *a = env.active(i);
+    let drawing = a.plot.as_ref().map(|_| a.plot_episode);
+    let rows = write_rollout(
+        &cfg,
+        a.policy.into(),
+        evader_policy.into(),
+        a.episodes,
+        a.seed,
+        &a.out,
+        |ep, r| {
+            let st = &mut stats[role_index(r.role)];
+            st.reward += r.reward;
+            st.captures += r.info.captures as u64;
+            st.vortex_entries += r.info.entered_vortex as u64;
+            match r.info.end {
+                Some(EndReason::Collision) => st.collisions += 1,
+                Some(EndReason::Boundary) => st.boundary += 1,
+                Some(EndReason::Vortex) => st.vortex_ends += 1,
+                _ => {}
             }
-            before.clear();
-            before.extend((0..n).map(|i| *env.state(i)));
-            currents.clear();
-            currents.extend((0..n).map(|i| env.true_current(i)));
-            obs_before.clear();
-            obs_before.extend_from_slice(env.obs_flat());
-            for i in 0..n {
-                acts[i] = if active[i] { policies[i].act(&env, i) } else { Action::default() };
+            if drawing == Some(ep) {
+                if tracks.is_empty() {
+                    tracks = (0..n)
+                        .map(|i| Track { label: names[i].clone(), role: roles[i], points: Vec::new(), end: None })
+                        .collect();
+                }
+                let t = &mut tracks[r.agent];
+                if t.points.is_empty() {
+                    t.points.push((r.state.eta.x, r.state.eta.y));
+                }
+                if r.info.respawned {
+                    t.points.push((f64::NAN, f64::NAN));
+                }
+                t.points.push((r.position_after.x, r.position_after.y));
+                t.end = r.info.end.map(|e| e.as_str().to_string());
             }
-            let step = env.t();
-            env.step_in_place(&acts)?;
-            let mut off = 0;
-            for i in 0..n {
-                let size = env.obs_size(env.role(i));
-                let obs = &obs_before[off..off + size];
-                off += size;
-                if !active[i] {
-                    continue;
-                }
-                let info = env.infos()[i];
-                let cmd = env.last_action(i);
-                let s = before[i];
-                writer.push(&Row {
-                    episode: ep,
-                    agent: i as u16,
-                    role: env.role(i).as_str(),
-                    step,
-                    t: step as f64 * cfg.dt,
-                    x: s.eta.x,
-                    y: s.eta.y,
-                    heading: s.eta.z,
-                    surge: s.nu.x,
-                    sway: s.nu.y,
-                    yaw_rate: s.nu.z,
-                    current_x: currents[i].x,
-                    current_y: currents[i].y,
-                    obs,
-                    action_v: cmd.v,
-                    action_w: cmd.w,
-                    reward: env.rewards()[i],
-                    terminated: env.terminated()[i],
-                    truncated: env.truncated()[i],
-                    end_reason: info.end.map(EndReason::as_str),
-                    captures: info.captures,
-                    clearance: info.clearance,
-                })?;
-                let st = &mut stats[role_index(env.role(i))];
-                st.reward += env.rewards()[i];
-                st.captures += info.captures as u64;
-                st.vortex_entries += info.entered_vortex as u64;
-                match info.end {
-                    Some(EndReason::Collision) => st.collisions += 1,
-                    Some(EndReason::Boundary) => st.boundary += 1,
-                    Some(EndReason::Vortex) => st.vortex_ends += 1,
-                    _ => {}
-                }
-                if info.end.is_some() {
-                    ends[i] = info.end;
-                }
-                if drawing {
-                    let t = &mut tracks[i];
-                    if info.respawned {
-                        t.points.push((f64::NAN, f64::NAN));
-                    }
-                    t.points.push(pos(&env, i));
-                    t.end = info.end.map(|e| e.as_str().to_string());
-                }
-            }
-        }
-        episode_ends.push((ep, env.t(), ends));
-    }
-    for i in 0..n {
-        stats[role_index(env.role(i))].vehicles += 1;
-    }
-    let rows = writer.finish()?;
+        },
+        |ep, s| {
+            episode_ends.push((ep, s.steps, s.ends.clone()));
+            Ok(())
+        },
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", a.out.display()))?;
     let secs = started.elapsed().as_secs_f64();
     if let Some(p) = &a.plot {
         // A respawn breaks the evader's line: split tracks at the NaN markers.
@@ -296,7 +220,7 @@ pub fn run(a: &SimArgs) -> Result<()> {
             cfg.name,
             cfg.stage,
             cfg.pursuers,
-            format!("{:?}", a.policy).to_lowercase(),
+            policy_name(a.policy.into()),
             a.plot_episode,
             a.seed + a.plot_episode as u64
         );
@@ -304,11 +228,6 @@ pub fn run(a: &SimArgs) -> Result<()> {
     }
     print_summary(a, &cfg, &env, &stats, &episode_ends, rows, secs);
     Ok(())
-}
-
-fn pos(env: &Env, i: usize) -> (f64, f64) {
-    let p = env.state(i).position();
-    (p.x, p.y)
 }
 
 fn role_index(r: Role) -> usize {

@@ -1,0 +1,360 @@
+//! `mmots run`, `mmots status`, `mmots outputs`, `mmots store ...` and `mmots datasets ...`:
+//! the pipeline's command line.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use mmots_pipeline::registry::parse_ref;
+use mmots_pipeline::{
+    plan, reporter, LocalExecutor, Lockfile, Outcome, Plan, Registry, RunOptions, Runner, SpecFile, Store,
+};
+
+/// Environment variable naming the registry folder.
+pub const REGISTRY_ENV: &str = "MMOTS_REGISTRY";
+
+/// Where the store and the registry are.
+#[derive(Debug, Args)]
+pub struct Places {
+    /// Artifact store (default: $MMOTS_STORE, else .mmots in the working directory).
+    #[arg(long, global = true)]
+    pub store: Option<PathBuf>,
+    /// Data-set registry folder (default: $MMOTS_REGISTRY, else datasets in the working directory).
+    #[arg(long, global = true)]
+    pub registry: Option<PathBuf>,
+}
+
+impl Places {
+    fn store(&self) -> Result<Store> {
+        let root = Store::resolve_root(self.store.as_deref());
+        Store::open(&root).with_context(|| format!("store {}", root.display()))
+    }
+
+    fn registry(&self) -> Result<Registry> {
+        let dir = self
+            .registry
+            .clone()
+            .or_else(|| std::env::var_os(REGISTRY_ENV).map(PathBuf::from))
+            .unwrap_or_else(|| PathBuf::from("datasets"));
+        Ok(Registry::open(dir)?)
+    }
+}
+
+/// Arguments of `mmots run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The experiment spec (YAML).
+    pub spec: PathBuf,
+    /// Profile to apply (a set of overrides in the spec).
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Stage instances at once (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub jobs: Option<u16>,
+    /// Recompute every instance of this stage even if cached (repeatable).
+    #[arg(long)]
+    pub force: Vec<String>,
+    /// Say what would run, run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Run only this instance (its inputs must be in the store): what a cluster job runs.
+    #[arg(long)]
+    pub only: Option<String>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub places: Places,
+}
+
+/// Arguments of `mmots status` and `mmots outputs`.
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    /// The experiment spec (YAML).
+    pub spec: PathBuf,
+    /// Profile to apply.
+    #[arg(long)]
+    pub profile: Option<String>,
+    #[command(flatten)]
+    pub places: Places,
+}
+
+/// `mmots store`.
+#[derive(Debug, Subcommand)]
+pub enum StoreCmd {
+    /// Re-hash every blob and manifest; move what is corrupt to quarantine (it is recomputed
+    /// on the next run).
+    Verify(Places),
+    /// Remove every artifact that no recorded lockfile or registry reaches.
+    Gc(Places),
+}
+
+/// `mmots datasets`.
+#[derive(Debug, Subcommand)]
+pub enum DatasetsCmd {
+    /// Every registered data set and its versions.
+    List(Places),
+    /// The manifest of NAME[@VERSION] (latest by default), as JSON.
+    Show {
+        /// NAME or NAME@VERSION.
+        name: String,
+        #[command(flatten)]
+        places: Places,
+    },
+    /// Re-hash NAME[@VERSION]'s files in the store.
+    Verify {
+        /// NAME or NAME@VERSION.
+        name: String,
+        #[command(flatten)]
+        places: Places,
+    },
+    /// Write NAME[@VERSION]'s files and manifest.json into DIR/NAME-vVERSION/.
+    Export {
+        /// NAME or NAME@VERSION.
+        name: String,
+        /// Destination folder.
+        dir: PathBuf,
+        #[command(flatten)]
+        places: Places,
+    },
+    /// Import a folder written by export; every hash is checked first.
+    Import {
+        /// Folder with manifest.json and the files.
+        dir: PathBuf,
+        #[command(flatten)]
+        places: Places,
+    },
+}
+
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+fn load(spec: &Path, profile: Option<&str>) -> Result<(Plan, mmots_pipeline::Kinds)> {
+    let kinds = mmots_flow::kinds();
+    let file = SpecFile::read(spec)?;
+    let plan = plan(&file, profile, &kinds)?;
+    Ok((plan, kinds))
+}
+
+fn short(key: &Option<String>) -> String {
+    key.as_deref().map(|k| k[..12].to_string()).unwrap_or_else(|| "-".repeat(12))
+}
+
+/// `mmots run`.
+pub fn run(a: &RunArgs) -> Result<()> {
+    // The spec is checked in full before the store is touched.
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref())?;
+    let force: BTreeSet<String> = a.force.iter().cloned().collect();
+    for f in &force {
+        if !plan.instances.iter().any(|i| &i.stage == f) {
+            bail!("--force {f}: no stage named '{f}' in {}", a.spec.display());
+        }
+    }
+    let lock = Lockfile::path_for(&a.spec, a.profile.as_deref());
+    if a.dry_run {
+        return status(
+            &StatusArgs {
+                spec: a.spec.clone(),
+                profile: a.profile.clone(),
+                places: Places { store: a.places.store.clone(), registry: None },
+            },
+            &force,
+        );
+    }
+    let store = a.places.store()?;
+    let registry = a.places.registry()?;
+    let progress = reporter(a.quiet);
+    // Ctrl-C: no new stage starts, running ones stop at their next check, nothing partial is
+    // published.
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    let jobs =
+        a.jobs.map(usize::from).unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let runner = Runner {
+        plan: &plan,
+        kinds: &kinds,
+        store: &store,
+        registry: Some(&registry),
+        progress: progress.as_ref(),
+        cancel: &CANCEL,
+    };
+    let opts = RunOptions { force, only: a.only.clone() };
+    let started = std::time::Instant::now();
+    let report = runner.run(&LocalExecutor { jobs }, &opts, Some(&lock))?;
+    let mut failed = 0;
+    if !a.quiet {
+        for i in &report.instances {
+            let what = match &i.outcome {
+                Outcome::Ran => "ran".to_string(),
+                Outcome::Cached => "cached".to_string(),
+                Outcome::Failed(e) => {
+                    failed += 1;
+                    format!("FAILED: {e}")
+                }
+                Outcome::Skipped => "skipped (an input failed)".to_string(),
+                Outcome::Cancelled => "cancelled".to_string(),
+                Outcome::NotSelected => continue,
+            };
+            println!("{}  {:<40} {what}", short(&i.key), i.id);
+        }
+        for (id, new) in &report.datasets {
+            println!("dataset {id}{}", if *new { " (new version)" } else { "" });
+        }
+        println!(
+            "{} ran, {} cached, {} failed in {:.2} s; lockfile {}",
+            report.ran(),
+            report.cached(),
+            failed,
+            started.elapsed().as_secs_f64(),
+            lock.display()
+        );
+        // Tables the run produced.
+        for i in &report.instances {
+            if let Some(e) = Lockfile::read(&lock).ok().and_then(|l| l.get(&i.id).cloned()) {
+                if let Some(f) = e.outputs.get("summary.md") {
+                    println!(
+                        "\n{}:\n{}",
+                        i.id,
+                        std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default()
+                    );
+                }
+            }
+        }
+    } else {
+        failed = report.instances.iter().filter(|i| matches!(i.outcome, Outcome::Failed(_))).count();
+    }
+    if failed > 0 {
+        let first = report.instances.iter().find_map(|i| {
+            if let Outcome::Failed(e) = &i.outcome {
+                Some(format!("{}: {e}", i.id))
+            } else {
+                None
+            }
+        });
+        bail!("{failed} stage instance(s) failed; first: {}", first.unwrap_or_default());
+    }
+    Ok(())
+}
+
+/// `mmots status` (and `run --dry-run`).
+pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref())?;
+    let root = Store::resolve_root(a.places.store.as_deref());
+    // Reading the status must not create a store.
+    let store_dir = if root.exists() {
+        root
+    } else {
+        std::env::temp_dir().join(format!("mmots-empty-store-{}", std::process::id()))
+    };
+    let store = Store::open(&store_dir)?;
+    let lock = Lockfile::read_optional(&Lockfile::path_for(&a.spec, a.profile.as_deref()))?;
+    let progress = reporter(true);
+    let runner = Runner {
+        plan: &plan,
+        kinds: &kinds,
+        store: &store,
+        registry: None,
+        progress: progress.as_ref(),
+        cancel: &CANCEL,
+    };
+    let lines = runner.status(lock.as_ref(), force);
+    if !store_dir.starts_with(Store::resolve_root(a.places.store.as_deref())) {
+        let _ = std::fs::remove_dir_all(&store_dir);
+    }
+    let mut would = 0;
+    for l in &lines {
+        let state = if l.cached {
+            "cached".to_string()
+        } else {
+            would += 1;
+            format!("would run: {}", l.why.join("; "))
+        };
+        println!("{}  {:<40} {state}", short(&l.key), l.id);
+    }
+    println!("{} instance(s): {} cached, {would} would run", lines.len(), lines.len() - would);
+    Ok(())
+}
+
+/// `mmots outputs`: every locked instance's files and where they are in the store.
+pub fn outputs(a: &StatusArgs) -> Result<()> {
+    let lock_path = Lockfile::path_for(&a.spec, a.profile.as_deref());
+    let lock = Lockfile::read(&lock_path)
+        .with_context(|| format!("no lockfile yet: run `mmots run {}` first", a.spec.display()))?;
+    let root = Store::resolve_root(a.places.store.as_deref());
+    for i in &lock.instances {
+        for (name, f) in &i.outputs {
+            let p = root.join("blobs").join(&f.sha256[..2]).join(&f.sha256);
+            println!("{:<40} {:<16} {:>10}  {}", i.id, name, f.size, p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `mmots store ...`.
+pub fn store_cmd(c: &StoreCmd) -> Result<()> {
+    match c {
+        StoreCmd::Verify(p) => {
+            let s = p.store()?;
+            let r = s.verify()?;
+            for (path, why) in &r.quarantined {
+                println!("quarantined {}: {why}", path.display());
+            }
+            println!(
+                "{} blob(s) and {} manifest(s) checked, {} quarantined",
+                r.blobs,
+                r.manifests,
+                r.quarantined.len()
+            );
+            Ok(())
+        }
+        StoreCmd::Gc(p) => {
+            let s = p.store()?;
+            let r = s.gc(&BTreeSet::new(), &BTreeSet::new())?;
+            println!(
+                "kept {} manifest(s) and {} blob(s); removed {} manifest(s) and {} blob(s), {} bytes",
+                r.manifests_kept, r.blobs_kept, r.manifests_removed, r.blobs_removed, r.bytes_freed
+            );
+            Ok(())
+        }
+    }
+}
+
+/// `mmots datasets ...`.
+pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
+    match c {
+        DatasetsCmd::List(p) => {
+            let reg = p.registry()?;
+            for (name, versions) in reg.list()? {
+                let m = reg.show(&name, None)?;
+                println!(
+                    "{name:<24} versions {:?}  latest {}: {} rows, {} episodes",
+                    versions, m.id, m.rows, m.episodes
+                );
+            }
+        }
+        DatasetsCmd::Show { name, places } => {
+            let (n, v) = parse_ref(name);
+            println!("{}", serde_json::to_string_pretty(&places.registry()?.show(&n, v)?)?);
+        }
+        DatasetsCmd::Verify { name, places } => {
+            let (n, v) = parse_ref(name);
+            let reg = places.registry()?;
+            let m = reg.show(&n, v)?;
+            let problems = reg.verify(&places.store()?, &n, Some(m.version))?;
+            if !problems.is_empty() {
+                bail!("{}: {}", m.id, problems.join("; "));
+            }
+            println!("{}: {} file(s) verified", m.id, m.files.len());
+        }
+        DatasetsCmd::Export { name, dir, places } => {
+            let (n, v) = parse_ref(name);
+            let out = places.registry()?.export(&places.store()?, &n, v, dir)?;
+            println!("exported to {}", out.display());
+        }
+        DatasetsCmd::Import { dir, places } => {
+            let (m, new) = places.registry()?.import(&places.store()?, dir)?;
+            println!("imported {}{}", m.id, if new { "" } else { " (already registered)" });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,150 @@
+//! The `evaluate` stage: a policy per role for E episodes with fixed evaluation seeds
+//! (episode i uses seed S + seed_offset + i, the same for every policy), one Parquet row per
+//! episode with the rewards per role and vehicle, captures, time to first capture,
+//! collisions, vortex entries and why it ended.
+
+use std::sync::Arc;
+
+use arrow_array::builder::{BooleanBuilder, Float64Builder, ListBuilder, StringBuilder, UInt32Builder, UInt64Builder};
+use arrow_array::{ArrayRef, RecordBatch};
+use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_sim::{EndReason, Env, Role};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use serde_json::{json, Value};
+
+use crate::episode::{policies, run_episode, Buffers};
+use crate::game::{policy_name, Game};
+use crate::rollout::take;
+use crate::scenario::read_scenario;
+
+/// Default distance between the spec seed and the first evaluation seed, so that evaluation
+/// episodes are not the rollout's.
+pub const SEED_OFFSET: u64 = 1_000_000;
+
+/// The `evaluate` kind.
+pub struct EvaluateKind;
+
+fn parse(params: &Value) -> Result<(Game, u64), ParamError> {
+    let (rest, off) = take(params, "seed_offset")?;
+    let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
+    game.check()?;
+    let off = match off {
+        None | Some(Value::Null) => SEED_OFFSET,
+        Some(v) => v
+            .as_u64()
+            .ok_or_else(|| ParamError::new("seed_offset", format!("expected a non-negative integer, found {v}")))?,
+    };
+    Ok((game, off))
+}
+
+impl StageKind for EvaluateKind {
+    fn name(&self) -> &'static str {
+        "evaluate"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "scenario", all: false }]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        let (game, off) = parse(params)?;
+        let mut v = serde_json::to_value(&game).expect("serialisable");
+        v["seed_offset"] = json!(off);
+        Ok(v)
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        params["episodes"].as_u64().unwrap_or(1)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let (game, off) = parse(ctx.params).map_err(|e| e.message)?;
+        let cfg = game.apply(read_scenario(ctx)?)?;
+        let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let np = cfg.pursuers;
+        let (mut scen, mut pol, mut epol) = (StringBuilder::new(), StringBuilder::new(), StringBuilder::new());
+        let (mut pursuers, mut episode, mut steps, mut captures) =
+            (UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new());
+        let (mut collisions, mut boundary, mut ventries, mut vends) =
+            (UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new());
+        let mut seed_col = UInt64Builder::new();
+        let (mut preward, mut ereward, mut first) =
+            (Float64Builder::new(), Float64Builder::new(), Float64Builder::new());
+        let mut vehicle_rewards = ListBuilder::new(Float64Builder::new());
+        let mut captured = BooleanBuilder::new();
+        let mut end = StringBuilder::new();
+        let mut buf = Buffers::default();
+        for ep in 0..game.episodes {
+            if ctx.cancelled() {
+                return Err("cancelled".into());
+            }
+            let seed = ctx.seed.wrapping_add(off).wrapping_add(ep as u64);
+            let mut pols = policies(&env, game.policy, game.evader(), seed);
+            let s = run_episode(&mut env, &mut pols, seed, &mut buf, |_| Ok(()))
+                .map_err(|e| format!("episode {ep} (seed {seed}): {e}"))?;
+            let pr: f64 = s.rewards[..np].iter().sum();
+            let count = |f: &dyn Fn(EndReason) -> bool| s.ends[..np].iter().flatten().filter(|e| f(**e)).count() as u32;
+            let caught: u32 = s.captures[..np].iter().sum();
+            scen.append_value(&cfg.name);
+            pol.append_value(policy_name(game.policy));
+            epol.append_value(policy_name(game.evader()));
+            pursuers.append_value(np as u32);
+            episode.append_value(ep);
+            seed_col.append_value(seed);
+            preward.append_value(pr);
+            ereward.append_value(s.rewards[np..].iter().sum());
+            vehicle_rewards.values().append_slice(&s.rewards);
+            vehicle_rewards.append(true);
+            captures.append_value(caught);
+            captured.append_value(caught > 0);
+            first.append_option(s.first_capture.map(|t| t as f64 * cfg.dt));
+            collisions.append_value(count(&|e| e == EndReason::Collision));
+            boundary.append_value(count(&|e| e == EndReason::Boundary));
+            ventries.append_value(s.vortex_entries[..np].iter().sum());
+            vends.append_value(count(&|e| e == EndReason::Vortex));
+            steps.append_value(s.steps);
+            let why = if caught > 0 {
+                "captured"
+            } else if s.steps >= cfg.max_steps {
+                "step-limit"
+            } else if (0..env.n_agents())
+                .any(|i| env.role(i) == Role::Evader && s.ends[i].is_some_and(|e| !e.is_truncation()))
+            {
+                "evader-lost"
+            } else {
+                "pursuers-lost"
+            };
+            end.append_value(why);
+            ctx.progress.inc(1, &format!("episode {ep}: pursuer reward {pr:.1}"));
+        }
+        let cols: Vec<(&str, ArrayRef)> = vec![
+            ("scenario", Arc::new(scen.finish())),
+            ("policy", Arc::new(pol.finish())),
+            ("evader_policy", Arc::new(epol.finish())),
+            ("pursuers", Arc::new(pursuers.finish())),
+            ("episode", Arc::new(episode.finish())),
+            ("seed", Arc::new(seed_col.finish())),
+            ("pursuer_reward", Arc::new(preward.finish())),
+            ("evader_reward", Arc::new(ereward.finish())),
+            ("vehicle_rewards", Arc::new(vehicle_rewards.finish())),
+            ("captures", Arc::new(captures.finish())),
+            ("captured", Arc::new(captured.finish())),
+            ("first_capture_s", Arc::new(first.finish())),
+            ("collisions", Arc::new(collisions.finish())),
+            ("boundary", Arc::new(boundary.finish())),
+            ("vortex_entries", Arc::new(ventries.finish())),
+            ("vortex_ends", Arc::new(vends.finish())),
+            ("steps", Arc::new(steps.finish())),
+            ("end", Arc::new(end.finish())),
+        ];
+        let batch = RecordBatch::try_from_iter(cols).map_err(|e| e.to_string())?;
+        let path = ctx.out_dir.join("eval.parquet");
+        let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
+        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
+        w.write(&batch).map_err(|e| e.to_string())?;
+        w.close().map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}

@@ -1,0 +1,85 @@
+//! Parameters shared by the stages that play the game (rollout and evaluation): how many
+//! pursuers, which stage of MMOTS, which policies, and a step limit, applied on top of the
+//! scenario that comes in.
+
+use mmots_pipeline::ParamError;
+use mmots_sim::{BuiltinPolicy, Error as SimError, ScenarioConfig};
+use serde::{Deserialize, Serialize};
+
+/// The game settings of a stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Game {
+    /// Episodes to play.
+    pub episodes: u32,
+    /// Policy of the pursuers.
+    #[serde(default = "scripted")]
+    pub policy: BuiltinPolicy,
+    /// Policy of the evaders (default: the pursuers').
+    #[serde(default)]
+    pub evader_policy: Option<BuiltinPolicy>,
+    /// Number of pursuers (default: the scenario's).
+    #[serde(default)]
+    pub pursuers: Option<usize>,
+    /// Stage of MMOTS, 1 or 2 (default: the scenario's).
+    #[serde(default)]
+    pub stage: Option<u8>,
+    /// Step limit (default: the scenario's).
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+}
+
+fn scripted() -> BuiltinPolicy {
+    BuiltinPolicy::Scripted
+}
+
+impl Game {
+    /// Check ranges; errors name the key below `params`.
+    pub fn check(&self) -> Result<(), ParamError> {
+        if !(1..=1_000_000).contains(&self.episodes) {
+            return Err(ParamError::new("episodes", format!("expected 1..=1000000, found {}", self.episodes)));
+        }
+        if let Some(n) = self.pursuers {
+            if !(1..=16).contains(&n) {
+                return Err(ParamError::new("pursuers", format!("expected 1..=16, found {n}")));
+            }
+        }
+        if let Some(s) = self.stage {
+            if !(1..=2).contains(&s) {
+                return Err(ParamError::new("stage", format!("expected 1 or 2, found {s}")));
+            }
+        }
+        if self.max_steps == Some(0) {
+            return Err(ParamError::new("max_steps", "expected at least 1"));
+        }
+        Ok(())
+    }
+
+    /// The evaders' policy.
+    pub fn evader(&self) -> BuiltinPolicy {
+        self.evader_policy.unwrap_or(self.policy)
+    }
+
+    /// The scenario with this game's settings applied.
+    pub fn apply(&self, mut c: ScenarioConfig) -> Result<ScenarioConfig, String> {
+        if let Some(n) = self.pursuers {
+            c.pursuers = n;
+        }
+        if let Some(s) = self.stage {
+            c.stage = s;
+        }
+        if let Some(m) = self.max_steps {
+            c.max_steps = m;
+        }
+        c.validate().map_err(|e: SimError| e.to_string())?;
+        Ok(c)
+    }
+}
+
+/// Lower-case name of a built-in policy.
+pub fn policy_name(p: BuiltinPolicy) -> &'static str {
+    match p {
+        BuiltinPolicy::Scripted => "scripted",
+        BuiltinPolicy::Random => "random",
+    }
+}

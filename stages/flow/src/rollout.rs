@@ -1,0 +1,212 @@
+//! The `rollout` stage: any built-in policy for E episodes (episode i with seed S + i), one
+//! Parquet row per vehicle per step (eq 23: s_t, a_t, r_t and the flags), registered as a data
+//! set. Also the writer behind `mmots sim`.
+
+use std::path::Path;
+
+use mmots_pipeline::{DatasetOut, ParamError, StageContext, StageKind, StageOutput};
+use mmots_sim::{obs_names, BuiltinPolicy, EndReason, Env, Role, ScenarioConfig};
+use mmots_traj::{Row, TrajectoryWriter};
+use serde_json::{json, Map, Value};
+
+use crate::episode::{policies, run_episode, Buffers, EpisodeSummary, StepRecord};
+use crate::game::{policy_name, Game};
+use crate::scenario::read_scenario;
+
+/// The Parquet key-value metadata of a trajectory file.
+pub fn metadata(
+    cfg: &ScenarioConfig,
+    env: &Env,
+    pursuer: BuiltinPolicy,
+    evader: BuiltinPolicy,
+    seed: u64,
+    episodes: u32,
+) -> Vec<(String, String)> {
+    let k = cfg.sonar.beams;
+    vec![
+        ("mmots.scenario".to_string(), serde_json::to_string(cfg).expect("serialisable")),
+        (
+            "mmots.obs_names.pursuer".to_string(),
+            serde_json::to_string(&obs_names(Role::Pursuer, k)).expect("serialisable"),
+        ),
+        (
+            "mmots.obs_names.evader".to_string(),
+            serde_json::to_string(&obs_names(Role::Evader, k)).expect("serialisable"),
+        ),
+        ("mmots.policy.pursuer".to_string(), policy_name(pursuer).to_string()),
+        ("mmots.policy.evader".to_string(), policy_name(evader).to_string()),
+        ("mmots.seed".to_string(), seed.to_string()),
+        ("mmots.episodes".to_string(), episodes.to_string()),
+        ("mmots.detection_radius_m".to_string(), format!("{:.6}", env.detection_radius())),
+        ("mmots.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+    ]
+}
+
+/// The Parquet row of a step record.
+pub fn row<'a>(episode: u32, r: &StepRecord<'a>, dt: f64) -> Row<'a> {
+    Row {
+        episode,
+        agent: r.agent as u16,
+        role: r.role.as_str(),
+        step: r.step,
+        t: r.step as f64 * dt,
+        x: r.state.eta.x,
+        y: r.state.eta.y,
+        heading: r.state.eta.z,
+        surge: r.state.nu.x,
+        sway: r.state.nu.y,
+        yaw_rate: r.state.nu.z,
+        current_x: r.current.x,
+        current_y: r.current.y,
+        obs: r.obs,
+        action_v: r.action.v,
+        action_w: r.action.w,
+        reward: r.reward,
+        terminated: r.terminated,
+        truncated: r.truncated,
+        end_reason: r.info.end.map(EndReason::as_str),
+        captures: r.info.captures,
+        clearance: r.info.clearance,
+    }
+}
+
+/// Play `episodes` episodes from `seed` and write them to `out`; `each` sees every record
+/// and `done` every episode's summary. Returns the rows written.
+#[allow(clippy::too_many_arguments)]
+pub fn write_rollout(
+    cfg: &ScenarioConfig,
+    pursuer: BuiltinPolicy,
+    evader: BuiltinPolicy,
+    episodes: u32,
+    seed: u64,
+    out: &Path,
+    mut each: impl FnMut(u32, &StepRecord<'_>),
+    mut done: impl FnMut(u32, &EpisodeSummary) -> Result<(), String>,
+) -> Result<u64, String> {
+    let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+    let mut w = TrajectoryWriter::create(out, metadata(cfg, &env, pursuer, evader, seed, episodes))
+        .map_err(|e| e.to_string())?;
+    let mut buf = Buffers::default();
+    for ep in 0..episodes {
+        let s = seed.wrapping_add(ep as u64);
+        let mut pols = policies(&env, pursuer, evader, s);
+        let mut write_err = None;
+        let summary = run_episode(&mut env, &mut pols, s, &mut buf, |r| {
+            each(ep, r);
+            if write_err.is_none() {
+                if let Err(e) = w.push(&row(ep, r, cfg.dt)) {
+                    write_err = Some(e.to_string());
+                }
+            }
+            Ok(())
+        })
+        .map_err(|e| format!("episode {ep} (seed {s}): {e}"))?;
+        if let Some(e) = write_err {
+            return Err(e);
+        }
+        done(ep, &summary)?;
+    }
+    w.finish().map_err(|e| e.to_string())
+}
+
+/// Take `key` out of a params object.
+pub(crate) fn take(params: &Value, key: &str) -> Result<(Value, Option<Value>), ParamError> {
+    let mut m: Map<String, Value> = match params {
+        Value::Object(m) => m.clone(),
+        Value::Null => Map::new(),
+        other => return Err(ParamError::new("", format!("expected a mapping, found {other}"))),
+    };
+    let v = m.remove(key);
+    Ok((Value::Object(m), v))
+}
+
+/// The `rollout` kind.
+pub struct RolloutKind;
+
+fn parse(params: &Value) -> Result<(Game, Option<String>), ParamError> {
+    let (rest, dataset) = take(params, "dataset")?;
+    let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
+    game.check()?;
+    let dataset = match dataset {
+        None | Some(Value::Null) => None,
+        Some(Value::String(s))
+            if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') =>
+        {
+            Some(s)
+        }
+        Some(other) => {
+            return Err(ParamError::new(
+                "dataset",
+                format!("expected a name of letters, digits, '-' or '_', found {other}"),
+            ))
+        }
+    };
+    Ok((game, dataset))
+}
+
+impl StageKind for RolloutKind {
+    fn name(&self) -> &'static str {
+        "rollout"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [mmots_pipeline::InputSpec] {
+        &[mmots_pipeline::InputSpec { name: "scenario", all: false }]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        let (game, dataset) = parse(params)?;
+        let mut v = serde_json::to_value(&game).expect("serialisable");
+        v["dataset"] = json!(dataset);
+        Ok(v)
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        params["episodes"].as_u64().unwrap_or(1)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let (game, dataset) = parse(ctx.params).map_err(|e| e.message)?;
+        let cfg = game.apply(read_scenario(ctx)?)?;
+        let mut rows_by_ep = 0u64;
+        let rows = write_rollout(
+            &cfg,
+            game.policy,
+            game.evader(),
+            game.episodes,
+            ctx.seed,
+            &ctx.out_dir.join("data.parquet"),
+            |_, _| rows_by_ep += 1,
+            |ep, s| {
+                if ctx.cancelled() {
+                    return Err("cancelled".into());
+                }
+                let pr: f64 = s.rewards[..cfg.pursuers].iter().sum();
+                ctx.progress.inc(1, &format!("episode {ep}: pursuer reward {pr:.1}"));
+                Ok(())
+            },
+        )?;
+        debug_assert_eq!(rows, rows_by_ep);
+        let schema: Vec<Value> = mmots_traj::schema()
+            .fields()
+            .iter()
+            .map(|f| json!({"name": f.name(), "type": f.data_type().to_string()}))
+            .collect();
+        let datasets = dataset
+            .map(|name| DatasetOut {
+                name,
+                files: vec!["data.parquet".into()],
+                rows,
+                episodes: game.episodes as u64,
+                schema: Value::Array(schema),
+                info: json!({
+                    "scenario": cfg,
+                    "policy": {"pursuer": policy_name(game.policy), "evader": policy_name(game.evader())},
+                    "seeds": {"first": ctx.seed, "last": ctx.seed + game.episodes as u64 - 1},
+                    "pursuers": cfg.pursuers,
+                    "stage": cfg.stage,
+                }),
+            })
+            .into_iter()
+            .collect();
+        Ok(StageOutput { datasets })
+    }
+}

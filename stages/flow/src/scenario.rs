@@ -1,0 +1,94 @@
+//! The `scenario` stage: the spec's scenario block (a named preset plus overrides) resolved
+//! into the full scenario, checked, and written as `scenario.json` for the stages below.
+
+use mmots_pipeline::{ParamError, StageContext, StageKind, StageOutput};
+use mmots_sim::{Error as SimError, ScenarioConfig};
+use serde::Deserialize;
+use serde_json::Value;
+
+/// The spec's `scenario:` block.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Block {
+    /// Preset name.
+    base: String,
+    /// Values that replace the preset's, merged key by key.
+    #[serde(default)]
+    overrides: Value,
+}
+
+fn merge(into: &mut Value, over: &Value) {
+    match (into, over) {
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, v) in b {
+                merge(a.entry(k.clone()).or_insert(Value::Null), v);
+            }
+        }
+        (slot, v) => *slot = v.clone(),
+    }
+}
+
+/// Resolve a scenario block into a checked scenario.
+pub fn resolve_block(block: &Value) -> Result<ScenarioConfig, ParamError> {
+    if block.is_null() {
+        return Err(ParamError::new(
+            "scenario",
+            "the spec has no scenario block (expected `scenario: {base: simple}`)",
+        ));
+    }
+    let b: Block = serde_json::from_value(block.clone()).map_err(|e| ParamError::new("scenario", e.to_string()))?;
+    let preset = ScenarioConfig::preset(&b.base, 2, 4).map_err(|e| ParamError::new("scenario.base", e.to_string()))?;
+    let mut v = serde_json::to_value(&preset).expect("serialisable");
+    if !b.overrides.is_null() {
+        if !b.overrides.is_object() {
+            return Err(ParamError::new("scenario.overrides", "expected a mapping"));
+        }
+        merge(&mut v, &b.overrides);
+    }
+    let c: ScenarioConfig =
+        serde_json::from_value(v).map_err(|e| ParamError::new("scenario.overrides", e.to_string()))?;
+    c.validate().map_err(|e| match e {
+        SimError::Config { path, message } => ParamError::new(format!("scenario.overrides.{path}"), message),
+        other => ParamError::new("scenario.overrides", other.to_string()),
+    })?;
+    Ok(c)
+}
+
+/// The `scenario` kind.
+pub struct ScenarioKind;
+
+impl StageKind for ScenarioKind {
+    fn name(&self) -> &'static str {
+        "scenario"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn uses_scenario(&self) -> bool {
+        true
+    }
+    fn resolve(&self, params: &Value, scenario: &Value) -> Result<Value, ParamError> {
+        if params.as_object().is_some_and(|m| !m.is_empty()) {
+            return Err(ParamError::new(
+                "",
+                "the scenario stage takes no params: put the scenario in the spec's `scenario:` block",
+            ));
+        }
+        resolve_block(scenario)?;
+        Ok(Value::Object(Default::default()))
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let c = resolve_block(ctx.scenario).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let bytes = serde_json::to_vec_pretty(&c).map_err(|e| e.to_string())?;
+        std::fs::write(ctx.out_dir.join("scenario.json"), bytes).map_err(|e| e.to_string())?;
+        ctx.progress.inc(1, &c.name);
+        Ok(StageOutput::default())
+    }
+}
+
+/// Read the `scenario.json` of an input.
+pub fn read_scenario(ctx: &StageContext<'_>) -> Result<ScenarioConfig, String> {
+    let p = ctx.input("scenario")?.file("scenario.json")?;
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+}

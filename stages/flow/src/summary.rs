@@ -1,0 +1,117 @@
+//! The `summary` stage: every evaluation of the run gathered into one table (CSV and
+//! Markdown), one row per scenario, policy pair and number of pursuers.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float64Type, UInt32Type};
+use arrow_array::Array;
+use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use serde_json::Value;
+
+/// The `summary` kind.
+pub struct SummaryKind;
+
+#[derive(Default)]
+struct Group {
+    rewards: Vec<f64>,
+    captured: u32,
+    first_capture: Vec<f64>,
+    collisions: u32,
+    vortex_entries: u32,
+}
+
+impl StageKind for SummaryKind {
+    fn name(&self) -> &'static str {
+        "summary"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "evals", all: true }]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        if params.as_object().is_some_and(|m| !m.is_empty()) {
+            return Err(ParamError::new("", "the summary stage takes no params"));
+        }
+        Ok(Value::Object(Default::default()))
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let mut groups: BTreeMap<(String, String, String, u32), Group> = BTreeMap::new();
+        for art in ctx.inputs.get("evals").map(Vec::as_slice).unwrap_or(&[]) {
+            let p = art.file("eval.parquet")?;
+            let f = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+                .and_then(|b| b.build())
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            for batch in reader {
+                let b = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+                let col = |n: &str| b.column_by_name(n).ok_or_else(|| format!("{}: no column {n}", p.display()));
+                let (scen, pol, epol) = (
+                    col("scenario")?.as_string::<i32>(),
+                    col("policy")?.as_string::<i32>(),
+                    col("evader_policy")?.as_string::<i32>(),
+                );
+                let np = col("pursuers")?.as_primitive::<UInt32Type>();
+                let rew = col("pursuer_reward")?.as_primitive::<Float64Type>();
+                let cap = col("captured")?.as_boolean();
+                let first = col("first_capture_s")?.as_primitive::<Float64Type>();
+                let coll = col("collisions")?.as_primitive::<UInt32Type>();
+                let bound = col("boundary")?.as_primitive::<UInt32Type>();
+                let vort = col("vortex_entries")?.as_primitive::<UInt32Type>();
+                for r in 0..b.num_rows() {
+                    let g = groups
+                        .entry((scen.value(r).into(), pol.value(r).into(), epol.value(r).into(), np.value(r)))
+                        .or_default();
+                    g.rewards.push(rew.value(r));
+                    g.captured += cap.value(r) as u32;
+                    if first.is_valid(r) {
+                        g.first_capture.push(first.value(r));
+                    }
+                    g.collisions += coll.value(r) + bound.value(r);
+                    g.vortex_entries += vort.value(r);
+                }
+            }
+        }
+        let mut csv = String::from("scenario,policy,evader_policy,pursuers,episodes,mean_reward,std_reward,capture_rate,mean_time_to_capture_s,collisions_per_episode,vortex_entries_per_episode\n");
+        let mut md = String::from("| scenario | policy | evader | pursuers | episodes | mean reward | std | capture rate | time to capture (s) | collisions / ep | vortex entries / ep |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for ((scen, pol, epol, np), g) in &groups {
+            let n = g.rewards.len() as f64;
+            let mean = g.rewards.iter().sum::<f64>() / n;
+            let std = if g.rewards.len() > 1 {
+                (g.rewards.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+            } else {
+                0.0
+            };
+            let ttc = if g.first_capture.is_empty() {
+                f64::NAN
+            } else {
+                g.first_capture.iter().sum::<f64>() / g.first_capture.len() as f64
+            };
+            let row = (g.captured as f64 / n, g.collisions as f64 / n, g.vortex_entries as f64 / n);
+            let _ = writeln!(
+                csv,
+                "{scen},{pol},{epol},{np},{},{mean:.4},{std:.4},{:.4},{ttc:.2},{:.4},{:.4}",
+                g.rewards.len(),
+                row.0,
+                row.1,
+                row.2
+            );
+            let _ = writeln!(
+                md,
+                "| {scen} | {pol} | {epol} | {np} | {} | {mean:.1} | {std:.1} | {:.2} | {ttc:.1} | {:.2} | {:.2} |",
+                g.rewards.len(),
+                row.0,
+                row.1,
+                row.2
+            );
+        }
+        std::fs::write(ctx.out_dir.join("summary.csv"), csv).map_err(|e| e.to_string())?;
+        std::fs::write(ctx.out_dir.join("summary.md"), md).map_err(|e| e.to_string())?;
+        ctx.progress.inc(1, "");
+        Ok(StageOutput::default())
+    }
+}
