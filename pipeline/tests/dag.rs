@@ -1,0 +1,299 @@
+//! The DAG runner with toy kinds: sweeps and fan-in, warm re-runs, early cutoff, concurrent
+//! runs, interruption, corruption.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+use mmots_pipeline::progress::Quiet;
+use mmots_pipeline::{
+    plan, InputSpec, Kinds, LocalExecutor, Outcome, ParamError, Plan, RunOptions, RunReport, Runner, SpecFile,
+    StageContext, StageKind, StageOutput, Store,
+};
+use serde_json::Value;
+
+/// How many times each (kind, params) ran, over all tests of this file.
+static RUNS: Mutex<BTreeMap<String, u32>> = Mutex::new(BTreeMap::new());
+
+fn count(tag: &str) -> u32 {
+    RUNS.lock().unwrap().get(tag).copied().unwrap_or(0)
+}
+
+/// Writes `text` (repeated `n` times) to out.txt.
+struct Text {
+    version: u32,
+    sleep_ms: u64,
+}
+
+impl StageKind for Text {
+    fn name(&self) -> &'static str {
+        "text"
+    }
+    fn version(&self) -> u32 {
+        self.version
+    }
+    fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
+        let text = p.get("text").and_then(Value::as_str).ok_or_else(|| ParamError::new("text", "expected a string"))?;
+        let n = p
+            .get("n")
+            .map(|v| v.as_u64().ok_or_else(|| ParamError::new("n", format!("expected an integer, found {v}"))))
+            .transpose()?;
+        if let Some(k) = p.as_object().and_then(|m| m.keys().find(|k| *k != "text" && *k != "n" && *k != "tag")) {
+            return Err(ParamError::new(k.clone(), "unknown key"));
+        }
+        Ok(serde_json::json!({"text": text, "n": n.unwrap_or(1), "tag": p.get("tag").cloned().unwrap_or(Value::Null)}))
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        *RUNS.lock().unwrap().entry(format!("text:{}", ctx.params)).or_default() += 1;
+        std::thread::sleep(std::time::Duration::from_millis(self.sleep_ms));
+        if ctx.cancelled() {
+            return Err("cancelled".into());
+        }
+        let s = ctx.params["text"].as_str().unwrap().repeat(ctx.params["n"].as_u64().unwrap() as usize);
+        std::fs::write(ctx.out_dir.join("out.txt"), s).map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
+
+/// Writes the length of its input's text.
+struct Len;
+
+impl StageKind for Len {
+    fn name(&self) -> &'static str {
+        "len"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "src", all: false }]
+    }
+    fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(Value::Null)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let src = ctx.input("src")?;
+        *RUNS.lock().unwrap().entry(format!("len:{}", src.instance)).or_default() += 1;
+        let n = std::fs::read(src.file("out.txt")?).map_err(|e| e.to_string())?.len();
+        std::fs::write(ctx.out_dir.join("len.txt"), n.to_string()).map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
+
+/// Joins every input's length.
+struct Join;
+
+impl StageKind for Join {
+    fn name(&self) -> &'static str {
+        "join"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "parts", all: true }]
+    }
+    fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(Value::Null)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let mut s = String::new();
+        for a in &ctx.inputs["parts"] {
+            s += &format!(
+                "{}={}\n",
+                a.instance,
+                std::fs::read_to_string(a.file("len.txt")?).map_err(|e| e.to_string())?
+            );
+        }
+        std::fs::write(ctx.out_dir.join("all.txt"), s).map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
+
+fn kinds(version: u32, sleep_ms: u64) -> Kinds {
+    Kinds::new("test").with(Text { version, sleep_ms }).with(Len).with(Join)
+}
+
+fn spec(tag: &str, n: u32) -> String {
+    format!(
+        "name: t\nseed: 1\nstages:\n  src:\n    kind: text\n    params: {{text: ab, n: {n}, tag: {tag}}}\n  len:\n    kind: len\n    inputs: {{src: src}}\n  all:\n    kind: join\n    inputs: {{parts: len}}\nsweeps:\n  stages.src.params.text: [ab, xyz, q]\n"
+    )
+}
+
+fn make_plan(text: &str, k: &Kinds) -> Plan {
+    plan(&SpecFile::parse("t.yaml", text).unwrap(), None, k).unwrap()
+}
+
+fn run(p: &Plan, k: &Kinds, store: &Store, opts: &RunOptions) -> RunReport {
+    let cancel = AtomicBool::new(false);
+    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel }
+        .run(&LocalExecutor { jobs: 2 }, opts, None)
+        .unwrap()
+}
+
+fn outcomes(r: &RunReport) -> BTreeMap<String, Outcome> {
+    r.instances.iter().map(|i| (i.id.clone(), i.outcome.clone())).collect()
+}
+
+#[test]
+fn sweeps_expand_and_fan_in_gathers() {
+    let k = kinds(1, 0);
+    let p = make_plan(&spec("sweep", 1), &k);
+    let ids: Vec<&str> = p.instances.iter().map(|i| i.id.as_str()).collect();
+    // Values in the order the sweep lists them.
+    assert_eq!(
+        ids,
+        ["src[text=ab]", "src[text=xyz]", "src[text=q]", "len[text=ab]", "len[text=xyz]", "len[text=q]", "all"]
+    );
+    assert_eq!(p.instances[6].inputs["parts"], [3, 4, 5]);
+    assert_eq!(p.instances[3].inputs["src"], [0]);
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let r = run(&p, &k, &store, &RunOptions::default());
+    assert_eq!(r.ran(), 7);
+    let key = r.instances[6].key.clone().unwrap();
+    let m = store.cached(&key).unwrap();
+    let all = std::fs::read_to_string(store.blob_path(&m.outputs["all.txt"].sha256)).unwrap();
+    assert_eq!(all, "len[text=ab]=2\nlen[text=xyz]=3\nlen[text=q]=1\n");
+}
+
+#[test]
+fn warm_rerun_executes_nothing() {
+    let k = kinds(1, 0);
+    let p = make_plan(&spec("warm", 2), &k);
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    assert_eq!(run(&p, &k, &store, &RunOptions::default()).ran(), 7);
+    let before = RUNS.lock().unwrap().clone();
+    let r = run(&p, &k, &store, &RunOptions::default());
+    assert_eq!((r.ran(), r.cached()), (0, 7));
+    assert_eq!(*RUNS.lock().unwrap(), before, "no stage code ran");
+}
+
+#[test]
+fn early_cutoff_after_a_rerun_with_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let k1 = kinds(1, 0);
+    let p1 = make_plan(&spec("cutoff", 3), &k1);
+    run(&p1, &k1, &store, &RunOptions::default());
+    // A new version of `text` reruns it; it writes the same bytes, so nothing below reruns.
+    let k2 = kinds(2, 0);
+    let p2 = make_plan(&spec("cutoff", 3), &k2);
+    let o = outcomes(&run(&p2, &k2, &store, &RunOptions::default()));
+    assert_eq!(o["src[text=ab]"], Outcome::Ran);
+    assert_eq!(o["len[text=ab]"], Outcome::Cached);
+    assert_eq!(o["all"], Outcome::Cached);
+    // --force likewise.
+    let o = outcomes(&run(&p2, &k2, &store, &RunOptions { force: BTreeSet::from(["src".to_string()]), only: None }));
+    assert_eq!(o["src[text=q]"], Outcome::Ran);
+    assert_eq!(o["len[text=q]"], Outcome::Cached);
+    // A change that alters the bytes goes all the way down.
+    let p3 = make_plan(&spec("cutoff", 4), &k2);
+    let o = outcomes(&run(&p3, &k2, &store, &RunOptions::default()));
+    assert!(o.values().all(|x| *x == Outcome::Ran), "{o:?}");
+}
+
+#[test]
+fn two_runs_at_once_compute_each_key_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let k = kinds(1, 150);
+    let p = make_plan(&spec("concurrent", 5), &k);
+    let reports: Vec<RunReport> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..2)
+            .map(|_| {
+                s.spawn(|| {
+                    let store = Store::open(dir.path()).unwrap();
+                    run(&p, &k, &store, &RunOptions::default())
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for i in &p.instances {
+        if i.kind == "text" {
+            assert_eq!(count(&format!("text:{}", i.params)), 1, "{} ran more than once", i.id);
+        }
+    }
+    assert_eq!(reports[0].ran() + reports[1].ran(), 7, "each of the 7 keys computed once in all");
+    assert!(reports.iter().all(|r| r.ran() + r.cached() == 7), "both runs succeed");
+    assert_eq!(
+        reports[0].instances.iter().map(|i| &i.key).collect::<Vec<_>>(),
+        reports[1].instances.iter().map(|i| &i.key).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn interrupted_run_publishes_nothing_partial_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let k = kinds(1, 300);
+    let p = make_plan(&spec("cancel", 6), &k);
+    let cancel = AtomicBool::new(false);
+    let r = std::thread::scope(|s| {
+        s.spawn(|| {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            cancel.store(true, Ordering::SeqCst);
+        });
+        Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel }.run(
+            &LocalExecutor { jobs: 2 },
+            &RunOptions::default(),
+            None,
+        )
+    });
+    assert!(matches!(r, Err(mmots_pipeline::Error::Interrupted(n)) if n == 7), "{r:?}");
+    assert_eq!(std::fs::read_dir(dir.path().join("actions")).unwrap().count(), 0, "no manifest published");
+    let r = run(&p, &k, &store, &RunOptions::default());
+    assert_eq!(r.ran(), 7);
+    assert!(store.verify().unwrap().quarantined.is_empty());
+}
+
+#[test]
+fn corrupted_blob_is_detected_and_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let k = kinds(1, 0);
+    let p = make_plan(&spec("corrupt", 7), &k);
+    let r = run(&p, &k, &store, &RunOptions::default());
+    let m = store.cached(r.instances[0].key.as_ref().unwrap()).unwrap();
+    let blob = store.blob_path(&m.outputs["out.txt"].sha256);
+    let len = std::fs::metadata(&blob).unwrap().len() as usize;
+    std::fs::write(&blob, "x".repeat(len)).unwrap();
+    let v = store.verify().unwrap();
+    assert!(v.quarantined.iter().any(|(p, _)| p == &blob), "{v:?}");
+    let o = outcomes(&run(&p, &k, &store, &RunOptions::default()));
+    assert_eq!(o["src[text=ab]"], Outcome::Ran);
+    assert_eq!(o["len[text=ab]"], Outcome::Cached, "same bytes again: early cutoff");
+    assert!(store.verify().unwrap().quarantined.is_empty());
+}
+
+#[test]
+fn semantic_errors_name_the_path_and_line() {
+    let k = kinds(1, 0);
+    let cases = [
+        (
+            "name: t\nstages:\n  a:\n    kind: nope\n",
+            "t.yaml:4: stages.a.kind: unknown kind 'nope' (known: join, len, text)",
+        ),
+        (
+            "name: t\nstages:\n  a:\n    kind: len\n    inputs: {src: b}\n",
+            "t.yaml:5: stages.a.inputs.src: no stage named 'b' (known: a)",
+        ),
+        (
+            "name: t\nstages:\n  a:\n    kind: len\n    inputs: {src: b}\n  b:\n    kind: len\n    inputs: {src: a}\n",
+            "t.yaml:5: stages.a.inputs: cycle: b -> a -> b",
+        ),
+        (
+            "name: t\nstages:\n  a:\n    kind: text\n    params: {text: 1}\n",
+            "t.yaml:5: stages.a.params.text: expected a string",
+        ),
+        (
+            "name: t\nstages:\n  a:\n    kind: text\n    params: {text: a}\nsweeps:\n  stages.a.params.n: [1, x]\n",
+            "stages.a.params.n: expected an integer, found \"x\" (with n=x)",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = plan(&SpecFile::parse("t.yaml", text).unwrap(), None, &k).unwrap_err().to_string();
+        assert!(e.contains(want), "expected '{want}' in '{e}'");
+    }
+}

@@ -1,0 +1,262 @@
+//! `mmots run`, `status`, `store` and `datasets` end to end on the game's stages.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+struct Ws {
+    dir: tempfile::TempDir,
+}
+
+impl Ws {
+    fn new() -> Self {
+        let ws = Self { dir: tempfile::tempdir().unwrap() };
+        let spec = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/smoke.yaml")).unwrap();
+        std::fs::write(ws.path("smoke.yaml"), spec).unwrap();
+        ws
+    }
+    fn path(&self, p: &str) -> PathBuf {
+        self.dir.path().join(p)
+    }
+    fn cmd(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_mmots"));
+        c.current_dir(self.dir.path()).args(args).env_remove("MMOTS_STORE").env_remove("MMOTS_REGISTRY");
+        c
+    }
+    fn run(&self, args: &[&str]) -> Output {
+        self.cmd(args).output().unwrap()
+    }
+    fn ok(&self, args: &[&str]) -> String {
+        let o = self.run(args);
+        assert!(
+            o.status.success(),
+            "mmots {args:?} failed:\n{}\n{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    }
+}
+
+fn ran_cached(out: &str) -> (usize, usize) {
+    let line = out.lines().find(|l| l.contains(" ran, ")).unwrap_or_else(|| panic!("no summary line in:\n{out}"));
+    let nums: Vec<usize> = line.split_whitespace().filter_map(|w| w.parse().ok()).collect();
+    (nums[0], nums[1])
+}
+
+#[test]
+fn cold_then_warm_then_status_explains_an_edit() {
+    let ws = Ws::new();
+    let cold = ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
+    let _ = cold;
+    let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
+    assert_eq!(ran_cached(&out), (0, 8), "warm re-run executes nothing:\n{out}");
+    assert!(out.contains("| simple | scripted | scripted | 4 |"), "summary table printed:\n{out}");
+    assert!(ws.path("smoke.tiny.lock").exists());
+    assert!(ws.path(".mmots/actions").is_dir());
+    let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]);
+    assert!(st.contains("8 instance(s): 8 cached, 0 would run"), "{st}");
+    let edited = std::fs::read_to_string(ws.path("smoke.yaml"))
+        .unwrap()
+        .replace("episodes: 6, policy: random", "episodes: 9, policy: random");
+    std::fs::write(ws.path("smoke.yaml"), edited).unwrap();
+    let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]);
+    let line = st.lines().find(|l| l.contains("eval-random")).unwrap();
+    assert!(line.contains("would run: params changed: episodes 6 -> 9"), "{st}");
+    let line = st.lines().find(|l| l.contains(" summary")).unwrap();
+    assert!(line.contains("after eval-random"), "{st}");
+    let dry = ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--dry-run"]);
+    assert!(dry.contains("6 cached, 2 would run"), "{dry}");
+    let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
+    assert_eq!(ran_cached(&out), (2, 6), "only the edited stage and the summary:\n{out}");
+}
+
+#[test]
+fn datasets_round_trip_through_export_and_import() {
+    let ws = Ws::new();
+    ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
+    let list = ws.ok(&["datasets", "list"]);
+    assert!(list.contains("smoke-scripted") && list.contains("versions [1]"), "{list}");
+    let show: serde_json::Value = serde_json::from_str(&ws.ok(&["datasets", "show", "smoke-scripted@1"])).unwrap();
+    for k in
+        ["id", "version", "format_version", "files", "rows", "episodes", "schema", "producer", "info", "created_unix"]
+    {
+        assert!(!show[k].is_null(), "manifest lacks {k}");
+    }
+    assert_eq!(show["episodes"], 1);
+    assert_eq!(show["info"]["policy"]["pursuer"], "scripted");
+    assert!(ws.ok(&["datasets", "verify", "smoke-scripted"]).contains("1 file(s) verified"));
+    ws.ok(&["datasets", "export", "smoke-scripted", "exp"]);
+    let exported = ws.path("exp/smoke-scripted-v1");
+    assert!(exported.join("data.parquet").is_file() && exported.join("manifest.json").is_file());
+    // Import into another store and registry.
+    let out = ws.ok(&["datasets", "import", "exp/smoke-scripted-v1", "--store", "other", "--registry", "reg2"]);
+    assert!(out.contains("imported smoke-scripted@1"), "{out}");
+    assert!(ws
+        .ok(&["datasets", "verify", "smoke-scripted@1", "--store", "other", "--registry", "reg2"])
+        .contains("verified"));
+    // A tampered copy is refused and nothing is registered.
+    let mut bytes = std::fs::read(exported.join("data.parquet")).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0xff;
+    std::fs::write(exported.join("data.parquet"), bytes).unwrap();
+    let o = ws.run(&["datasets", "import", "exp/smoke-scripted-v1", "--store", "third", "--registry", "reg3"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("expected sha256") && err.contains("not imported"), "{err}");
+    assert!(!ws.path("reg3/index.json").exists());
+    if let Ok(py) = std::env::var("MMOTS_PYTHON") {
+        let o = Command::new(py)
+            .args(["-c", "import sys, pyarrow.parquet as pq, json; t = pq.read_table(sys.argv[1]); m = json.load(open(sys.argv[2])); assert t.num_rows == m['rows'], (t.num_rows, m['rows']); print('ok')"])
+            .arg(ws.path("other").join("blobs").join(&show["files"][0]["sha256"].as_str().unwrap()[..2]).join(show["files"][0]["sha256"].as_str().unwrap()))
+            .arg(ws.path("reg2/smoke-scripted/v1.json"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
+#[test]
+fn two_runs_at_once_both_succeed_and_compute_each_key_once() {
+    let ws = Ws::new();
+    let a = ws
+        .cmd(&["run", "smoke.yaml", "--profile", "tiny"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let b = ws
+        .cmd(&["run", "smoke.yaml", "--profile", "tiny"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let (oa, ob) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    assert!(oa.status.success() && ob.status.success());
+    let (ra, ca) = ran_cached(&String::from_utf8_lossy(&oa.stdout));
+    let (rb, cb) = ran_cached(&String::from_utf8_lossy(&ob.stdout));
+    assert_eq!(ra + rb, 8, "each of the 8 keys computed once in all");
+    assert_eq!((ra + ca, rb + cb), (8, 8));
+    assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
+}
+
+#[test]
+fn killed_run_resumes_cleanly() {
+    let ws = Ws::new();
+    let slow = std::fs::read_to_string(ws.path("smoke.yaml"))
+        .unwrap()
+        .replace("episodes: 4, pursuers: 2", "episodes: 60, pursuers: 2");
+    std::fs::write(ws.path("smoke.yaml"), slow).unwrap();
+    let mut child =
+        ws.cmd(&["run", "smoke.yaml", "--jobs", "1"]).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    // Wait until the data stage is half-way, then SIGKILL.
+    loop {
+        let l = lines.next().expect("the run ended before the data stage got going").unwrap();
+        if l.contains("data 30/60") || l.contains("data 36/60") {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let actions = || std::fs::read_dir(ws.path(".mmots/actions")).unwrap().count();
+    let partial = actions();
+    let out = ws.ok(&["run", "smoke.yaml", "--quiet"]);
+    let _ = out;
+    assert_eq!(actions(), 8, "all 8 instances published after the resume (had {partial})");
+    let v = ws.ok(&["store", "verify"]);
+    assert!(v.contains("0 quarantined"), "{v}");
+    assert_eq!(
+        std::fs::read_dir(ws.path(".mmots/tmp")).unwrap().filter_map(|e| e.ok()).filter(|e| e.path().is_dir()).count(),
+        0,
+        "no scratch left"
+    );
+    let warm = ws.ok(&["run", "smoke.yaml"]);
+    assert_eq!(ran_cached(&warm), (0, 8));
+}
+
+#[test]
+fn corrupted_blob_is_quarantined_and_recomputed() {
+    let ws = Ws::new();
+    ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
+    let lock: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ws.path("smoke.tiny.lock")).unwrap()).unwrap();
+    let data = lock["instances"].as_array().unwrap().iter().find(|i| i["id"] == "data").unwrap();
+    let sha = data["outputs"]["data.parquet"]["sha256"].as_str().unwrap();
+    let blob = ws.path(".mmots/blobs").join(&sha[..2]).join(sha);
+    let mut bytes = std::fs::read(&blob).unwrap();
+    bytes[100] ^= 1;
+    std::fs::write(&blob, bytes).unwrap();
+    let v = ws.ok(&["store", "verify"]);
+    assert!(v.contains("quarantined") && v.contains("2 quarantined"), "blob and manifest: {v}");
+    let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
+    assert_eq!(ran_cached(&out), (1, 7), "only the data stage:\n{out}");
+    assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
+    assert!(ws.ok(&["datasets", "verify", "smoke-scripted"]).contains("verified"));
+}
+
+#[test]
+fn gc_removes_what_no_lockfile_reaches() {
+    let ws = Ws::new();
+    ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
+    let edited = std::fs::read_to_string(ws.path("smoke.yaml")).unwrap().replace("max_steps: 600", "max_steps: 500");
+    std::fs::write(ws.path("smoke.yaml"), edited).unwrap();
+    ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
+    let gc = ws.ok(&["store", "gc"]);
+    // The old scenario and everything below it went; the registry keeps the old data set.
+    assert!(gc.contains("kept 8 manifest(s)") && gc.contains("removed 8 manifest(s)"), "{gc}");
+    assert!(ws.ok(&["datasets", "verify", "smoke-scripted@1"]).contains("verified"));
+    assert!(ws.ok(&["datasets", "verify", "smoke-scripted@2"]).contains("verified"));
+    assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny"])), (0, 8));
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
+    let ws = Ws::new();
+    let base = "name: bad\nscenario: {base: simple}\nstages:\n  scenario:\n    kind: scenario\n  data:\n    kind: rollout\n    inputs: {scenario: scenario}\n    params: {episodes: 2}\n";
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("unknown top-level key", format!("{base}colour: red\n"), "bad.yaml:10:1: unknown field `colour`"),
+        ("unknown stage key", base.replace("    params: {episodes: 2}", "    parms: {episodes: 2}"), "bad.yaml:9:5: stages.data: unknown field `parms`"),
+        ("wrong type", base.replace("name: bad\n", "name: bad\nseed: minus one\n"), "bad.yaml:2:7: seed: invalid type"),
+        ("not yaml", "name: [unclosed\n".to_string(), "bad.yaml:"),
+        ("no stages", "name: bad\n".to_string(), "missing field `stages`"),
+        ("bad name", base.replace("name: bad", "name: 'a b'"), "bad.yaml:1: name: expected letters"),
+        ("unknown kind", base.replace("kind: rollout", "kind: rollover"), "bad.yaml:7: stages.data.kind: unknown kind 'rollover' (known: evaluate, rollout, scenario, summary)"),
+        ("unknown input stage", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenery}"), "bad.yaml:8: stages.data.inputs.scenario: no stage named 'scenery' (known: data, scenario)"),
+        ("unknown input name", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenario, extra: scenario}"), "stages.data.inputs.extra: kind 'rollout' has no input 'extra' (its inputs: scenario)"),
+        ("missing input", base.replace("    inputs: {scenario: scenario}\n", ""), "stages.data.inputs: kind 'rollout' needs input 'scenario'"),
+        ("cycle", format!("{base}  a:\n    kind: summary\n    inputs: {{evals: b}}\n  b:\n    kind: evaluate\n    inputs: {{scenario: a}}\n    params: {{episodes: 1}}\n"), "bad.yaml:12: stages.a.inputs: cycle: b -> a -> b"),
+        ("unknown param", base.replace("{episodes: 2}", "{episodes: 2, episdoes: 3}"), "stages.data.params: unknown field `episdoes`"),
+        ("out-of-range param", base.replace("{episodes: 2}", "{episodes: 0}"), "bad.yaml:9: stages.data.params.episodes: expected 1..=1000000, found 0"),
+        ("bad policy", base.replace("{episodes: 2}", "{episodes: 2, policy: clever}"), "unknown variant `clever`, expected `scripted` or `random`"),
+        ("unknown scenario", base.replace("{base: simple}", "{base: simpel}"), "scenario.base: unknown scenario 'simpel' (known: table-i, simple, complex)"),
+        ("bad scenario override", base.replace("{base: simple}", "{base: simple, overrides: {dt: -1}}"), "scenario.overrides.dt: expected 0 < dt <= 10 s, found -1"),
+        ("unknown scenario key", base.replace("{base: simple}", "{base: simple, overrides: {dtt: 1}}"), "unknown field `dtt`"),
+        ("bad sweep path", format!("{base}sweeps:\n  data.episodes: [1, 2]\n"), "sweeps.data.episodes: expected 'seed', 'scenario.<key>...' or 'stages.<stage>.params.<key>...'"),
+        ("sweep of unknown stage", format!("{base}sweeps:\n  stages.eval.params.episodes: [1]\n"), "sweeps.stages.eval.params.episodes: no stage named 'eval'"),
+        ("empty sweep", format!("{base}sweeps:\n  seed: []\n"), "sweeps.seed: expected 1..=10000 values, found 0"),
+        ("out-of-range sweep value", format!("{base}sweeps:\n  stages.data.params.pursuers: [2, 40]\n"), "stages.data.params.pursuers: expected 1..=16, found 40 (with pursuers=40)"),
+    ];
+    assert!(cases.len() >= 15);
+    for (what, text, want) in &cases {
+        write(ws.dir.path(), "bad.yaml", text);
+        let o = ws.run(&["run", "bad.yaml"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{what}: succeeded");
+        assert!(err.contains(want), "{what}: expected '{want}' in:\n{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{what}: one error line:\n{err}");
+        assert!(!ws.path(".mmots").exists() && !ws.path("datasets").exists(), "{what}: store or registry touched");
+        assert!(!ws.path("bad.lock").exists());
+    }
+    let o = ws.run(&["run", "smoke.yaml", "--profile", "huge"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no profile named 'huge' (known: tiny)"));
+    let o = ws.run(&["run", "smoke.yaml", "--force", "nope"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force nope: no stage named 'nope'"));
+    assert!(!ws.path(".mmots").exists());
+}
