@@ -251,17 +251,28 @@ impl Runner<'_> {
                 return Ok(());
             }
             let inst = &self.plan.instances[i];
-            let snapshot = manifests.lock().unwrap_or_else(|e| e.into_inner()).clone();
-            let inputs = self.inputs_of(inst, &snapshot).ok_or_else(|| {
+            // Clone only this instance's inputs, under the lock.
+            let owned: BTreeMap<String, Vec<Manifest>> = {
+                let all = manifests.lock().unwrap_or_else(|e| e.into_inner());
                 let missing: Vec<&str> = inst
                     .inputs
                     .values()
                     .flatten()
-                    .filter(|&&u| snapshot[u].is_none())
+                    .filter(|&&u| all[u].is_none())
                     .map(|&u| self.plan.instances[u].id.as_str())
                     .collect();
-                format!("inputs not in the store: {}", missing.join(", "))
-            })?;
+                if !missing.is_empty() {
+                    return Err(format!("inputs not in the store: {}", missing.join(", ")));
+                }
+                inst.inputs
+                    .iter()
+                    .map(|(name, ups)| {
+                        (name.clone(), ups.iter().map(|&u| all[u].clone().expect("checked above")).collect())
+                    })
+                    .collect()
+            };
+            let inputs: BTreeMap<String, Vec<&Manifest>> =
+                owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
             let started = Instant::now();
             let (m, outcome) = self.compute(inst, &inputs, opts.force.contains(&inst.stage)).inspect_err(|e| {
                 self.progress.done(&inst.id, &format!("failed: {e}"), started.elapsed());
