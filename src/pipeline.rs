@@ -239,14 +239,8 @@ pub fn run(a: &RunArgs) -> Result<()> {
 /// `mmots status` (and `run --dry-run`).
 pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
     let (plan, kinds) = load(&a.spec, a.profile.as_deref())?;
-    let root = Store::resolve_root(a.places.store.as_deref());
     // Reading the status must not create a store.
-    let store_dir = if root.exists() {
-        root
-    } else {
-        std::env::temp_dir().join(format!("mmots-empty-store-{}", std::process::id()))
-    };
-    let store = Store::open(&store_dir)?;
+    let store = Store::at(Store::resolve_root(a.places.store.as_deref()));
     let lock = Lockfile::read_optional(&Lockfile::path_for(&a.spec, a.profile.as_deref()))?;
     let progress = reporter(true);
     let runner = Runner {
@@ -258,9 +252,6 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
         cancel: &CANCEL,
     };
     let lines = runner.status(lock.as_ref(), force);
-    if !store_dir.starts_with(Store::resolve_root(a.places.store.as_deref())) {
-        let _ = std::fs::remove_dir_all(&store_dir);
-    }
     let mut would = 0;
     for l in &lines {
         let state = if l.cached {

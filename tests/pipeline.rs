@@ -176,6 +176,54 @@ fn killed_run_resumes_cleanly() {
 }
 
 #[test]
+fn ctrl_c_stops_cleanly_and_the_next_run_resumes() {
+    let ws = Ws::new();
+    let slow = std::fs::read_to_string(ws.path("smoke.yaml"))
+        .unwrap()
+        .replace("episodes: 4, pursuers: 2", "episodes: 60, pursuers: 2");
+    std::fs::write(ws.path("smoke.yaml"), slow).unwrap();
+    let mut child =
+        ws.cmd(&["run", "smoke.yaml", "--jobs", "1"]).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    loop {
+        let l = lines.next().expect("the run ended before the data stage got going").unwrap();
+        if l.contains("data 12/60") || l.contains("data 18/60") {
+            break;
+        }
+    }
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    assert!(rest.iter().any(|l| l.contains("interrupted")), "{rest:?}");
+    let lock: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ws.path("smoke.lock")).unwrap()).unwrap();
+    assert!(
+        lock["instances"].as_array().unwrap().iter().all(|i| i["id"] != "data"),
+        "the data stage was not published"
+    );
+    assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
+    let out = ws.ok(&["run", "smoke.yaml"]);
+    assert_eq!(ran_cached(&out).0 + ran_cached(&out).1, 8);
+}
+
+#[test]
+fn only_runs_one_instance_whose_inputs_are_stored() {
+    let ws = Ws::new();
+    let o = ws.run(&["run", "smoke.yaml", "--profile", "tiny", "--only", "data"]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("inputs not in the store: scenario"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--only", "scenario"])), (1, 0));
+    assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--only", "eval[pursuers=3]"])), (1, 0));
+    let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]);
+    assert!(st.contains("8 instance(s): 2 cached, 6 would run"), "{st}");
+}
+
+#[test]
 fn corrupted_blob_is_quarantined_and_recomputed() {
     let ws = Ws::new();
     ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);

@@ -32,7 +32,7 @@ pub fn reporter(quiet: bool) -> Box<dyn Progress> {
     } else if std::io::stderr().is_terminal() {
         Box::new(Bars::new())
     } else {
-        Box::new(Lines)
+        Box::new(Lines::default())
     }
 }
 
@@ -55,7 +55,11 @@ impl Progress for Quiet {
 }
 
 /// Plain lines on stderr, for logs and CI.
-pub struct Lines;
+#[derive(Default)]
+pub struct Lines {
+    /// (done, total) instances.
+    count: Mutex<(usize, usize)>,
+}
 
 struct LineStage {
     id: String,
@@ -79,6 +83,7 @@ impl StageProgress for LineStage {
 
 impl Progress for Lines {
     fn begin(&self, total: usize) {
+        *self.count.lock().unwrap_or_else(|e| e.into_inner()) = (0, total);
         eprintln!("[mmots] {total} stage instance(s)");
     }
     fn start(&self, id: &str, units: u64) -> Box<dyn StageProgress> {
@@ -86,7 +91,9 @@ impl Progress for Lines {
         Box::new(LineStage { id: id.into(), units, done: Mutex::new((0, 0, Instant::now())) })
     }
     fn done(&self, id: &str, outcome: &str, elapsed: Duration) {
-        eprintln!("[mmots] {id} {outcome} ({:.2} s)", elapsed.as_secs_f64());
+        let mut c = self.count.lock().unwrap_or_else(|e| e.into_inner());
+        c.0 += 1;
+        eprintln!("[mmots] {id} {outcome} ({:.2} s) [{}/{} done]", elapsed.as_secs_f64(), c.0, c.1);
     }
     fn note(&self, msg: &str) {
         eprintln!("[mmots] {msg}");

@@ -145,6 +145,11 @@ impl Store {
         Ok(Self { root })
     }
 
+    /// The store at `root` for reading only: nothing is created (a missing store is empty).
+    pub fn at(root: impl Into<PathBuf>) -> Self {
+        Self { root: root.into() }
+    }
+
     /// The store folder from `--store`, then [`STORE_ENV`], then [`DEFAULT_STORE`].
     pub fn resolve_root(flag: Option<&Path>) -> PathBuf {
         flag.map(Path::to_path_buf)
