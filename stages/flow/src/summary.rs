@@ -28,7 +28,8 @@ impl StageKind for SummaryKind {
         "summary"
     }
     fn version(&self) -> u32 {
-        1
+        // 2: no capture writes "-" (Markdown) and an empty cell (CSV), not NaN.
+        2
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "evals", all: true }]
@@ -86,15 +87,14 @@ impl StageKind for SummaryKind {
             } else {
                 0.0
             };
-            let ttc = if g.first_capture.is_empty() {
-                f64::NAN
-            } else {
-                g.first_capture.iter().sum::<f64>() / g.first_capture.len() as f64
-            };
+            let ttc = (!g.first_capture.is_empty())
+                .then(|| g.first_capture.iter().sum::<f64>() / g.first_capture.len() as f64);
+            let (ttc_csv, ttc_md) =
+                ttc.map_or((String::new(), "-".to_string()), |t| (format!("{t:.2}"), format!("{t:.1}")));
             let row = (g.captured as f64 / n, g.collisions as f64 / n, g.vortex_entries as f64 / n);
             let _ = writeln!(
                 csv,
-                "{scen},{pol},{epol},{np},{},{mean:.4},{std:.4},{:.4},{ttc:.2},{:.4},{:.4}",
+                "{scen},{pol},{epol},{np},{},{mean:.4},{std:.4},{:.4},{ttc_csv},{:.4},{:.4}",
                 g.rewards.len(),
                 row.0,
                 row.1,
@@ -102,7 +102,7 @@ impl StageKind for SummaryKind {
             );
             let _ = writeln!(
                 md,
-                "| {scen} | {pol} | {epol} | {np} | {} | {mean:.1} | {std:.1} | {:.2} | {ttc:.1} | {:.2} | {:.2} |",
+                "| {scen} | {pol} | {epol} | {np} | {} | {mean:.1} | {std:.1} | {:.2} | {ttc_md} | {:.2} | {:.2} |",
                 g.rewards.len(),
                 row.0,
                 row.1,
