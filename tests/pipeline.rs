@@ -140,9 +140,9 @@ fn two_runs_at_once_both_succeed_and_compute_each_key_once() {
     assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
 }
 
-#[test]
-fn killed_run_resumes_cleanly() {
-    let ws = Ws::new();
+/// Start a run whose data stage takes 60 episodes and return once it has done `at` of them
+/// (the plain progress lines come every 10 %), with the rest of its stderr.
+fn start_slow_run(ws: &Ws, at: &[&str]) -> (std::process::Child, std::io::Lines<BufReader<std::process::ChildStderr>>) {
     let slow = std::fs::read_to_string(ws.path("smoke.yaml"))
         .unwrap()
         .replace("episodes: 4, pursuers: 2", "episodes: 60, pursuers: 2");
@@ -150,13 +150,20 @@ fn killed_run_resumes_cleanly() {
     let mut child =
         ws.cmd(&["run", "smoke.yaml", "--jobs", "1"]).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
-    // Wait until the data stage is half-way, then SIGKILL.
-    loop {
-        let l = lines.next().expect("the run ended before the data stage got going").unwrap();
-        if l.contains("data 30/60") || l.contains("data 36/60") {
-            break;
+    while let Some(l) = lines.next() {
+        if at.iter().any(|a| l.as_ref().is_ok_and(|l| l.contains(&format!("data {a}/60")))) {
+            return (child, lines);
         }
     }
+    let status = child.wait().unwrap();
+    panic!("the run ended ({status}) before the data stage got going");
+}
+
+#[test]
+fn killed_run_resumes_cleanly() {
+    let ws = Ws::new();
+    // Half-way through the data stage, SIGKILL.
+    let (mut child, _lines) = start_slow_run(&ws, &["30", "36"]);
     child.kill().unwrap();
     child.wait().unwrap();
     let actions = || std::fs::read_dir(ws.path(".mmots/actions")).unwrap().count();
@@ -178,19 +185,7 @@ fn killed_run_resumes_cleanly() {
 #[test]
 fn ctrl_c_stops_cleanly_and_the_next_run_resumes() {
     let ws = Ws::new();
-    let slow = std::fs::read_to_string(ws.path("smoke.yaml"))
-        .unwrap()
-        .replace("episodes: 4, pursuers: 2", "episodes: 60, pursuers: 2");
-    std::fs::write(ws.path("smoke.yaml"), slow).unwrap();
-    let mut child =
-        ws.cmd(&["run", "smoke.yaml", "--jobs", "1"]).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
-    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
-    loop {
-        let l = lines.next().expect("the run ended before the data stage got going").unwrap();
-        if l.contains("data 12/60") || l.contains("data 18/60") {
-            break;
-        }
-    }
+    let (mut child, lines) = start_slow_run(&ws, &["12", "18"]);
     assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
     let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
     let status = child.wait().unwrap();
