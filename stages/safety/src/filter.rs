@@ -1,0 +1,241 @@
+//! The CBF-QP: the command closest to the reference that satisfies every barrier row, with one
+//! slack shared by the rows and an exact (linear) penalty on it, and the box limits of v and w
+//! never relaxed. A reference that already satisfies every row passes unchanged without a
+//! solve; a solve that fails falls back to the slowest speed with the yaw rate kept.
+
+use std::sync::{Arc, Mutex};
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use mmots_sim::policy::Policy;
+use mmots_sim::{Action, Env};
+use serde::{Deserialize, Serialize};
+
+use crate::barrier::{rows, Row};
+
+/// Settings of the filter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FilterConfig {
+    /// Linear class-K gain (1/s): h_dot >= -gain h.
+    pub gain: f64,
+    /// Look-ahead distance l of the barrier point (m).
+    pub lookahead: f64,
+    /// Extra distance added to every inflated radius (m).
+    pub margin: f64,
+    /// Distance kept from obstacle surfaces, walls and other vehicles (m); `None`: the
+    /// scenario's safe distance (eq 18), so that the filter also avoids the collision penalty.
+    pub clearance: Option<f64>,
+    /// Hazards farther than this beyond their inflated radius get no row (m).
+    pub range: f64,
+    /// The current at the look-ahead point is kept this much below the safe current (m/s);
+    /// it covers the change of the current between q and the vehicle.
+    pub current_margin: f64,
+    /// Weight of the linear penalty on the slack; large enough that the slack is zero
+    /// whenever the hard problem is feasible (rows are scaled to unit-size coefficients).
+    pub slack_penalty: f64,
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        Self {
+            gain: 0.5,
+            lookahead: 2.0,
+            margin: 1.0,
+            clearance: None,
+            range: 40.0,
+            current_margin: 0.2,
+            slack_penalty: 1e4,
+        }
+    }
+}
+
+impl FilterConfig {
+    /// Check ranges; errors name the field.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        let pos = [
+            ("gain", self.gain),
+            ("lookahead", self.lookahead),
+            ("range", self.range),
+            ("slack_penalty", self.slack_penalty),
+        ];
+        for (k, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((k.into(), format!("expected a positive number, found {v}")));
+            }
+        }
+        if !(self.current_margin.is_finite() && self.current_margin >= 0.0) {
+            return Err(("current_margin".into(), format!("expected a number >= 0, found {}", self.current_margin)));
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(("margin".into(), format!("expected a number >= 0, found {}", self.margin)));
+        }
+        if let Some(c) = self.clearance {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(("clearance".into(), format!("expected a number >= 0, found {c}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the filter did, summed over calls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FilterStats {
+    /// Commands filtered.
+    pub steps: u64,
+    /// Commands that were already safe: passed without a solve.
+    pub skipped: u64,
+    /// QPs solved.
+    pub solved: u64,
+    /// Solves whose slack was not zero: the hard constraints could not all be met, so safety
+    /// is not claimed for that step.
+    pub relaxed: u64,
+    /// Solves that failed: the fallback command was used.
+    pub failed: u64,
+}
+
+impl FilterStats {
+    /// Add another's counts.
+    pub fn add(&mut self, o: &FilterStats) {
+        self.steps += o.steps;
+        self.skipped += o.skipped;
+        self.solved += o.solved;
+        self.relaxed += o.relaxed;
+        self.failed += o.failed;
+    }
+}
+
+/// How one command was treated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Verdict {
+    /// Already safe, unchanged.
+    Passed,
+    /// Solved with every barrier met.
+    Solved,
+    /// Solved with a positive slack (by this much).
+    Relaxed(f64),
+    /// The solve failed; fallback used.
+    Failed,
+}
+
+/// The filter.
+#[derive(Debug, Clone)]
+pub struct SafetyFilter {
+    cfg: FilterConfig,
+    rows: Vec<Row>,
+    stats: FilterStats,
+}
+
+impl SafetyFilter {
+    /// A filter with these settings.
+    pub fn new(cfg: FilterConfig) -> Self {
+        Self { cfg, rows: Vec::with_capacity(32), stats: FilterStats::default() }
+    }
+
+    /// Counts so far.
+    pub fn stats(&self) -> FilterStats {
+        self.stats
+    }
+
+    /// The safe command for agent `i` given the reference, and what was done.
+    pub fn filter(&mut self, env: &Env, i: usize, reference: Action) -> (Action, Verdict) {
+        let lim = *env.limits(env.role(i));
+        let clearance = self.cfg.clearance.unwrap_or(env.config().reward.safe_distance);
+        rows(env, i, &self.cfg, clearance, &mut self.rows);
+        self.stats.steps += 1;
+        let boxed = if reference.v.is_finite() && reference.w.is_finite() {
+            reference.clamped(&lim)
+        } else {
+            Action::new(lim.v_min, 0.0)
+        };
+        if self.rows.iter().all(|r| r.holds(boxed)) {
+            self.stats.skipped += 1;
+            return (boxed, Verdict::Passed);
+        }
+        self.stats.solved += 1;
+        match solve(&self.rows, boxed, &lim, &self.cfg) {
+            Some((u, slack)) if slack > 1e-6 => {
+                self.stats.relaxed += 1;
+                (u, Verdict::Relaxed(slack))
+            }
+            Some((u, _)) => (u, Verdict::Solved),
+            None => {
+                self.stats.failed += 1;
+                (Action::new(lim.v_min, boxed.w), Verdict::Failed)
+            }
+        }
+    }
+}
+
+/// min (v - v_r)^2 + l^2 (w - w_r)^2 + M s  s.t.  a_k . u - s <= b_k,  s >= 0,  box on (v, w).
+fn solve(rows: &[Row], r: Action, lim: &mmots_sim::RoleLimits, cfg: &FilterConfig) -> Option<(Action, f64)> {
+    let l2 = cfg.lookahead * cfg.lookahead;
+    let p = CscMatrix::new(3, 3, vec![0, 1, 2, 2], vec![0, 1], vec![2.0, 2.0 * l2]);
+    let q = vec![-2.0 * r.v, -2.0 * l2 * r.w, cfg.slack_penalty];
+    let m = rows.len() + 5;
+    // Dense columns: barrier rows, then s >= 0, then the four box rows.
+    let mut col_v: Vec<f64> = rows.iter().map(|x| x.a[0]).collect();
+    col_v.extend([0.0, 1.0, -1.0, 0.0, 0.0]);
+    let mut col_w: Vec<f64> = rows.iter().map(|x| x.a[1]).collect();
+    col_w.extend([0.0, 0.0, 0.0, 1.0, -1.0]);
+    let mut col_s: Vec<f64> = vec![-1.0; rows.len()];
+    col_s.extend([-1.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut b: Vec<f64> = rows.iter().map(|x| x.b).collect();
+    b.extend([0.0, lim.v_max, -lim.v_min, lim.w_max, lim.w_max]);
+    let mut nz = col_v;
+    nz.extend(col_w);
+    nz.extend(col_s);
+    let rowval: Vec<usize> = (0..3).flat_map(|_| 0..m).collect();
+    let a = CscMatrix::new(m, 3, vec![0, m, 2 * m, 3 * m], rowval, nz);
+    let settings = DefaultSettingsBuilder::default().verbose(false).max_iter(50).build().ok()?;
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &[NonnegativeConeT(m)], settings).ok()?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let x = &solver.solution.x;
+            if !x.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            // The box is never relaxed: clip the solver's last-digit excursions.
+            Some((Action::new(x[0].clamp(lim.v_min, lim.v_max), x[1].clamp(-lim.w_max, lim.w_max)), x[2].max(0.0)))
+        }
+        _ => None,
+    }
+}
+
+/// Any policy with its commands passed through the filter; the counts go to a shared cell.
+pub struct Filtered {
+    inner: Box<dyn Policy + Send>,
+    filter: SafetyFilter,
+    stats: Arc<Mutex<FilterStats>>,
+}
+
+impl Filtered {
+    /// Wrap `inner`; every call adds to `stats`.
+    pub fn new(inner: Box<dyn Policy + Send>, cfg: FilterConfig, stats: Arc<Mutex<FilterStats>>) -> Self {
+        Self { inner, filter: SafetyFilter::new(cfg), stats }
+    }
+}
+
+impl Policy for Filtered {
+    fn act(&mut self, env: &Env, agent: usize) -> Action {
+        let before = self.filter.stats();
+        let reference = self.inner.act(env, agent);
+        let (u, _) = self.filter.filter(env, agent, reference);
+        let after = self.filter.stats();
+        let delta = FilterStats {
+            steps: after.steps - before.steps,
+            skipped: after.skipped - before.skipped,
+            solved: after.solved - before.solved,
+            relaxed: after.relaxed - before.relaxed,
+            failed: after.failed - before.failed,
+        };
+        self.stats.lock().unwrap_or_else(|e| e.into_inner()).add(&delta);
+        u
+    }
+
+    fn reset(&mut self, seed: u64) {
+        self.inner.reset(seed);
+    }
+}
