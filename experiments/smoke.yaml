@@ -1,6 +1,6 @@
 # The whole chain on a small scale, in seconds: the scenario, a scripted rollout registered
-# as the data set `smoke-scripted`, evaluations of scripted pursuers with 1 to 4 pursuers and
-# of random ones with 2, and one summary table over them.
+# as the data set `smoke-scripted`, evaluations of scripted pursuers with 1 to 4 pursuers, of
+# random ones with 2, the same two through the CBF-QP safety filter, and one summary table.
 name: smoke
 seed: 0
 scenario:
@@ -22,9 +22,17 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario}
     params: {episodes: 6, policy: random, evader_policy: scripted, pursuers: 2}
+  eval-filter:
+    kind: evaluate
+    inputs: {scenario: scenario}
+    params: {episodes: 6, policy: scripted, pursuers: 2, filter: true}
+  eval-random-filter:
+    kind: evaluate
+    inputs: {scenario: scenario}
+    params: {episodes: 6, policy: random, evader_policy: scripted, pursuers: 2, filter: true}
   summary:
     kind: summary
-    inputs: {evals: [eval, eval-random]}
+    inputs: {evals: [eval, eval-random, eval-filter, eval-random-filter]}
 sweeps:
   stages.eval.params.pursuers: [1, 2, 3, 4]
 profiles:

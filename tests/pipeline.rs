@@ -50,15 +50,17 @@ fn cold_then_warm_then_status_explains_an_edit() {
     let cold = ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
     let _ = cold;
     let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
-    assert_eq!(ran_cached(&out), (0, 8), "warm re-run executes nothing:\n{out}");
+    assert_eq!(ran_cached(&out), (0, 10), "warm re-run executes nothing:\n{out}");
     assert!(out.contains("| simple | scripted | scripted | 4 |"), "summary table printed:\n{out}");
+    assert!(out.contains("| simple | random + filter | scripted | 2 |"), "filtered rows:\n{out}");
     assert!(ws.path("smoke.tiny.lock").exists());
     assert!(ws.path(".mmots/actions").is_dir());
     let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]);
-    assert!(st.contains("8 instance(s): 8 cached, 0 would run"), "{st}");
-    let edited = std::fs::read_to_string(ws.path("smoke.yaml"))
-        .unwrap()
-        .replace("episodes: 6, policy: random", "episodes: 9, policy: random");
+    assert!(st.contains("10 instance(s): 10 cached, 0 would run"), "{st}");
+    let edited = std::fs::read_to_string(ws.path("smoke.yaml")).unwrap().replace(
+        "{episodes: 6, policy: random, evader_policy: scripted, pursuers: 2}",
+        "{episodes: 9, policy: random, evader_policy: scripted, pursuers: 2}",
+    );
     std::fs::write(ws.path("smoke.yaml"), edited).unwrap();
     let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]);
     let line = st.lines().find(|l| l.contains("eval-random")).unwrap();
@@ -66,9 +68,9 @@ fn cold_then_warm_then_status_explains_an_edit() {
     let line = st.lines().find(|l| l.contains(" summary")).unwrap();
     assert!(line.contains("after eval-random"), "{st}");
     let dry = ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--dry-run"]);
-    assert!(dry.contains("6 cached, 2 would run"), "{dry}");
+    assert!(dry.contains("8 cached, 2 would run"), "{dry}");
     let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
-    assert_eq!(ran_cached(&out), (2, 6), "only the edited stage and the summary:\n{out}");
+    assert_eq!(ran_cached(&out), (2, 8), "only the edited stage and the summary:\n{out}");
 }
 
 #[test]
@@ -135,8 +137,8 @@ fn two_runs_at_once_both_succeed_and_compute_each_key_once() {
     assert!(oa.status.success() && ob.status.success());
     let (ra, ca) = ran_cached(&String::from_utf8_lossy(&oa.stdout));
     let (rb, cb) = ran_cached(&String::from_utf8_lossy(&ob.stdout));
-    assert_eq!(ra + rb, 8, "each of the 8 keys computed once in all");
-    assert_eq!((ra + ca, rb + cb), (8, 8));
+    assert_eq!(ra + rb, 10, "each of the 10 keys computed once in all");
+    assert_eq!((ra + ca, rb + cb), (10, 10));
     assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
 }
 
@@ -170,7 +172,7 @@ fn killed_run_resumes_cleanly() {
     let partial = actions();
     let out = ws.ok(&["run", "smoke.yaml", "--quiet"]);
     let _ = out;
-    assert_eq!(actions(), 8, "all 8 instances published after the resume (had {partial})");
+    assert_eq!(actions(), 10, "all 10 instances published after the resume (had {partial})");
     let v = ws.ok(&["store", "verify"]);
     assert!(v.contains("0 quarantined"), "{v}");
     assert_eq!(
@@ -179,7 +181,7 @@ fn killed_run_resumes_cleanly() {
         "no scratch left"
     );
     let warm = ws.ok(&["run", "smoke.yaml"]);
-    assert_eq!(ran_cached(&warm), (0, 8));
+    assert_eq!(ran_cached(&warm), (0, 10));
 }
 
 #[test]
@@ -199,7 +201,7 @@ fn ctrl_c_stops_cleanly_and_the_next_run_resumes() {
     );
     assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
     let out = ws.ok(&["run", "smoke.yaml"]);
-    assert_eq!(ran_cached(&out).0 + ran_cached(&out).1, 8);
+    assert_eq!(ran_cached(&out).0 + ran_cached(&out).1, 10);
 }
 
 #[test]
@@ -215,7 +217,7 @@ fn only_runs_one_instance_whose_inputs_are_stored() {
     assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--only", "scenario"])), (1, 0));
     assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--only", "eval[pursuers=3]"])), (1, 0));
     let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]);
-    assert!(st.contains("8 instance(s): 2 cached, 6 would run"), "{st}");
+    assert!(st.contains("10 instance(s): 2 cached, 8 would run"), "{st}");
 }
 
 #[test]
@@ -233,7 +235,7 @@ fn corrupted_blob_is_quarantined_and_recomputed() {
     let v = ws.ok(&["store", "verify"]);
     assert!(v.contains("quarantined") && v.contains("2 quarantined"), "blob and manifest: {v}");
     let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
-    assert_eq!(ran_cached(&out), (1, 7), "only the data stage:\n{out}");
+    assert_eq!(ran_cached(&out), (1, 9), "only the data stage:\n{out}");
     assert!(ws.ok(&["store", "verify"]).contains("0 quarantined"));
     assert!(ws.ok(&["datasets", "verify", "smoke-scripted"]).contains("verified"));
 }
@@ -247,10 +249,10 @@ fn gc_removes_what_no_lockfile_reaches() {
     ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet"]);
     let gc = ws.ok(&["store", "gc"]);
     // The old scenario and everything below it went; the registry keeps the old data set.
-    assert!(gc.contains("kept 8 manifest(s)") && gc.contains("removed 8 manifest(s)"), "{gc}");
+    assert!(gc.contains("kept 10 manifest(s)") && gc.contains("removed 10 manifest(s)"), "{gc}");
     assert!(ws.ok(&["datasets", "verify", "smoke-scripted@1"]).contains("verified"));
     assert!(ws.ok(&["datasets", "verify", "smoke-scripted@2"]).contains("verified"));
-    assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny"])), (0, 8));
+    assert_eq!(ran_cached(&ws.ok(&["run", "smoke.yaml", "--profile", "tiny"])), (0, 10));
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {

@@ -1,13 +1,16 @@
 //! The `evaluate` stage: a policy per role for E episodes with fixed evaluation seeds
 //! (episode i uses seed S + seed_offset + i, the same for every policy), one Parquet row per
 //! episode with the rewards per role and vehicle, captures, time to first capture,
-//! collisions, vortex entries and why it ended.
+//! collisions, vortex entries and why it ended. With `filter`, the pursuers' commands pass
+//! through the CBF-QP safety filter and the policy reads `<policy> + filter`.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use arrow_array::builder::{BooleanBuilder, Float64Builder, ListBuilder, StringBuilder, UInt32Builder, UInt64Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_safety::{FilterConfig, FilterStats, Filtered};
+use mmots_sim::policy::Policy;
 use mmots_sim::{EndReason, Env, Role};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
@@ -26,8 +29,18 @@ pub const SEED_OFFSET: u64 = 1_000_000;
 /// The `evaluate` kind.
 pub struct EvaluateKind;
 
-fn parse(params: &Value) -> Result<(Game, u64), ParamError> {
+/// A placeholder while a policy is moved into its wrapper.
+struct Idle;
+
+impl Policy for Idle {
+    fn act(&mut self, _: &Env, _: usize) -> mmots_sim::Action {
+        mmots_sim::Action::default()
+    }
+}
+
+fn parse(params: &Value) -> Result<(Game, u64, Option<FilterConfig>), ParamError> {
     let (rest, off) = take(params, "seed_offset")?;
+    let (rest, filter) = take(&rest, "filter")?;
     let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
     game.check()?;
     let off = match off {
@@ -36,7 +49,25 @@ fn parse(params: &Value) -> Result<(Game, u64), ParamError> {
             .as_u64()
             .ok_or_else(|| ParamError::new("seed_offset", format!("expected a non-negative integer, found {v}")))?,
     };
-    Ok((game, off))
+    // `filter: true` for the defaults, or a mapping of FilterConfig's fields.
+    let filter = match filter {
+        None | Some(Value::Null) | Some(Value::Bool(false)) => None,
+        Some(Value::Bool(true)) => Some(FilterConfig::default()),
+        Some(v) => {
+            let f: FilterConfig = serde_json::from_value(v).map_err(|e| ParamError::new("filter", e.to_string()))?;
+            f.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
+            Some(f)
+        }
+    };
+    Ok((game, off, filter))
+}
+
+/// The label of the pursuers' policy in tables: `scripted`, or `scripted + filter`.
+fn label(game: &Game, filter: &Option<FilterConfig>) -> String {
+    match filter {
+        Some(_) => format!("{} + filter", policy_name(game.policy)),
+        None => policy_name(game.policy).to_string(),
+    }
 }
 
 impl StageKind for EvaluateKind {
@@ -44,22 +75,25 @@ impl StageKind for EvaluateKind {
         "evaluate"
     }
     fn version(&self) -> u32 {
-        1
+        // 2: the safety-filter columns.
+        2
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "scenario", all: false }]
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
-        let (game, off) = parse(params)?;
+        let (game, off, filter) = parse(params)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["seed_offset"] = json!(off);
+        v["filter"] = serde_json::to_value(filter).expect("serialisable");
         Ok(v)
     }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
-        let (game, off) = parse(ctx.params).map_err(|e| e.message)?;
+        let (game, off, filter) = parse(ctx.params).map_err(|e| e.message)?;
+        let policy_label = label(&game, &filter);
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
         let np = cfg.pursuers;
@@ -74,6 +108,9 @@ impl StageKind for EvaluateKind {
         let mut vehicle_rewards = ListBuilder::new(Float64Builder::new());
         let mut captured = BooleanBuilder::new();
         let mut end = StringBuilder::new();
+        let mut filtered = BooleanBuilder::new();
+        let (mut f_steps, mut f_solved, mut f_relaxed, mut f_failed) =
+            (UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new());
         let mut buf = Buffers::default();
         for ep in 0..game.episodes {
             if ctx.cancelled() {
@@ -81,13 +118,21 @@ impl StageKind for EvaluateKind {
             }
             let seed = ctx.seed.wrapping_add(off).wrapping_add(ep as u64);
             let mut pols = policies(&env, game.policy, game.evader(), seed);
+            // The filter wraps the pursuers' policy; the evader's is left as it is.
+            let stats = Arc::new(Mutex::new(FilterStats::default()));
+            if let Some(f) = filter {
+                for p in pols.iter_mut().take(np) {
+                    let inner = std::mem::replace(p, Box::new(Idle));
+                    *p = Box::new(Filtered::new(inner, f, stats.clone()));
+                }
+            }
             let s = run_episode(&mut env, &mut pols, seed, &mut buf, |_| Ok(()))
                 .map_err(|e| format!("episode {ep} (seed {seed}): {e}"))?;
             let pr: f64 = s.rewards[..np].iter().sum();
             let count = |f: &dyn Fn(EndReason) -> bool| s.ends[..np].iter().flatten().filter(|e| f(**e)).count() as u32;
             let caught: u32 = s.captures[..np].iter().sum();
             scen.append_value(&cfg.name);
-            pol.append_value(policy_name(game.policy));
+            pol.append_value(&policy_label);
             epol.append_value(policy_name(game.evader()));
             pursuers.append_value(np as u32);
             episode.append_value(ep);
@@ -116,6 +161,12 @@ impl StageKind for EvaluateKind {
                 "pursuers-lost"
             };
             end.append_value(why);
+            let st = *stats.lock().unwrap_or_else(|e| e.into_inner());
+            filtered.append_value(filter.is_some());
+            f_steps.append_value(st.steps);
+            f_solved.append_value(st.solved);
+            f_relaxed.append_value(st.relaxed);
+            f_failed.append_value(st.failed);
             ctx.progress.inc(1, &format!("episode {ep}: pursuer reward {pr:.1}"));
         }
         let cols: Vec<(&str, ArrayRef)> = vec![
@@ -137,6 +188,11 @@ impl StageKind for EvaluateKind {
             ("vortex_ends", Arc::new(vends.finish())),
             ("steps", Arc::new(steps.finish())),
             ("end", Arc::new(end.finish())),
+            ("filtered", Arc::new(filtered.finish())),
+            ("filter_steps", Arc::new(f_steps.finish())),
+            ("filter_solved", Arc::new(f_solved.finish())),
+            ("filter_relaxed", Arc::new(f_relaxed.finish())),
+            ("filter_failed", Arc::new(f_failed.finish())),
         ];
         let batch = RecordBatch::try_from_iter(cols).map_err(|e| e.to_string())?;
         let path = ctx.out_dir.join("eval.parquet");
