@@ -1,8 +1,11 @@
 //! Learners on libtorch through `tch` (paper section V). This crate and the binary are the
 //! only ones that link libtorch; the simulator and the pipeline build without it.
 //!
-//! For now it holds the pieces every learner shares: deterministic set-up and the MLP of the
-//! SAC, BC and CQL networks.
+//! So far: deterministic set-up, the MLP of the SAC, BC and CQL networks, a replay buffer, and
+//! SAC for one vehicle (the building block of MAISAC).
+
+pub mod replay;
+pub mod sac;
 
 use tch::nn::{self, Module};
 

@@ -1,0 +1,206 @@
+//! Soft actor-critic for one vehicle (paper section V-B, eqs 25-32): twin critics with target
+//! critics (soft update, Algorithm 1 line 15), a tanh-squashed Gaussian actor with the
+//! log-probability correction, and automatic entropy temperature (target entropy -|A|).
+//! MAISAC is one of these per vehicle, each with its own replay buffer.
+
+use tch::nn::{self, Module, OptimizerConfig};
+use tch::{Kind, Tensor};
+
+use crate::mlp;
+use crate::replay::Batch;
+
+/// Hyper-parameters (Table I where it has them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SacConfig {
+    /// Hidden width of every network (Table I: 256).
+    pub hidden: i64,
+    /// Learning rate of actor, critics and temperature (Table I: 3e-4).
+    pub lr: f64,
+    /// Discount gamma (Table I: 0.99).
+    pub gamma: f64,
+    /// Soft-update coefficient kappa (Table I: 0.01).
+    pub tau: f64,
+    /// Initial temperature alpha (Table I: 0.2).
+    pub alpha: f64,
+}
+
+impl Default for SacConfig {
+    fn default() -> Self {
+        Self { hidden: 256, lr: 3e-4, gamma: 0.99, tau: 0.01, alpha: 0.2 }
+    }
+}
+
+const LOG_STD_MIN: f64 = -20.0;
+const LOG_STD_MAX: f64 = 2.0;
+
+/// Losses of one update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SacLosses {
+    /// Critic loss (eqs 25-26, summed over the twins).
+    pub critic: f64,
+    /// Actor loss (eq 30).
+    pub actor: f64,
+    /// Temperature loss (eq 32).
+    pub alpha: f64,
+    /// Temperature after the update.
+    pub alpha_value: f64,
+}
+
+/// One vehicle's SAC.
+pub struct Sac {
+    cfg: SacConfig,
+    act_dim: i64,
+    actor_vs: nn::VarStore,
+    actor: nn::Sequential,
+    critic_vs: nn::VarStore,
+    q1: nn::Sequential,
+    q2: nn::Sequential,
+    target_vs: nn::VarStore,
+    t1: nn::Sequential,
+    t2: nn::Sequential,
+    log_alpha: Tensor,
+    alpha_vs: nn::VarStore,
+    actor_opt: nn::Optimizer,
+    critic_opt: nn::Optimizer,
+    alpha_opt: nn::Optimizer,
+}
+
+fn critics(p: &nn::Path, obs: i64, act: i64, h: i64) -> (nn::Sequential, nn::Sequential) {
+    (mlp(&(p / "q1"), &[obs + act, h, h, 1]), mlp(&(p / "q2"), &[obs + act, h, h, 1]))
+}
+
+fn sorted_vars(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
+    let mut v: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
+impl Sac {
+    /// Fresh networks for observations of `obs_dim` and actions of `act_dim` in [-1, 1].
+    pub fn new(obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
+        let dev = tch::Device::Cpu;
+        let actor_vs = nn::VarStore::new(dev);
+        let actor = mlp(&(actor_vs.root() / "actor"), &[obs_dim, cfg.hidden, cfg.hidden, 2 * act_dim]);
+        let critic_vs = nn::VarStore::new(dev);
+        let (q1, q2) = critics(&critic_vs.root(), obs_dim, act_dim, cfg.hidden);
+        let mut target_vs = nn::VarStore::new(dev);
+        let (t1, t2) = critics(&target_vs.root(), obs_dim, act_dim, cfg.hidden);
+        target_vs.copy(&critic_vs)?;
+        target_vs.freeze();
+        let alpha_vs = nn::VarStore::new(dev);
+        let log_alpha = alpha_vs.root().var("log_alpha", &[1], nn::Init::Const(cfg.alpha.ln()));
+        let actor_opt = nn::Adam::default().build(&actor_vs, cfg.lr)?;
+        let critic_opt = nn::Adam::default().build(&critic_vs, cfg.lr)?;
+        let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.lr)?;
+        Ok(Self {
+            cfg,
+            act_dim,
+            actor_vs,
+            actor,
+            critic_vs,
+            q1,
+            q2,
+            target_vs,
+            t1,
+            t2,
+            log_alpha,
+            alpha_vs,
+            actor_opt,
+            critic_opt,
+            alpha_opt,
+        })
+    }
+
+    /// Squashed sample and its log-probability for a batch of observations.
+    fn sample(&self, obs: &Tensor) -> (Tensor, Tensor) {
+        let out = self.actor.forward(obs);
+        let parts = out.split(self.act_dim, 1);
+        let (mean, log_std) = (&parts[0], parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX));
+        let std = log_std.exp();
+        let eps = Tensor::randn_like(mean);
+        let u = mean + &std * &eps;
+        let a = u.tanh();
+        // log N(u; mean, std) - sum log(1 - tanh(u)^2): the change of variables of the squash.
+        let log_n = (eps.pow_tensor_scalar(2) * -0.5 - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln())
+            .sum_dim_intlist([1i64].as_slice(), true, Kind::Float);
+        let corr =
+            (a.pow_tensor_scalar(2) * -1.0 + (1.0 + 1e-6)).log().sum_dim_intlist([1i64].as_slice(), true, Kind::Float);
+        (a, log_n - corr)
+    }
+
+    fn q(net: &nn::Sequential, obs: &Tensor, act: &Tensor) -> Tensor {
+        net.forward(&Tensor::cat(&[obs, act], 1))
+    }
+
+    /// The action for one observation: the mean squashed (`deterministic`) or a sample.
+    pub fn act(&self, obs: &[f32], deterministic: bool) -> Vec<f32> {
+        tch::no_grad(|| {
+            let o = Tensor::from_slice(obs).view([1, obs.len() as i64]);
+            let a =
+                if deterministic { self.actor.forward(&o).split(self.act_dim, 1)[0].tanh() } else { self.sample(&o).0 };
+            Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
+        })
+    }
+
+    /// Current temperature alpha.
+    pub fn alpha(&self) -> f64 {
+        self.log_alpha.exp().double_value(&[0])
+    }
+
+    /// One gradient step on every network from a batch, then the soft target update.
+    pub fn update(&mut self, b: &Batch) -> SacLosses {
+        let alpha = self.log_alpha.exp().detach();
+        // eqs 25-28: targets through the target critics, no bootstrap after a termination.
+        let y = tch::no_grad(|| {
+            let (a2, logp2) = self.sample(&b.next);
+            let qt = Self::q(&self.t1, &b.next, &a2).min_other(&Self::q(&self.t2, &b.next, &a2)) - &alpha * logp2;
+            &b.rew + (1.0 - &b.term) * self.cfg.gamma * qt
+        });
+        let l1 = (Self::q(&self.q1, &b.obs, &b.act) - &y).pow_tensor_scalar(2).mean(Kind::Float) * 0.5;
+        let l2 = (Self::q(&self.q2, &b.obs, &b.act) - &y).pow_tensor_scalar(2).mean(Kind::Float) * 0.5;
+        let critic_loss = l1 + l2;
+        self.critic_opt.backward_step(&critic_loss);
+        // eq 30 with the reparameterised sample.
+        let (a_new, logp) = self.sample(&b.obs);
+        let q_new = Self::q(&self.q1, &b.obs, &a_new).min_other(&Self::q(&self.q2, &b.obs, &a_new));
+        let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
+        self.actor_opt.backward_step(&actor_loss);
+        // eq 32 with target entropy -|A|.
+        let target = -(self.act_dim as f64);
+        let alpha_loss = -(&self.log_alpha * (logp.detach() + target)).mean(Kind::Float);
+        self.alpha_opt.backward_step(&alpha_loss);
+        self.soft_update();
+        SacLosses {
+            critic: critic_loss.double_value(&[]),
+            actor: actor_loss.double_value(&[]),
+            alpha: alpha_loss.double_value(&[]),
+            alpha_value: self.alpha(),
+        }
+    }
+
+    fn soft_update(&mut self) {
+        let tau = self.cfg.tau;
+        tch::no_grad(|| {
+            for ((_, mut t), (_, s)) in sorted_vars(&self.target_vs).into_iter().zip(sorted_vars(&self.critic_vs)) {
+                let blended = &s * tau + &t * (1.0 - tau);
+                t.copy_(&blended);
+            }
+        });
+    }
+
+    /// The critics' smaller value of actions `act` at observations `obs` (both [N, dim]).
+    pub fn value(&self, obs: &Tensor, act: &Tensor) -> Tensor {
+        tch::no_grad(|| Self::q(&self.q1, obs, act).min_other(&Self::q(&self.q2, obs, act)))
+    }
+
+    /// Every weight, sorted by name, flattened (for hashing and determinism checks).
+    pub fn weights(&self) -> Vec<f32> {
+        let mut out = Vec::new();
+        for vs in [&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs] {
+            for (_, t) in sorted_vars(vs) {
+                out.extend(Vec::<f32>::try_from(t.flatten(0, -1)).expect("float tensor"));
+            }
+        }
+        out
+    }
+}

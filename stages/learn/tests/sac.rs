@@ -1,0 +1,100 @@
+//! SAC learns a tiny task: one pursuer, a still evader, no obstacles, no current. A random
+//! pursuer seldom gets within the capture distance in time; a trained one nearly always does.
+
+use mmots_learn::deterministic;
+use mmots_learn::replay::Replay;
+use mmots_learn::sac::{Sac, SacConfig};
+use mmots_sim::{Action, DynamicsMode, Env, ScenarioConfig};
+use rand::{Rng, SeedableRng};
+
+static TORCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn tiny() -> Env {
+    let mut c = ScenarioConfig::preset("simple", 2, 1).unwrap();
+    c.obstacles.clear();
+    c.vortices.clear();
+    // Starts within a 140 m square in the middle, at least 80 m apart: 300 steps at 3 m/s
+    // cover 225 m, so every episode can end in a capture.
+    c.max_steps = 300;
+    c.spawn.wall_margin = 130.0;
+    c.dynamics.mode = DynamicsMode::Kinematic;
+    c.spawn.min_separation = 80.0;
+    // A clear shaping signal: +-1 per step for closing or opening the distance.
+    c.reward.w_approach = 4.0;
+    Env::new(c).unwrap()
+}
+
+fn to_env(a: &[f32]) -> Action {
+    Action::new((a[0] as f64 + 1.0) * 1.5, a[1] as f64 * 2.0)
+}
+
+/// Capture rate over `n` evaluation episodes of a policy mapping the pursuer's observation to
+/// an action in [-1, 1]^2.
+fn capture_rate(env: &mut Env, n: u64, mut policy: impl FnMut(&[f32]) -> Vec<f32>) -> f64 {
+    let mut caught = 0;
+    for ep in 0..n {
+        env.reset(90_000 + ep).unwrap();
+        let mut got = false;
+        while env.running() {
+            let a = policy(env.obs(0));
+            env.step_in_place(&[to_env(&a), Action::new(0.0, 0.0)]).unwrap();
+            got |= env.infos()[0].captures > 0;
+        }
+        caught += got as u32;
+    }
+    caught as f64 / n as f64
+}
+
+fn train(seed: u64, episodes: u64) -> Sac {
+    deterministic(seed as i64, 1);
+    let mut env = tiny();
+    let obs_dim = env.obs_size(mmots_sim::Role::Pursuer);
+    let cfg = SacConfig { hidden: 64, ..SacConfig::default() };
+    let mut sac = Sac::new(obs_dim as i64, 2, cfg).unwrap();
+    let mut buf = Replay::new(100_000, obs_dim, 2, seed);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut steps = 0;
+    for ep in 0..episodes {
+        env.reset(seed * 1000 + ep).unwrap();
+        while env.running() {
+            let obs = env.obs(0).to_vec();
+            let a: Vec<f32> = if steps < 500 {
+                vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+            } else {
+                sac.act(&obs, false)
+            };
+            env.step_in_place(&[to_env(&a), Action::new(0.0, 0.0)]).unwrap();
+            // Rewards scaled by 1/10: a capture is worth 90, a closing step 0.1.
+            buf.push(&obs, &a, (env.rewards()[0] / 10.0) as f32, env.obs(0), env.terminated()[0]);
+            steps += 1;
+            if steps >= 500 {
+                let b = buf.sample(128);
+                sac.update(&b);
+            }
+        }
+    }
+    sac
+}
+
+#[test]
+fn sac_learns_to_reach_a_still_evader() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let mut env = tiny();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let random = capture_rate(&mut env, 30, |_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]);
+    let sac = train(1, 30);
+    let trained = capture_rate(&mut env, 30, |o| sac.act(o, true));
+    eprintln!("capture rate: random {random:.2}, SAC {trained:.2}");
+    assert!(random <= 0.2, "the task is too easy for random: {random}");
+    assert!(trained >= 0.8, "SAC did not learn: {trained} (random {random})");
+}
+
+#[test]
+fn same_seed_same_weights() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let a = train(3, 5).weights();
+    let b = train(3, 5).weights();
+    let c = train(4, 5).weights();
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert_ne!(a, c);
+}
