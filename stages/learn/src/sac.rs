@@ -160,11 +160,14 @@ impl Sac {
         let l2 = (Self::q(&self.q2, &b.obs, &b.act) - &y).pow_tensor_scalar(2).mean(Kind::Float) * 0.5;
         let critic_loss = l1 + l2;
         self.critic_opt.backward_step(&critic_loss);
-        // eq 30 with the reparameterised sample.
+        // eq 30 with the reparameterised sample. The critics are frozen meanwhile: the actor's
+        // loss needs gradients through them, not of their weights.
+        self.critic_vs.freeze();
         let (a_new, logp) = self.sample(&b.obs);
         let q_new = Self::q(&self.q1, &b.obs, &a_new).min_other(&Self::q(&self.q2, &b.obs, &a_new));
         let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
         self.actor_opt.backward_step(&actor_loss);
+        self.critic_vs.unfreeze();
         // eq 32 with target entropy -|A|.
         let target = -(self.act_dim as f64);
         let alpha_loss = -(&self.log_alpha * (logp.detach() + target)).mean(Kind::Float);
