@@ -1,9 +1,11 @@
 //! Learners on libtorch through `tch` (paper section V). This crate and the binary are the
 //! only ones that link libtorch; the simulator and the pipeline build without it.
 //!
-//! So far: deterministic set-up, the MLP of the SAC, BC and CQL networks, a replay buffer, and
-//! SAC for one vehicle (the building block of MAISAC).
+//! So far: deterministic set-up, the MLP of the SAC, BC and CQL networks, a replay buffer, SAC
+//! for one vehicle, and MAISAC (one SAC per vehicle) with checkpoints and a policy that drives a
+//! vehicle from a saved actor.
 
+pub mod maisac;
 pub mod replay;
 pub mod sac;
 

@@ -46,6 +46,34 @@ pub struct SacLosses {
     pub alpha_value: f64,
 }
 
+/// A trained actor for acting only: the deterministic action tanh(mean).
+pub struct Actor {
+    vs: nn::VarStore,
+    net: nn::Sequential,
+    act_dim: i64,
+}
+
+impl Actor {
+    /// An actor of the given sizes with weights from `path` (written by [`Sac::save_actor`]).
+    pub fn load(path: &std::path::Path, obs_dim: i64, act_dim: i64, hidden: i64) -> Result<Self, tch::TchError> {
+        let mut vs = nn::VarStore::new(tch::Device::Cpu);
+        let net = mlp(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim]);
+        vs.load(path)?;
+        vs.freeze();
+        Ok(Self { vs, net, act_dim })
+    }
+
+    /// The action in [-1, 1]^act for one observation.
+    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let _ = &self.vs;
+        tch::no_grad(|| {
+            let o = Tensor::from_slice(obs).view([1, obs.len() as i64]);
+            let a = self.net.forward(&o).split(self.act_dim, 1)[0].tanh();
+            Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
+        })
+    }
+}
+
 /// One vehicle's SAC.
 pub struct Sac {
     cfg: SacConfig,
@@ -194,6 +222,11 @@ impl Sac {
     /// The critics' smaller value of actions `act` at observations `obs` (both [N, dim]).
     pub fn value(&self, obs: &Tensor, act: &Tensor) -> Tensor {
         tch::no_grad(|| Self::q(&self.q1, obs, act).min_other(&Self::q(&self.q2, obs, act)))
+    }
+
+    /// Save the actor's weights (safetensors when the name ends in `.safetensors`).
+    pub fn save_actor(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.actor_vs.save(path)
     }
 
     /// Every weight, sorted by name, flattened (for hashing and determinism checks).

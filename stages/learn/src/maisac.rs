@@ -1,0 +1,138 @@
+//! MAISAC (paper section V-B, Algorithm 1 lines 1-17): independent SAC for every vehicle,
+//! decentralised training and execution. Every vehicle has its own networks, optimisers and
+//! replay buffer and learns from its own observations and rewards; one update per vehicle per
+//! environment step after a warm-up of random actions.
+
+use mmots_sim::policy::Policy;
+use mmots_sim::{Action, Env, RoleLimits};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::replay::Replay;
+use crate::sac::{Actor, Sac, SacConfig};
+
+/// Settings of a MAISAC run (Table I where it has them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MaisacConfig {
+    /// Every vehicle's SAC.
+    pub sac: SacConfig,
+    /// Training episodes (Table I: 140).
+    pub episodes: u32,
+    /// Environment steps with uniform random actions before learning starts.
+    pub warmup: usize,
+    /// Batch size (Table I: 256).
+    pub batch: usize,
+    /// Replay capacity per vehicle (Table I: 5e5).
+    pub replay: usize,
+    /// Rewards are multiplied by this before they enter the buffers (a capture is 900).
+    pub reward_scale: f64,
+}
+
+impl Default for MaisacConfig {
+    fn default() -> Self {
+        Self { sac: SacConfig::default(), episodes: 140, warmup: 1000, batch: 256, replay: 500_000, reward_scale: 0.01 }
+    }
+}
+
+/// What one training episode came to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeRecord {
+    /// Episode index.
+    pub episode: u32,
+    /// Steps it lasted.
+    pub steps: u32,
+    /// Total (unscaled) reward per vehicle.
+    pub rewards: Vec<f64>,
+}
+
+/// A command in the role's box from an action in [-1, 1]^2.
+pub fn to_command(a: &[f32], l: &RoleLimits) -> Action {
+    Action::new(l.v_min + (a[0] as f64 + 1.0) * 0.5 * (l.v_max - l.v_min), a[1] as f64 * l.w_max)
+}
+
+/// The action in [-1, 1]^2 of a command (the inverse of [`to_command`]).
+pub fn from_command(u: Action, l: &RoleLimits) -> [f32; 2] {
+    let span = (l.v_max - l.v_min).max(1e-9);
+    [((u.v - l.v_min) / span * 2.0 - 1.0) as f32, (u.w / l.w_max) as f32]
+}
+
+/// Train one SAC per vehicle of `env`; episode k runs with seed `seed * 1_000_003 + k`.
+/// `after` sees every finished episode with the agents (to checkpoint them).
+pub fn train(
+    env: &mut Env,
+    cfg: &MaisacConfig,
+    seed: u64,
+    mut after: impl FnMut(&EpisodeRecord, &[Sac]) -> Result<(), String>,
+) -> Result<(Vec<Sac>, Vec<EpisodeRecord>), String> {
+    crate::deterministic(seed as i64, 1);
+    let n = env.n_agents();
+    let mut agents = Vec::with_capacity(n);
+    let mut buffers = Vec::with_capacity(n);
+    for i in 0..n {
+        let d = env.obs_size(env.role(i));
+        agents.push(Sac::new(d as i64, 2, cfg.sac).map_err(|e| e.to_string())?);
+        buffers.push(Replay::new(cfg.replay, d, 2, seed.wrapping_add(i as u64)));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut steps = 0usize;
+    let mut history = Vec::new();
+    let mut acts = vec![Action::default(); n];
+    let mut raw: Vec<[f32; 2]> = vec![[0.0; 2]; n];
+    for ep in 0..cfg.episodes {
+        env.reset_in_place(seed.wrapping_mul(1_000_003).wrapping_add(ep as u64)).map_err(|e| e.to_string())?;
+        let mut rewards = vec![0.0; n];
+        while env.running() {
+            let before: Vec<Vec<f32>> = (0..n).map(|i| env.obs(i).to_vec()).collect();
+            let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
+            for i in 0..n {
+                if !active[i] {
+                    continue;
+                }
+                let a = if steps < cfg.warmup {
+                    vec![rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32)]
+                } else {
+                    agents[i].act(&before[i], false)
+                };
+                raw[i] = [a[0], a[1]];
+                acts[i] = to_command(&a, env.limits(env.role(i)));
+            }
+            env.step_in_place(&acts).map_err(|e| e.to_string())?;
+            steps += 1;
+            for i in 0..n {
+                if !active[i] {
+                    continue;
+                }
+                let r = env.rewards()[i];
+                rewards[i] += r;
+                // Truncation is not an end: the learner bootstraps through it.
+                buffers[i].push(&before[i], &raw[i], (r * cfg.reward_scale) as f32, env.obs(i), env.terminated()[i]);
+                if steps >= cfg.warmup && buffers[i].len() >= cfg.batch {
+                    let b = buffers[i].sample(cfg.batch);
+                    agents[i].update(&b);
+                }
+            }
+        }
+        let rec = EpisodeRecord { episode: ep, steps: env.t(), rewards };
+        after(&rec, &agents)?;
+        history.push(rec);
+    }
+    Ok((agents, history))
+}
+
+/// A vehicle driven by a trained actor.
+pub struct SacPolicy {
+    actor: Actor,
+}
+
+impl SacPolicy {
+    /// From an actor.
+    pub fn new(actor: Actor) -> Self {
+        Self { actor }
+    }
+}
+
+impl Policy for SacPolicy {
+    fn act(&mut self, env: &Env, agent: usize) -> Action {
+        to_command(&self.actor.act(env.obs(agent)), env.limits(env.role(agent)))
+    }
+}
