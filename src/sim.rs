@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use mmots_flow::game::policy_name;
+use mmots_flow::policy::PolicySet;
 use mmots_flow::rollout::write_rollout;
 use mmots_plot::Track;
 use mmots_sim::{BuiltinPolicy, DynamicsMode, EndReason, Env, Role, ScenarioConfig};
@@ -172,8 +173,7 @@ pub fn run(a: &SimArgs) -> Result<()> {
     let drawing = a.plot.as_ref().map(|_| a.plot_episode);
     let rows = write_rollout(
         &cfg,
-        a.policy.into(),
-        evader_policy.into(),
+        &PolicySet::builtin(a.policy.into(), evader_policy.into()),
         a.episodes,
         a.seed,
         &a.out,
@@ -220,7 +220,7 @@ pub fn run(a: &SimArgs) -> Result<()> {
             cfg.name,
             cfg.stage,
             cfg.pursuers,
-            policy_name(a.policy.into()),
+            policy_name(BuiltinPolicy::from(a.policy)),
             a.plot_episode,
             a.seed + a.plot_episode as u64
         );

@@ -272,14 +272,14 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
         ("not yaml", "name: [unclosed\n".to_string(), "bad.yaml:"),
         ("no stages", "name: bad\n".to_string(), "missing field `stages`"),
         ("bad name", base.replace("name: bad", "name: 'a b'"), "bad.yaml:1: name: expected letters"),
-        ("unknown kind", base.replace("kind: rollout", "kind: rollover"), "bad.yaml:7: stages.data.kind: unknown kind 'rollover' (known: evaluate, rollout, scenario, summary)"),
+        ("unknown kind", base.replace("kind: rollout", "kind: rollover"), "bad.yaml:7: stages.data.kind: unknown kind 'rollover' (known: evaluate, maisac, rollout, scenario, summary)"),
         ("unknown input stage", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenery}"), "bad.yaml:8: stages.data.inputs.scenario: no stage named 'scenery' (known: data, scenario)"),
-        ("unknown input name", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenario, extra: scenario}"), "stages.data.inputs.extra: kind 'rollout' has no input 'extra' (its inputs: scenario)"),
+        ("unknown input name", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenario, extra: scenario}"), "stages.data.inputs.extra: kind 'rollout' has no input 'extra' (its inputs: scenario, model)"),
         ("missing input", base.replace("    inputs: {scenario: scenario}\n", ""), "stages.data.inputs: kind 'rollout' needs input 'scenario'"),
         ("cycle", format!("{base}  a:\n    kind: summary\n    inputs: {{evals: b}}\n  b:\n    kind: evaluate\n    inputs: {{scenario: a}}\n    params: {{episodes: 1}}\n"), "bad.yaml:12: stages.a.inputs: cycle: b -> a -> b"),
         ("unknown param", base.replace("{episodes: 2}", "{episodes: 2, episdoes: 3}"), "stages.data.params: unknown field `episdoes`"),
         ("out-of-range param", base.replace("{episodes: 2}", "{episodes: 0}"), "bad.yaml:9: stages.data.params.episodes: expected 1..=1000000, found 0"),
-        ("bad policy", base.replace("{episodes: 2}", "{episodes: 2, policy: clever}"), "unknown variant `clever`, expected `scripted` or `random`"),
+        ("bad policy", base.replace("{episodes: 2}", "{episodes: 2, policy: clever}"), "unknown variant `clever`, expected one of `scripted`, `random`, `expert`, `suboptimal`"),
         ("unknown scenario", base.replace("{base: simple}", "{base: simpel}"), "scenario.base: unknown scenario 'simpel' (known: table-i, simple, complex)"),
         ("bad scenario override", base.replace("{base: simple}", "{base: simple, overrides: {dt: -1}}"), "scenario.overrides.dt: expected 0 < dt <= 10 s, found -1"),
         ("unknown scenario key", base.replace("{base: simple}", "{base: simple, overrides: {dtt: 1}}"), "unknown field `dtt`"),
@@ -304,4 +304,43 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
     let o = ws.run(&["run", "smoke.yaml", "--force", "nope"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force nope: no stage named 'nope'"));
     assert!(!ws.path(".mmots").exists());
+}
+
+#[test]
+fn maisac_trains_checkpoints_and_four_pursuers_run_from_two() {
+    let ws = Ws::new();
+    let spec = "name: mq\nseed: 0\nscenario: {base: simple}\nstages:\n  scenario: {kind: scenario}\n  train:\n    kind: maisac\n    inputs: {scenario: scenario}\n    params: {episodes: 3, max_steps: 80, hidden: 32, warmup: 60, batch: 32, replay: 2000}\n  expert:\n    kind: rollout\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 4, max_steps: 60, dataset: mq-expert}\n  eval:\n    kind: evaluate\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 4, max_steps: 60}\n";
+    std::fs::write(ws.path("mq.yaml"), spec).unwrap();
+    let out = ws.ok(&["run", "mq.yaml"]);
+    assert_eq!(ran_cached(&out), (4, 0), "{out}");
+    let lock: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ws.path("mq.lock")).unwrap()).unwrap();
+    let train = lock["instances"].as_array().unwrap().iter().find(|i| i["id"] == "train").unwrap();
+    let files: Vec<&String> = train["outputs"].as_object().unwrap().keys().collect();
+    for f in [
+        "history.csv",
+        "model.json",
+        "expert-pursuer_0.safetensors",
+        "expert-evader_1.safetensors",
+        "suboptimal-pursuer_1.safetensors",
+    ] {
+        assert!(files.iter().any(|x| *x == f), "{f} missing from {files:?}");
+    }
+    let show: serde_json::Value = serde_json::from_str(&ws.ok(&["datasets", "show", "mq-expert"])).unwrap();
+    assert_eq!(show["info"]["pursuers"], 4);
+    assert_eq!(show["info"]["policy"]["pursuer"], "expert");
+    // Training is deterministic: a fresh store gives the same bytes.
+    let digest = train["output_digest"].clone();
+    std::fs::remove_dir_all(ws.path(".mmots")).unwrap();
+    ws.ok(&["run", "mq.yaml", "--quiet"]);
+    let lock: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ws.path("mq.lock")).unwrap()).unwrap();
+    let again = lock["instances"].as_array().unwrap().iter().find(|i| i["id"] == "train").unwrap();
+    assert_eq!(again["output_digest"], digest);
+    // A trained policy without its model is refused before anything runs.
+    let bad = spec.replace(
+        "inputs: {scenario: scenario, model: train}\n    params: {episodes: 2",
+        "inputs: {scenario: scenario}\n    params: {episodes: 2",
+    );
+    std::fs::write(ws.path("bad.yaml"), bad).unwrap();
+    let o = ws.run(&["run", "bad.yaml"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stages.eval.inputs: these params need input 'model'"));
 }

@@ -107,7 +107,7 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
                 }
             }
         }
-        for need in kind.inputs() {
+        for need in kind.inputs().iter().filter(|i| !i.optional) {
             if !st.inputs.contains_key(need.name) {
                 return Err(file.error(
                     &format!("stages.{name}.inputs"),
@@ -210,6 +210,13 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
                 }
                 err
             })?;
+            for need in kind.required_inputs(&resolved) {
+                if !st.inputs.contains_key(need) {
+                    return Err(
+                        file.error(&format!("stages.{name}.inputs"), format!("these params need input '{need}'"))
+                    );
+                }
+            }
             let mut inputs = BTreeMap::new();
             for (input, names) in &st.inputs {
                 let fan_in = kind.inputs().iter().any(|i| i.name == input && i.all);

@@ -19,6 +19,8 @@ pub struct InputSpec {
     /// Whether the stage takes every instance of the upstream stage (a fan-in, e.g. a summary
     /// over a sweep) rather than the one that matches it.
     pub all: bool,
+    /// Whether a spec may leave it out.
+    pub optional: bool,
 }
 
 /// A parameter problem found by a kind; `path` is relative to the stage's `params`.
@@ -134,6 +136,11 @@ pub trait StageKind: Send + Sync {
     /// The inputs it needs.
     fn inputs(&self) -> &'static [InputSpec] {
         &[]
+    }
+    /// Inputs these (resolved) params need, optional ones included when the params call for
+    /// them; checked before anything runs.
+    fn required_inputs(&self, _params: &Value) -> Vec<&'static str> {
+        self.inputs().iter().filter(|i| !i.optional).map(|i| i.name).collect()
     }
     /// Whether it reads the spec's `scenario` block (then that block is part of its key).
     fn uses_scenario(&self) -> bool {

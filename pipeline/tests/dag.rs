@@ -66,7 +66,7 @@ impl StageKind for Len {
         1
     }
     fn inputs(&self) -> &'static [InputSpec] {
-        &[InputSpec { name: "src", all: false }]
+        &[InputSpec { name: "src", all: false, optional: false }]
     }
     fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
@@ -91,7 +91,7 @@ impl StageKind for Join {
         1
     }
     fn inputs(&self) -> &'static [InputSpec] {
-        &[InputSpec { name: "parts", all: true }]
+        &[InputSpec { name: "parts", all: true, optional: false }]
     }
     fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)

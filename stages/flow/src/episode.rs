@@ -2,7 +2,7 @@
 //! summary; shared by `mmots sim`, the rollout stage and the evaluation stage.
 
 use mmots_sim::policy::Policy;
-use mmots_sim::{Action, AgentInfo, BuiltinPolicy, EndReason, Env, Result, Role, VehicleState};
+use mmots_sim::{Action, AgentInfo, EndReason, Env, Result, Role, VehicleState};
 use nalgebra::Vector2;
 
 /// One vehicle at one step: the state before the step, the command, and what followed.
@@ -49,18 +49,6 @@ pub struct EpisodeSummary {
     pub vortex_entries: Vec<u32>,
     /// How each vehicle's episode ended.
     pub ends: Vec<Option<EndReason>>,
-}
-
-/// The policies of the vehicles of one episode.
-pub fn policies(env: &Env, pursuer: BuiltinPolicy, evader: BuiltinPolicy, seed: u64) -> Vec<Box<dyn Policy + Send>> {
-    (0..env.n_agents())
-        .map(|i| {
-            let p = if env.role(i) == Role::Pursuer { pursuer } else { evader };
-            let mut p = p.build(env.role(i), seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(i as u64 + 1));
-            p.reset(seed);
-            p
-        })
-        .collect()
 }
 
 /// Reusable buffers for [`run_episode`].

@@ -17,9 +17,9 @@ use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use serde_json::{json, Value};
 
-use crate::episode::{policies, run_episode, Buffers};
+use crate::episode::{run_episode, Buffers};
 use crate::game::{policy_name, Game};
-use crate::rollout::take;
+use crate::rollout::{policy_set, take};
 use crate::scenario::read_scenario;
 
 /// Default distance between the spec seed and the first evaluation seed, so that evaluation
@@ -79,7 +79,10 @@ impl StageKind for EvaluateKind {
         2
     }
     fn inputs(&self) -> &'static [InputSpec] {
-        &[InputSpec { name: "scenario", all: false }]
+        &[
+            InputSpec { name: "scenario", all: false, optional: false },
+            InputSpec { name: "model", all: false, optional: true },
+        ]
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         let (game, off, filter) = parse(params)?;
@@ -87,6 +90,17 @@ impl StageKind for EvaluateKind {
         v["seed_offset"] = json!(off);
         v["filter"] = serde_json::to_value(filter).expect("serialisable");
         Ok(v)
+    }
+    fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
+        let needs =
+            ["policy", "evader_policy"].iter().any(|k| matches!(params[*k].as_str(), Some("expert" | "suboptimal")))
+                || (params["evader_policy"].is_null()
+                    && matches!(params["policy"].as_str(), Some("expert" | "suboptimal")));
+        if needs {
+            vec!["scenario", "model"]
+        } else {
+            vec!["scenario"]
+        }
     }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
@@ -96,6 +110,7 @@ impl StageKind for EvaluateKind {
         let policy_label = label(&game, &filter);
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let set = policy_set(ctx, &game)?;
         let np = cfg.pursuers;
         let (mut scen, mut pol, mut epol) = (StringBuilder::new(), StringBuilder::new(), StringBuilder::new());
         let (mut pursuers, mut episode, mut steps, mut captures) =
@@ -117,7 +132,7 @@ impl StageKind for EvaluateKind {
                 return Err("cancelled".into());
             }
             let seed = ctx.seed.wrapping_add(off).wrapping_add(ep as u64);
-            let mut pols = policies(&env, game.policy, game.evader(), seed);
+            let mut pols = set.build(&env, seed)?;
             // The filter wraps the pursuers' policy; the evader's is left as it is.
             let stats = Arc::new(Mutex::new(FilterStats::default()));
             if let Some(f) = filter {

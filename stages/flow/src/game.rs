@@ -3,7 +3,9 @@
 //! scenario that comes in.
 
 use mmots_pipeline::ParamError;
-use mmots_sim::{BuiltinPolicy, Error as SimError, ScenarioConfig};
+use mmots_sim::{Error as SimError, ScenarioConfig};
+
+use crate::policy::PolicyChoice;
 use serde::{Deserialize, Serialize};
 
 /// The game settings of a stage.
@@ -12,12 +14,13 @@ use serde::{Deserialize, Serialize};
 pub struct Game {
     /// Episodes to play.
     pub episodes: u32,
-    /// Policy of the pursuers.
+    /// Policy of the pursuers: scripted, random, expert or suboptimal (the last two need a
+    /// `model` input).
     #[serde(default = "scripted")]
-    pub policy: BuiltinPolicy,
+    pub policy: PolicyChoice,
     /// Policy of the evaders (default: the pursuers').
     #[serde(default)]
-    pub evader_policy: Option<BuiltinPolicy>,
+    pub evader_policy: Option<PolicyChoice>,
     /// Number of pursuers (default: the scenario's).
     #[serde(default)]
     pub pursuers: Option<usize>,
@@ -27,10 +30,13 @@ pub struct Game {
     /// Step limit (default: the scenario's).
     #[serde(default)]
     pub max_steps: Option<u32>,
+    /// Largest evader speed (default: the scenario's; stage 1's evaders are slow).
+    #[serde(default)]
+    pub evader_v_max: Option<f64>,
 }
 
-fn scripted() -> BuiltinPolicy {
-    BuiltinPolicy::Scripted
+fn scripted() -> PolicyChoice {
+    PolicyChoice::Scripted
 }
 
 impl Game {
@@ -49,6 +55,11 @@ impl Game {
                 return Err(ParamError::new("stage", format!("expected 1 or 2, found {s}")));
             }
         }
+        if let Some(v) = self.evader_v_max {
+            if !(v.is_finite() && v > 0.0 && v <= 20.0) {
+                return Err(ParamError::new("evader_v_max", format!("expected 0 < v <= 20 m/s, found {v}")));
+            }
+        }
         if self.max_steps == Some(0) {
             return Err(ParamError::new("max_steps", "expected at least 1"));
         }
@@ -56,8 +67,13 @@ impl Game {
     }
 
     /// The evaders' policy.
-    pub fn evader(&self) -> BuiltinPolicy {
+    pub fn evader(&self) -> PolicyChoice {
         self.evader_policy.unwrap_or(self.policy)
+    }
+
+    /// Whether a policy needs the `model` input.
+    pub fn needs_model(&self) -> bool {
+        self.policy.needs_model() || self.evader().needs_model()
     }
 
     /// The scenario with this game's settings applied.
@@ -71,15 +87,15 @@ impl Game {
         if let Some(m) = self.max_steps {
             c.max_steps = m;
         }
+        if let Some(v) = self.evader_v_max {
+            c.evader.v_max = v;
+        }
         c.validate().map_err(|e: SimError| e.to_string())?;
         Ok(c)
     }
 }
 
-/// Lower-case name of a built-in policy.
-pub fn policy_name(p: BuiltinPolicy) -> &'static str {
-    match p {
-        BuiltinPolicy::Scripted => "scripted",
-        BuiltinPolicy::Random => "random",
-    }
+/// Lower-case name of a policy.
+pub fn policy_name(p: impl Into<PolicyChoice>) -> &'static str {
+    p.into().name()
 }

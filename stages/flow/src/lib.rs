@@ -6,6 +6,8 @@
 pub mod episode;
 pub mod evaluate;
 pub mod game;
+pub mod maisac;
+pub mod policy;
 pub mod rollout;
 pub mod scenario;
 pub mod summary;
@@ -17,4 +19,5 @@ pub fn kinds() -> mmots_pipeline::Kinds {
         .with(rollout::RolloutKind)
         .with(evaluate::EvaluateKind)
         .with(summary::SummaryKind)
+        .with(maisac::MaisacKind)
 }

@@ -5,20 +5,20 @@
 use std::path::Path;
 
 use mmots_pipeline::{DatasetOut, ParamError, StageContext, StageKind, StageOutput};
-use mmots_sim::{obs_names, BuiltinPolicy, EndReason, Env, Role, ScenarioConfig};
+use mmots_sim::{obs_names, EndReason, Env, Role, ScenarioConfig};
 use mmots_traj::{Row, TrajectoryWriter};
 use serde_json::{json, Map, Value};
 
-use crate::episode::{policies, run_episode, Buffers, EpisodeSummary, StepRecord};
+use crate::episode::{run_episode, Buffers, EpisodeSummary, StepRecord};
 use crate::game::{policy_name, Game};
+use crate::policy::{Model, PolicySet};
 use crate::scenario::read_scenario;
 
 /// The Parquet key-value metadata of a trajectory file.
 pub fn metadata(
     cfg: &ScenarioConfig,
     env: &Env,
-    pursuer: BuiltinPolicy,
-    evader: BuiltinPolicy,
+    policies: &PolicySet,
     seed: u64,
     episodes: u32,
 ) -> Vec<(String, String)> {
@@ -33,8 +33,8 @@ pub fn metadata(
             "mmots.obs_names.evader".to_string(),
             serde_json::to_string(&obs_names(Role::Evader, k)).expect("serialisable"),
         ),
-        ("mmots.policy.pursuer".to_string(), policy_name(pursuer).to_string()),
-        ("mmots.policy.evader".to_string(), policy_name(evader).to_string()),
+        ("mmots.policy.pursuer".to_string(), policy_name(policies.pursuer).to_string()),
+        ("mmots.policy.evader".to_string(), policy_name(policies.evader).to_string()),
         ("mmots.seed".to_string(), seed.to_string()),
         ("mmots.episodes".to_string(), episodes.to_string()),
         ("mmots.detection_radius_m".to_string(), format!("{:.6}", env.detection_radius())),
@@ -75,8 +75,7 @@ pub fn row<'a>(episode: u32, r: &StepRecord<'a>, dt: f64) -> Row<'a> {
 #[allow(clippy::too_many_arguments)]
 pub fn write_rollout(
     cfg: &ScenarioConfig,
-    pursuer: BuiltinPolicy,
-    evader: BuiltinPolicy,
+    policies: &PolicySet,
     episodes: u32,
     seed: u64,
     out: &Path,
@@ -84,12 +83,12 @@ pub fn write_rollout(
     mut done: impl FnMut(u32, &EpisodeSummary) -> Result<(), String>,
 ) -> Result<u64, String> {
     let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
-    let mut w = TrajectoryWriter::create(out, metadata(cfg, &env, pursuer, evader, seed, episodes))
-        .map_err(|e| e.to_string())?;
+    let mut w =
+        TrajectoryWriter::create(out, metadata(cfg, &env, policies, seed, episodes)).map_err(|e| e.to_string())?;
     let mut buf = Buffers::default();
     for ep in 0..episodes {
         let s = seed.wrapping_add(ep as u64);
-        let mut pols = policies(&env, pursuer, evader, s);
+        let mut pols = policies.build(&env, s)?;
         let mut write_err = None;
         let summary = run_episode(&mut env, &mut pols, s, &mut buf, |r| {
             each(ep, r);
@@ -123,6 +122,16 @@ pub(crate) fn take(params: &Value, key: &str) -> Result<(Value, Option<Value>), 
 /// The `rollout` kind.
 pub struct RolloutKind;
 
+/// The policies of a game, with the `model` input when it has one.
+pub(crate) fn policy_set(ctx: &StageContext<'_>, game: &Game) -> Result<PolicySet, String> {
+    let model = match ctx.inputs.get("model") {
+        Some(_) => Some(Model::open(ctx.input("model")?)?),
+        None if game.needs_model() => return Err(format!("policy '{}' needs a `model` input", game.policy.name())),
+        None => None,
+    };
+    Ok(PolicySet { pursuer: game.policy, evader: game.evader(), model })
+}
+
 fn parse(params: &Value) -> Result<(Game, Option<String>), ParamError> {
     let (rest, dataset) = take(params, "dataset")?;
     let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
@@ -152,13 +161,27 @@ impl StageKind for RolloutKind {
         1
     }
     fn inputs(&self) -> &'static [mmots_pipeline::InputSpec] {
-        &[mmots_pipeline::InputSpec { name: "scenario", all: false }]
+        &[
+            mmots_pipeline::InputSpec { name: "scenario", all: false, optional: false },
+            mmots_pipeline::InputSpec { name: "model", all: false, optional: true },
+        ]
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         let (game, dataset) = parse(params)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["dataset"] = json!(dataset);
         Ok(v)
+    }
+    fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
+        let needs =
+            ["policy", "evader_policy"].iter().any(|k| matches!(params[*k].as_str(), Some("expert" | "suboptimal")))
+                || (params["evader_policy"].is_null()
+                    && matches!(params["policy"].as_str(), Some("expert" | "suboptimal")));
+        if needs {
+            vec!["scenario", "model"]
+        } else {
+            vec!["scenario"]
+        }
     }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
@@ -167,10 +190,10 @@ impl StageKind for RolloutKind {
         let (game, dataset) = parse(ctx.params).map_err(|e| e.message)?;
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut rows_by_ep = 0u64;
+        let set = policy_set(ctx, &game)?;
         let rows = write_rollout(
             &cfg,
-            game.policy,
-            game.evader(),
+            &set,
             game.episodes,
             ctx.seed,
             &ctx.out_dir.join("data.parquet"),

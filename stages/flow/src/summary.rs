@@ -32,7 +32,7 @@ impl StageKind for SummaryKind {
         2
     }
     fn inputs(&self) -> &'static [InputSpec] {
-        &[InputSpec { name: "evals", all: true }]
+        &[InputSpec { name: "evals", all: true, optional: false }]
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         if params.as_object().is_some_and(|m| !m.is_empty()) {

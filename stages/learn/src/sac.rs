@@ -54,11 +54,28 @@ pub struct Actor {
 }
 
 impl Actor {
-    /// An actor of the given sizes with weights from `path` (written by [`Sac::save_actor`]).
+    /// An actor of the given sizes with weights from the safetensors file `path` (written by
+    /// [`Sac::save_actor`]; the store keeps it under its hash, without an extension).
     pub fn load(path: &std::path::Path, obs_dim: i64, act_dim: i64, hidden: i64) -> Result<Self, tch::TchError> {
         let mut vs = nn::VarStore::new(tch::Device::Cpu);
         let net = mlp(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim]);
-        vs.load(path)?;
+        let saved: std::collections::HashMap<String, Tensor> = Tensor::read_safetensors(path)?.into_iter().collect();
+        tch::no_grad(|| -> Result<(), tch::TchError> {
+            for (name, mut var) in vs.variables() {
+                let src = saved
+                    .get(&name)
+                    .ok_or_else(|| tch::TchError::FileFormat(format!("{}: no tensor '{name}'", path.display())))?;
+                if src.size() != var.size() {
+                    return Err(tch::TchError::Shape(format!(
+                        "{name}: saved {:?}, expected {:?}",
+                        src.size(),
+                        var.size()
+                    )));
+                }
+                var.copy_(src);
+            }
+            Ok(())
+        })?;
         vs.freeze();
         Ok(Self { vs, net, act_dim })
     }

@@ -1,0 +1,209 @@
+//! The `maisac` stage (paper section V-B, Algorithm 1 lines 1-17): one SAC per vehicle in the
+//! stage-1 game (by default 2 pursuers each chasing its own slow evader, which respawns on
+//! capture). Writes the per-episode rewards (`history.csv`, for Figs 3-6), the expert
+//! checkpoint (the episode with the highest total pursuer reward, as in the paper), the
+//! suboptimal one (the checkpoint after episode floor(suboptimal_at x (episodes - 1)), early in
+//! training; default 20 %), one safetensors file per vehicle each, and `model.json`.
+
+use std::fmt::Write;
+
+use mmots_learn::maisac::{train, MaisacConfig};
+use mmots_learn::sac::SacConfig;
+use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_sim::{Env, Role};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::policy::ModelCard;
+use crate::scenario::read_scenario;
+
+/// Parameters of a MAISAC run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaisacParams {
+    /// Training episodes (Table I: 140).
+    pub episodes: u32,
+    /// Random-action steps before learning starts.
+    #[serde(default = "d_warmup")]
+    pub warmup: usize,
+    /// Batch size (Table I: 256).
+    #[serde(default = "d_batch")]
+    pub batch: usize,
+    /// Replay capacity per vehicle (Table I: 5e5).
+    #[serde(default = "d_replay")]
+    pub replay: usize,
+    /// Hidden width (Table I: 256).
+    #[serde(default = "d_hidden")]
+    pub hidden: i64,
+    /// Learning rate (Table I: 3e-4).
+    #[serde(default = "d_lr")]
+    pub lr: f64,
+    /// Reward multiplier before the replay buffer.
+    #[serde(default = "d_scale")]
+    pub reward_scale: f64,
+    /// Pursuers, each with its own evader in stage 1 (Table I: 2).
+    #[serde(default = "d_pursuers")]
+    pub pursuers: usize,
+    /// Stage of the game (default 1).
+    #[serde(default = "d_stage")]
+    pub stage: u8,
+    /// Step limit (default: the scenario's; Table I: 6000).
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+    /// Largest evader speed (stage 1's evaders are slow; default 1 m/s).
+    #[serde(default = "d_evader")]
+    pub evader_v_max: f64,
+    /// Where in training the suboptimal checkpoint is taken, as a fraction of the episodes.
+    #[serde(default = "d_sub")]
+    pub suboptimal_at: f64,
+}
+
+fn d_warmup() -> usize {
+    1000
+}
+fn d_batch() -> usize {
+    256
+}
+fn d_replay() -> usize {
+    500_000
+}
+fn d_hidden() -> i64 {
+    256
+}
+fn d_lr() -> f64 {
+    3e-4
+}
+fn d_scale() -> f64 {
+    0.01
+}
+fn d_pursuers() -> usize {
+    2
+}
+fn d_stage() -> u8 {
+    1
+}
+fn d_evader() -> f64 {
+    1.0
+}
+fn d_sub() -> f64 {
+    0.2
+}
+
+fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
+    let p: MaisacParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    let checks: [(&str, bool, String); 9] = [
+        ("episodes", (1..=100_000).contains(&p.episodes), format!("expected 1..=100000, found {}", p.episodes)),
+        ("batch", (1..=65_536).contains(&p.batch), format!("expected 1..=65536, found {}", p.batch)),
+        ("replay", p.replay >= p.batch && p.replay <= 50_000_000, format!("expected batch..=5e7, found {}", p.replay)),
+        ("hidden", (1..=4096).contains(&p.hidden), format!("expected 1..=4096, found {}", p.hidden)),
+        ("lr", p.lr.is_finite() && p.lr > 0.0 && p.lr < 1.0, format!("expected 0 < lr < 1, found {}", p.lr)),
+        (
+            "reward_scale",
+            p.reward_scale.is_finite() && p.reward_scale > 0.0,
+            format!("expected a positive number, found {}", p.reward_scale),
+        ),
+        ("pursuers", (1..=16).contains(&p.pursuers), format!("expected 1..=16, found {}", p.pursuers)),
+        ("stage", (1..=2).contains(&p.stage), format!("expected 1 or 2, found {}", p.stage)),
+        ("suboptimal_at", (0.0..=1.0).contains(&p.suboptimal_at), format!("expected 0..=1, found {}", p.suboptimal_at)),
+    ];
+    for (k, ok, msg) in checks {
+        if !ok {
+            return Err(ParamError::new(k, msg));
+        }
+    }
+    if !(p.evader_v_max.is_finite() && p.evader_v_max > 0.0 && p.evader_v_max <= 20.0) {
+        return Err(ParamError::new("evader_v_max", format!("expected 0 < v <= 20 m/s, found {}", p.evader_v_max)));
+    }
+    Ok(p)
+}
+
+/// The `maisac` kind.
+pub struct MaisacKind;
+
+impl StageKind for MaisacKind {
+    fn name(&self) -> &'static str {
+        "maisac"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "scenario", all: false, optional: false }]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        params["episodes"].as_u64().unwrap_or(1)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let mut cfg = read_scenario(ctx)?;
+        cfg.stage = p.stage;
+        cfg.pursuers = p.pursuers;
+        cfg.evader.v_max = p.evader_v_max;
+        if let Some(m) = p.max_steps {
+            cfg.max_steps = m;
+        }
+        cfg.validate().map_err(|e| e.to_string())?;
+        let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let names = env.agent_names();
+        let np = cfg.pursuers;
+        let mc = MaisacConfig {
+            sac: SacConfig { hidden: p.hidden, lr: p.lr, ..SacConfig::default() },
+            episodes: p.episodes,
+            warmup: p.warmup,
+            batch: p.batch,
+            replay: p.replay,
+            reward_scale: p.reward_scale,
+        };
+        let sub_ep = (p.suboptimal_at * (p.episodes - 1) as f64).floor() as u32;
+        let out = ctx.out_dir;
+        let mut best: Option<(u32, f64)> = None;
+        let mut sub: Option<(u32, f64)> = None;
+        let mut csv = String::from("episode,steps,pursuer_reward");
+        for n in &names {
+            let _ = write!(csv, ",{n}");
+        }
+        csv.push('\n');
+        let save = |prefix: &str, agents: &[mmots_learn::sac::Sac]| -> Result<(), String> {
+            for (a, n) in agents.iter().zip(&names) {
+                a.save_actor(&out.join(format!("{prefix}-{n}.safetensors"))).map_err(|e| e.to_string())?;
+            }
+            Ok(())
+        };
+        train(&mut env, &mc, ctx.seed, |rec, agents| {
+            if ctx.cancelled() {
+                return Err("cancelled".into());
+            }
+            let pr: f64 = rec.rewards[..np].iter().sum();
+            let _ = write!(csv, "{},{},{pr:.6}", rec.episode, rec.steps);
+            for r in &rec.rewards {
+                let _ = write!(csv, ",{r:.6}");
+            }
+            csv.push('\n');
+            if best.is_none_or(|(_, b)| pr > b) {
+                best = Some((rec.episode, pr));
+                save("expert", agents)?;
+            }
+            if rec.episode == sub_ep {
+                sub = Some((rec.episode, pr));
+                save("suboptimal", agents)?;
+            }
+            ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
+            Ok(())
+        })?;
+        let card = ModelCard {
+            agents: (0..env.n_agents()).map(|i| (names[i].clone(), env.role(i))).collect(),
+            obs_dims: (0..env.n_agents()).map(|i| env.obs_size(env.role(i))).collect(),
+            hidden: p.hidden,
+            expert: best.expect("at least one episode"),
+            suboptimal: sub.expect("the suboptimal episode is within training"),
+        };
+        let _ = Role::Pursuer;
+        std::fs::write(out.join("history.csv"), csv).map_err(|e| e.to_string())?;
+        std::fs::write(out.join("model.json"), serde_json::to_vec_pretty(&card).expect("serialisable"))
+            .map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
