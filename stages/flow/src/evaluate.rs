@@ -92,15 +92,7 @@ impl StageKind for EvaluateKind {
         Ok(v)
     }
     fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
-        let needs =
-            ["policy", "evader_policy"].iter().any(|k| matches!(params[*k].as_str(), Some("expert" | "suboptimal")))
-                || (params["evader_policy"].is_null()
-                    && matches!(params["policy"].as_str(), Some("expert" | "suboptimal")));
-        if needs {
-            vec!["scenario", "model"]
-        } else {
-            vec!["scenario"]
-        }
+        crate::policy::required_inputs(params)
     }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)

@@ -159,3 +159,15 @@ impl PolicySet {
 pub fn policy_seed(s: u64, i: usize) -> u64 {
     s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(i as u64 + 1)
 }
+
+/// The inputs a game stage's resolved params need: `scenario`, and `model` when a role plays
+/// a trained policy.
+pub fn required_inputs(params: &serde_json::Value) -> Vec<&'static str> {
+    let trained = |v: &serde_json::Value| matches!(v.as_str(), Some("expert" | "suboptimal"));
+    let evader = if params["evader_policy"].is_null() { &params["policy"] } else { &params["evader_policy"] };
+    if trained(&params["policy"]) || trained(evader) {
+        vec!["scenario", "model"]
+    } else {
+        vec!["scenario"]
+    }
+}
