@@ -98,11 +98,9 @@ pub struct Sac {
     actor_vs: nn::VarStore,
     actor: nn::Sequential,
     critic_vs: nn::VarStore,
-    q1: nn::Sequential,
-    q2: nn::Sequential,
+    critic: TwinCritic,
     target_vs: nn::VarStore,
-    t1: nn::Sequential,
-    t2: nn::Sequential,
+    target: TwinCritic,
     log_alpha: Tensor,
     alpha_vs: nn::VarStore,
     actor_opt: nn::Optimizer,
@@ -110,8 +108,44 @@ pub struct Sac {
     alpha_opt: nn::Optimizer,
 }
 
-fn critics(p: &nn::Path, obs: i64, act: i64, h: i64) -> (nn::Sequential, nn::Sequential) {
-    (mlp(&(p / "q1"), &[obs + act, h, h, 1]), mlp(&(p / "q2"), &[obs + act, h, h, 1]))
+/// The twin critics as one ensemble of two MLPs: every layer is a batched matrix product over
+/// a leading dimension of 2, so both critics run in the same kernels (the same functions as
+/// two separate networks, in half the calls).
+struct TwinCritic {
+    layers: Vec<(Tensor, Tensor)>,
+}
+
+impl TwinCritic {
+    fn new(p: &nn::Path, sizes: &[i64]) -> Self {
+        let layers = sizes
+            .windows(2)
+            .enumerate()
+            .map(|(k, w)| {
+                // PyTorch's default for nn.Linear: U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
+                let bound = 1.0 / (w[0] as f64).sqrt();
+                let init = nn::Init::Uniform { lo: -bound, up: bound };
+                (p.var(&format!("w{k}"), &[2, w[0], w[1]], init), p.var(&format!("b{k}"), &[2, 1, w[1]], init))
+            })
+            .collect();
+        Self { layers }
+    }
+
+    /// Both critics' values, [2, B, 1].
+    fn forward(&self, x: &Tensor) -> Tensor {
+        let n = self.layers.len();
+        let mut h = x.unsqueeze(0).expand([2, -1, -1], false);
+        for (k, (w, b)) in self.layers.iter().enumerate() {
+            h = b.baddbmm(&h, w, 1.0, 1.0);
+            if k + 1 < n {
+                h = h.relu();
+            }
+        }
+        h
+    }
+}
+
+fn critics(p: &nn::Path, obs: i64, act: i64, h: i64) -> TwinCritic {
+    TwinCritic::new(&(p / "twin"), &[obs + act, h, h, 1])
 }
 
 fn sorted_vars(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
@@ -127,9 +161,9 @@ impl Sac {
         let actor_vs = nn::VarStore::new(dev);
         let actor = mlp(&(actor_vs.root() / "actor"), &[obs_dim, cfg.hidden, cfg.hidden, 2 * act_dim]);
         let critic_vs = nn::VarStore::new(dev);
-        let (q1, q2) = critics(&critic_vs.root(), obs_dim, act_dim, cfg.hidden);
+        let critic = critics(&critic_vs.root(), obs_dim, act_dim, cfg.hidden);
         let mut target_vs = nn::VarStore::new(dev);
-        let (t1, t2) = critics(&target_vs.root(), obs_dim, act_dim, cfg.hidden);
+        let target = critics(&target_vs.root(), obs_dim, act_dim, cfg.hidden);
         target_vs.copy(&critic_vs)?;
         target_vs.freeze();
         let alpha_vs = nn::VarStore::new(dev);
@@ -143,11 +177,9 @@ impl Sac {
             actor_vs,
             actor,
             critic_vs,
-            q1,
-            q2,
+            critic,
             target_vs,
-            t1,
-            t2,
+            target,
             log_alpha,
             alpha_vs,
             actor_opt,
@@ -173,8 +205,14 @@ impl Sac {
         (a, log_n - corr)
     }
 
-    fn q(net: &nn::Sequential, obs: &Tensor, act: &Tensor) -> Tensor {
+    /// Both critics, [2, B, 1].
+    fn q(net: &TwinCritic, obs: &Tensor, act: &Tensor) -> Tensor {
         net.forward(&Tensor::cat(&[obs, act], 1))
+    }
+
+    /// The smaller of the twins, [B, 1].
+    fn q_min(net: &TwinCritic, obs: &Tensor, act: &Tensor) -> Tensor {
+        Self::q(net, obs, act).amin([0i64].as_slice(), false)
     }
 
     /// The action for one observation: the mean squashed (`deterministic`) or a sample.
@@ -196,20 +234,20 @@ impl Sac {
     pub fn update(&mut self, b: &Batch) -> SacLosses {
         let alpha = self.log_alpha.exp().detach();
         // eqs 25-28: targets through the target critics, no bootstrap after a termination.
-        let y = tch::no_grad(|| {
+        let y: Tensor = tch::no_grad(|| {
             let (a2, logp2) = self.sample(&b.next);
-            let qt = Self::q(&self.t1, &b.next, &a2).min_other(&Self::q(&self.t2, &b.next, &a2)) - &alpha * logp2;
+            let qt = Self::q_min(&self.target, &b.next, &a2) - &alpha * logp2;
             &b.rew + (1.0 - &b.term) * self.cfg.gamma * qt
         });
-        let l1 = (Self::q(&self.q1, &b.obs, &b.act) - &y).pow_tensor_scalar(2).mean(Kind::Float) * 0.5;
-        let l2 = (Self::q(&self.q2, &b.obs, &b.act) - &y).pow_tensor_scalar(2).mean(Kind::Float) * 0.5;
-        let critic_loss = l1 + l2;
+        // 0.5 mean (Q1 - y)^2 + 0.5 mean (Q2 - y)^2 is the mean over both twins.
+        let critic_loss =
+            (Self::q(&self.critic, &b.obs, &b.act) - y.unsqueeze(0)).pow_tensor_scalar(2).mean(Kind::Float);
         self.critic_opt.backward_step(&critic_loss);
         // eq 30 with the reparameterised sample. The critics are frozen meanwhile: the actor's
         // loss needs gradients through them, not of their weights.
         self.critic_vs.freeze();
         let (a_new, logp) = self.sample(&b.obs);
-        let q_new = Self::q(&self.q1, &b.obs, &a_new).min_other(&Self::q(&self.q2, &b.obs, &a_new));
+        let q_new = Self::q_min(&self.critic, &b.obs, &a_new);
         let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
         self.actor_opt.backward_step(&actor_loss);
         self.critic_vs.unfreeze();
@@ -238,7 +276,7 @@ impl Sac {
 
     /// The critics' smaller value of actions `act` at observations `obs` (both [N, dim]).
     pub fn value(&self, obs: &Tensor, act: &Tensor) -> Tensor {
-        tch::no_grad(|| Self::q(&self.q1, obs, act).min_other(&Self::q(&self.q2, obs, act)))
+        tch::no_grad(|| Self::q_min(&self.critic, obs, act))
     }
 
     /// Save the actor's weights (safetensors when the name ends in `.safetensors`).
