@@ -309,10 +309,18 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
 #[test]
 fn maisac_trains_checkpoints_and_four_pursuers_run_from_two() {
     let ws = Ws::new();
-    let spec = "name: mq\nseed: 0\nscenario: {base: simple}\nstages:\n  scenario: {kind: scenario}\n  train:\n    kind: maisac\n    inputs: {scenario: scenario}\n    params: {episodes: 3, max_steps: 80, hidden: 32, warmup: 60, batch: 32, replay: 2000}\n  expert:\n    kind: rollout\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 4, max_steps: 60, dataset: mq-expert}\n  eval:\n    kind: evaluate\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 4, max_steps: 60}\n";
+    let spec = "name: mq\nseed: 0\nscenario: {base: simple}\nstages:\n  scenario: {kind: scenario}\n  hard:\n    kind: scenario\n    params: {base: complex, overrides: {max_steps: 50}}\n  eval-hard:\n    kind: evaluate\n    inputs: {scenario: hard, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 2}\n  train:\n    kind: maisac\n    inputs: {scenario: scenario}\n    params: {episodes: 3, max_steps: 80, hidden: 32, warmup: 60, batch: 32, replay: 2000}\n  expert:\n    kind: rollout\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 4, max_steps: 60, dataset: mq-expert}\n  eval:\n    kind: evaluate\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 4, max_steps: 60}\n";
     std::fs::write(ws.path("mq.yaml"), spec).unwrap();
     let out = ws.ok(&["run", "mq.yaml"]);
-    assert_eq!(ran_cached(&out), (4, 0), "{out}");
+    assert_eq!(ran_cached(&out), (6, 0), "{out}");
+    let hard = ws.ok(&["outputs", "mq.yaml"]);
+    let path = hard.lines().find(|l| l.starts_with("hard ")).unwrap().split_whitespace().last().unwrap().to_string();
+    let sc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ws.path(&path)).unwrap()).unwrap();
+    assert_eq!(
+        (sc["name"].as_str(), sc["max_steps"].as_u64()),
+        (Some("complex"), Some(50)),
+        "a stage's own scenario block"
+    );
     let lock: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ws.path("mq.lock")).unwrap()).unwrap();
     let train = lock["instances"].as_array().unwrap().iter().find(|i| i["id"] == "train").unwrap();
     let files: Vec<&String> = train["outputs"].as_object().unwrap().keys().collect();

@@ -1,5 +1,7 @@
 //! The `scenario` stage: the spec's scenario block (a named preset plus overrides) resolved
-//! into the full scenario, checked, and written as `scenario.json` for the stages below.
+//! into the full scenario, checked, and written as `scenario.json` for the stages below. A
+//! stage may give its own block as params (`params: {base: complex}`), so that one spec can
+//! hold several scenarios.
 
 use mmots_pipeline::{ParamError, StageContext, StageKind, StageOutput};
 use mmots_sim::{Error as SimError, ScenarioConfig};
@@ -57,6 +59,10 @@ pub fn resolve_block(block: &Value) -> Result<ScenarioConfig, ParamError> {
 /// The `scenario` kind.
 pub struct ScenarioKind;
 
+fn own_block(params: &Value) -> bool {
+    params.as_object().is_some_and(|m| !m.is_empty())
+}
+
 impl StageKind for ScenarioKind {
     fn name(&self) -> &'static str {
         "scenario"
@@ -68,17 +74,19 @@ impl StageKind for ScenarioKind {
         true
     }
     fn resolve(&self, params: &Value, scenario: &Value) -> Result<Value, ParamError> {
-        if params.as_object().is_some_and(|m| !m.is_empty()) {
-            return Err(ParamError::new(
-                "",
-                "the scenario stage takes no params: put the scenario in the spec's `scenario:` block",
-            ));
+        if own_block(params) {
+            // Errors point below the stage's params rather than at the spec's block.
+            resolve_block(params).map_err(|e| {
+                ParamError::new(e.path.trim_start_matches("scenario").trim_start_matches('.'), e.message)
+            })?;
+            return Ok(params.clone());
         }
         resolve_block(scenario)?;
         Ok(Value::Object(Default::default()))
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
-        let c = resolve_block(ctx.scenario).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let block = if own_block(ctx.params) { ctx.params } else { ctx.scenario };
+        let c = resolve_block(block).map_err(|e| format!("{}: {}", e.path, e.message))?;
         let bytes = serde_json::to_vec_pretty(&c).map_err(|e| e.to_string())?;
         std::fs::write(ctx.out_dir.join("scenario.json"), bytes).map_err(|e| e.to_string())?;
         ctx.progress.inc(1, &c.name);
