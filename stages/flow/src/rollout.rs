@@ -42,8 +42,8 @@ pub fn metadata(
     ]
 }
 
-/// The Parquet row of a step record.
-pub fn row<'a>(episode: u32, r: &StepRecord<'a>, dt: f64) -> Row<'a> {
+/// The Parquet row of a step record whose return-to-go is `rtg`.
+pub fn row<'a>(episode: u32, r: &StepRecord<'a>, rtg: f64, dt: f64) -> Row<'a> {
     Row {
         episode,
         agent: r.agent as u16,
@@ -62,6 +62,7 @@ pub fn row<'a>(episode: u32, r: &StepRecord<'a>, dt: f64) -> Row<'a> {
         action_v: r.action.v,
         action_w: r.action.w,
         reward: r.reward,
+        return_to_go: rtg,
         terminated: r.terminated,
         truncated: r.truncated,
         end_reason: r.info.end.map(EndReason::as_str),
@@ -86,23 +87,40 @@ pub fn write_rollout(
     let mut w =
         TrajectoryWriter::create(out, metadata(cfg, &env, policies, seed, episodes)).map_err(|e| e.to_string())?;
     let mut buf = Buffers::default();
+    // An episode's records wait here until its returns-to-go are known.
+    let mut pending: Vec<StepRecord<'static>> = Vec::new();
+    let mut obs: Vec<f32> = Vec::new();
+    let mut ranges: Vec<(usize, usize)> = Vec::new();
     for ep in 0..episodes {
         let s = seed.wrapping_add(ep as u64);
         let mut pols = policies.build(&env, s)?;
-        let mut write_err = None;
+        pending.clear();
+        obs.clear();
+        ranges.clear();
         let summary = run_episode(&mut env, &mut pols, s, &mut buf, |r| {
             each(ep, r);
-            if write_err.is_none() {
-                if let Err(e) = w.push(&row(ep, r, cfg.dt)) {
-                    write_err = Some(e.to_string());
-                }
-            }
+            ranges.push((obs.len(), r.obs.len()));
+            obs.extend_from_slice(r.obs);
+            pending.push(StepRecord { obs: &[], ..*r });
             Ok(())
         })
         .map_err(|e| format!("episode {ep} (seed {s}): {e}"))?;
-        if let Some(e) = write_err {
-            return Err(e);
+        // eq 35: each vehicle's reverse cumulative sum of rewards within the episode.
+        let n = env.n_agents();
+        let mut rtg: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let rewards: Vec<f64> = pending.iter().filter(|r| r.agent == i).map(|r| r.reward).collect();
+                mmots_traj::returns_to_go(&rewards)
+            })
+            .collect();
+        let mut next = vec![0usize; n];
+        for (r, &(off, len)) in pending.iter().zip(&ranges) {
+            let k = next[r.agent];
+            next[r.agent] += 1;
+            let rec = StepRecord { obs: &obs[off..off + len], ..*r };
+            w.push(&row(ep, &rec, rtg[r.agent][k], cfg.dt)).map_err(|e| e.to_string())?;
         }
+        rtg.clear();
         done(ep, &summary)?;
     }
     w.finish().map_err(|e| e.to_string())
@@ -158,7 +176,8 @@ impl StageKind for RolloutKind {
         "rollout"
     }
     fn version(&self) -> u32 {
-        1
+        // v2: the return_to_go column.
+        2
     }
     fn inputs(&self) -> &'static [mmots_pipeline::InputSpec] {
         &[

@@ -1,27 +1,60 @@
 //! Learners on libtorch through `tch` (paper section V). This crate and the binary are the
 //! only ones that link libtorch; the simulator and the pipeline build without it.
 //!
-//! So far: deterministic set-up, the MLP of the SAC, BC and CQL networks, a replay buffer, SAC
-//! for one vehicle, and MAISAC (one SAC per vehicle) with checkpoints and a policy that drives a
-//! vehicle from a saved actor.
+//! Online: SAC for one vehicle and MAISAC (one SAC per vehicle), IPPO (one PPO per vehicle).
+//! Offline, on one vehicle's data set: the Decision Transformer of MAIDT, behaviour cloning
+//! and CQL.
 
+pub mod bc;
+pub mod cql;
+pub mod dt;
 pub mod maisac;
+pub mod offline;
 pub mod replay;
 pub mod sac;
 
 use tch::nn::{self, Module};
 
 /// Seed torch and fix its thread count, so that the same seed gives the same weights on CPU.
+/// Torch's generator is global to the process: code that must be reproducible while other
+/// threads use torch runs inside [`seeded`].
 pub fn deterministic(seed: i64, threads: i32) {
     tch::manual_seed(seed);
     tch::set_num_threads(threads);
 }
 
+static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Run `f` with torch seeded by `seed` on one thread, holding the process-wide lock of
+/// torch's global generator, so that two trainings in one process (the pipeline runs stages
+/// on several threads) neither share nor reorder its draws. Not reentrant.
+pub fn seeded<T>(seed: u64, f: impl FnOnce() -> T) -> T {
+    let _guard = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
+    deterministic(seed as i64, 1);
+    f()
+}
+
 /// A multilayer perceptron with ReLU between layers (`sizes[0]` in, `sizes.last()` out).
 pub fn mlp(vs: &nn::Path, sizes: &[i64]) -> nn::Sequential {
+    mlp_init(vs, sizes, false)
+}
+
+/// The configuration of a linear layer: PyTorch's default initialisation, or zeros for a
+/// network whose weights are about to be loaded (which then draws nothing from torch's
+/// global generator, so loading a model never disturbs a training elsewhere in the process).
+pub fn linear_config(zeros: bool) -> nn::LinearConfig {
+    if zeros {
+        nn::LinearConfig { ws_init: nn::Init::Const(0.0), bs_init: Some(nn::Init::Const(0.0)), bias: true }
+    } else {
+        Default::default()
+    }
+}
+
+/// [`mlp`], with zero weights when `zeros` (see [`linear_config`]).
+pub fn mlp_init(vs: &nn::Path, sizes: &[i64], zeros: bool) -> nn::Sequential {
     let mut seq = nn::seq();
     for (k, w) in sizes.windows(2).enumerate() {
-        seq = seq.add(nn::linear(vs / format!("layer{k}"), w[0], w[1], Default::default()));
+        seq = seq.add(nn::linear(vs / format!("layer{k}"), w[0], w[1], linear_config(zeros)));
         if k + 2 < sizes.len() {
             seq = seq.add_fn(|x| x.relu());
         }
@@ -32,4 +65,40 @@ pub fn mlp(vs: &nn::Path, sizes: &[i64]) -> nn::Sequential {
 /// Mean squared error of `net` on `(x, y)`.
 pub fn mse(net: &impl Module, x: &tch::Tensor, y: &tch::Tensor) -> tch::Tensor {
     (net.forward(x) - y).pow_tensor_scalar(2).mean(tch::Kind::Float)
+}
+
+/// Copy the tensors of a safetensors file into `vs`, checking every name and shape.
+pub fn load_safetensors(vs: &mut nn::VarStore, path: &std::path::Path) -> Result<(), tch::TchError> {
+    let saved: std::collections::HashMap<String, tch::Tensor> =
+        tch::Tensor::read_safetensors(path)?.into_iter().collect();
+    tch::no_grad(|| -> Result<(), tch::TchError> {
+        for (name, mut var) in vs.variables() {
+            let src = saved
+                .get(&name)
+                .ok_or_else(|| tch::TchError::FileFormat(format!("{}: no tensor '{name}'", path.display())))?;
+            if src.size() != var.size() {
+                return Err(tch::TchError::Shape(format!(
+                    "{}: {name}: saved {:?}, expected {:?}",
+                    path.display(),
+                    src.size(),
+                    var.size()
+                )));
+            }
+            var.copy_(src);
+        }
+        Ok(())
+    })?;
+    vs.freeze();
+    Ok(())
+}
+
+/// Every weight of the stores, each sorted by name, flattened.
+pub fn flat_weights(stores: &[&nn::VarStore]) -> Vec<f32> {
+    let mut out = Vec::new();
+    for vs in stores {
+        for (_, t) in sac::sorted_vars(vs) {
+            out.extend(Vec::<f32>::try_from(t.flatten(0, -1)).expect("float tensor"));
+        }
+    }
+    out
 }

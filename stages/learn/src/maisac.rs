@@ -43,6 +43,12 @@ pub struct EpisodeRecord {
     pub steps: u32,
     /// Total (unscaled) reward per vehicle.
     pub rewards: Vec<f64>,
+    /// Captures per vehicle (a pursuer's catches, an evader's times caught).
+    pub captures: Vec<u32>,
+    /// Steps per vehicle with the collision penalty (eq 18) in its reward.
+    pub near_steps: Vec<u32>,
+    /// How each vehicle's episode ended.
+    pub ends: Vec<&'static str>,
 }
 
 /// A command in the role's box from an action in [-1, 1]^2.
@@ -62,9 +68,17 @@ pub fn train(
     env: &mut Env,
     cfg: &MaisacConfig,
     seed: u64,
+    after: impl FnMut(&EpisodeRecord, &[Sac]) -> Result<(), String>,
+) -> Result<(Vec<Sac>, Vec<EpisodeRecord>), String> {
+    crate::seeded(seed, || train_seeded(env, cfg, seed, after))
+}
+
+fn train_seeded(
+    env: &mut Env,
+    cfg: &MaisacConfig,
+    seed: u64,
     mut after: impl FnMut(&EpisodeRecord, &[Sac]) -> Result<(), String>,
 ) -> Result<(Vec<Sac>, Vec<EpisodeRecord>), String> {
-    crate::deterministic(seed as i64, 1);
     let n = env.n_agents();
     let mut agents = Vec::with_capacity(n);
     let mut buffers = Vec::with_capacity(n);
@@ -81,6 +95,9 @@ pub fn train(
     for ep in 0..cfg.episodes {
         env.reset_in_place(seed.wrapping_mul(1_000_003).wrapping_add(ep as u64)).map_err(|e| e.to_string())?;
         let mut rewards = vec![0.0; n];
+        let mut near_steps = vec![0u32; n];
+        let mut captures = vec![0u32; n];
+        let mut ends = vec!["running"; n];
         while env.running() {
             let before: Vec<Vec<f32>> = (0..n).map(|i| env.obs(i).to_vec()).collect();
             let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
@@ -104,6 +121,12 @@ pub fn train(
                 }
                 let r = env.rewards()[i];
                 rewards[i] += r;
+                let info = &env.infos()[i];
+                near_steps[i] += u32::from(info.terms.collision != 0.0);
+                captures[i] += info.captures;
+                if let Some(e) = info.end {
+                    ends[i] = e.as_str();
+                }
                 // Truncation is not an end: the learner bootstraps through it.
                 buffers[i].push(&before[i], &raw[i], (r * cfg.reward_scale) as f32, env.obs(i), env.terminated()[i]);
                 if steps >= cfg.warmup && buffers[i].len() >= cfg.batch {
@@ -112,7 +135,7 @@ pub fn train(
                 }
             }
         }
-        let rec = EpisodeRecord { episode: ep, steps: env.t(), rewards };
+        let rec = EpisodeRecord { episode: ep, steps: env.t(), rewards, captures, near_steps, ends };
         after(&rec, &agents)?;
         history.push(rec);
     }

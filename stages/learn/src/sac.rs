@@ -58,7 +58,7 @@ impl Actor {
     /// [`Sac::save_actor`]; the store keeps it under its hash, without an extension).
     pub fn load(path: &std::path::Path, obs_dim: i64, act_dim: i64, hidden: i64) -> Result<Self, tch::TchError> {
         let mut vs = nn::VarStore::new(tch::Device::Cpu);
-        let net = mlp(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim]);
+        let net = crate::mlp_init(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim], true);
         let saved: std::collections::HashMap<String, Tensor> = Tensor::read_safetensors(path)?.into_iter().collect();
         tch::no_grad(|| -> Result<(), tch::TchError> {
             for (name, mut var) in vs.variables() {
@@ -111,12 +111,13 @@ pub struct Sac {
 /// The twin critics as one ensemble of two MLPs: every layer is a batched matrix product over
 /// a leading dimension of 2, so both critics run in the same kernels (the same functions as
 /// two separate networks, in half the calls).
-struct TwinCritic {
+pub(crate) struct TwinCritic {
     layers: Vec<(Tensor, Tensor)>,
 }
 
 impl TwinCritic {
-    fn new(p: &nn::Path, sizes: &[i64]) -> Self {
+    /// Two MLPs of `sizes` (the input first, 1 last).
+    pub(crate) fn new(p: &nn::Path, sizes: &[i64]) -> Self {
         let layers = sizes
             .windows(2)
             .enumerate()
@@ -130,8 +131,8 @@ impl TwinCritic {
         Self { layers }
     }
 
-    /// Both critics' values, [2, B, 1].
-    fn forward(&self, x: &Tensor) -> Tensor {
+    /// Both critics' values, [2, B, 1] (or [2, N, B, 1] for inputs [N, B, in]).
+    pub(crate) fn forward(&self, x: &Tensor) -> Tensor {
         let n = self.layers.len();
         let mut h = x.unsqueeze(0).expand([2, -1, -1], false);
         for (k, (w, b)) in self.layers.iter().enumerate() {
@@ -148,7 +149,28 @@ fn critics(p: &nn::Path, obs: i64, act: i64, h: i64) -> TwinCritic {
     TwinCritic::new(&(p / "twin"), &[obs + act, h, h, 1])
 }
 
-fn sorted_vars(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
+/// A tanh-squashed Gaussian sample from an actor whose output is (mean, log std), and its
+/// log-probability with the change-of-variables correction (eq 29).
+pub(crate) fn squashed_sample(actor: &nn::Sequential, act_dim: i64, obs: &Tensor) -> (Tensor, Tensor) {
+    let out = actor.forward(obs);
+    let parts = out.split(act_dim, -1);
+    let (mean, log_std) = (&parts[0], parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX));
+    let std = log_std.exp();
+    let eps = Tensor::randn_like(mean);
+    let u = mean + &std * &eps;
+    let a = u.tanh();
+    // log N(u; mean, std) - sum log(1 - tanh(u)^2): the change of variables of the squash.
+    let log_n = (eps.pow_tensor_scalar(2) * -0.5 - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
+        [-1i64].as_slice(),
+        true,
+        Kind::Float,
+    );
+    let corr =
+        (a.pow_tensor_scalar(2) * -1.0 + (1.0 + 1e-6)).log().sum_dim_intlist([-1i64].as_slice(), true, Kind::Float);
+    (a, log_n - corr)
+}
+
+pub(crate) fn sorted_vars(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
     let mut v: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
     v.sort_by(|a, b| a.0.cmp(&b.0));
     v
@@ -190,19 +212,7 @@ impl Sac {
 
     /// Squashed sample and its log-probability for a batch of observations.
     fn sample(&self, obs: &Tensor) -> (Tensor, Tensor) {
-        let out = self.actor.forward(obs);
-        let parts = out.split(self.act_dim, 1);
-        let (mean, log_std) = (&parts[0], parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX));
-        let std = log_std.exp();
-        let eps = Tensor::randn_like(mean);
-        let u = mean + &std * &eps;
-        let a = u.tanh();
-        // log N(u; mean, std) - sum log(1 - tanh(u)^2): the change of variables of the squash.
-        let log_n = (eps.pow_tensor_scalar(2) * -0.5 - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln())
-            .sum_dim_intlist([1i64].as_slice(), true, Kind::Float);
-        let corr =
-            (a.pow_tensor_scalar(2) * -1.0 + (1.0 + 1e-6)).log().sum_dim_intlist([1i64].as_slice(), true, Kind::Float);
-        (a, log_n - corr)
+        squashed_sample(&self.actor, self.act_dim, obs)
     }
 
     /// Both critics, [2, B, 1].

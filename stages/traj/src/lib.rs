@@ -85,6 +85,9 @@ pub struct Row<'a> {
     pub action_w: f64,
     /// Reward r_t (eq 22).
     pub reward: f64,
+    /// Return-to-go R_t = sum of this vehicle's rewards from t to the end of its episode
+    /// (eq 35: the reverse cumulative sum).
+    pub return_to_go: f64,
     /// The vehicle's episode ended for real after this step.
     pub terminated: bool,
     /// The vehicle's episode was cut off after this step.
@@ -118,6 +121,7 @@ pub fn schema() -> SchemaRef {
         f("action_v", DataType::Float64),
         f("action_w", DataType::Float64),
         f("reward", DataType::Float64),
+        f("return_to_go", DataType::Float64),
         f("terminated", DataType::Boolean),
         f("truncated", DataType::Boolean),
         Field::new("end_reason", DataType::Utf8, true),
@@ -132,7 +136,7 @@ struct Columns {
     agent: UInt16Builder,
     role: StringBuilder,
     step: UInt32Builder,
-    f64s: [Float64Builder; 13],
+    f64s: [Float64Builder; 14],
     obs: ListBuilder<Float32Builder>,
     terminated: BooleanBuilder,
     truncated: BooleanBuilder,
@@ -191,6 +195,7 @@ impl TrajectoryWriter {
             r.action_v,
             r.action_w,
             r.reward,
+            r.return_to_go,
             r.clearance,
         ];
         for (b, v) in c.f64s.iter_mut().zip(vals) {
@@ -225,7 +230,7 @@ impl TrajectoryWriter {
         ];
         columns.extend(f.by_ref().take(9)); // t .. current_y
         columns.push(Arc::new(c.obs.finish()));
-        columns.extend(f.by_ref().take(3)); // action_v, action_w, reward
+        columns.extend(f.by_ref().take(4)); // action_v, action_w, reward, return_to_go
         columns.push(Arc::new(c.terminated.finish()));
         columns.push(Arc::new(c.truncated.finish()));
         columns.push(Arc::new(c.end_reason.finish()));
@@ -262,6 +267,98 @@ impl Drop for TrajectoryWriter {
     }
 }
 
+/// Returns-to-go of one vehicle's episode (eq 35): `R_t = r_t + R_{t+1}`, the last one equal
+/// to the last reward. Summed in f64 from the end.
+pub fn returns_to_go(rewards: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; rewards.len()];
+    let mut acc = 0.0;
+    for (o, r) in out.iter_mut().zip(rewards).rev() {
+        acc += r;
+        *o = acc;
+    }
+    out
+}
+
+/// The columns of a trajectory file that the offline learners read, one entry per row.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    /// Episode index.
+    pub episode: Vec<u32>,
+    /// Agent index.
+    pub agent: Vec<u16>,
+    /// Role name per row.
+    pub role: Vec<String>,
+    /// Step index.
+    pub step: Vec<u32>,
+    /// Observations, `obs_dim` values per row (every row of one role has the same size).
+    pub obs: Vec<Vec<f32>>,
+    /// Commanded surge speed.
+    pub action_v: Vec<f64>,
+    /// Commanded yaw rate.
+    pub action_w: Vec<f64>,
+    /// Reward.
+    pub reward: Vec<f64>,
+    /// Return-to-go.
+    pub return_to_go: Vec<f64>,
+    /// Terminated flag.
+    pub terminated: Vec<bool>,
+    /// Truncated flag.
+    pub truncated: Vec<bool>,
+    /// The file's key-value metadata.
+    pub metadata: Vec<(String, String)>,
+}
+
+/// Read a trajectory file written by [`TrajectoryWriter`]. A file that is not Parquet, is
+/// truncated, or lacks a column is an error naming the path and the problem.
+pub fn read(path: &Path) -> Result<Table> {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{Float32Type, Float64Type, UInt16Type, UInt32Type};
+    use arrow_array::Array;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let file = File::open(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let pq = |source| Error::Parquet { path: path.to_path_buf(), source };
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq)?;
+    let mut out = Table::default();
+    if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
+        out.metadata = kv.iter().map(|k| (k.key.clone(), k.value.clone().unwrap_or_default())).collect();
+    }
+    let reader = builder.build().map_err(pq)?;
+    let missing = |name: &str| Error::Arrow {
+        path: path.to_path_buf(),
+        source: arrow_schema::ArrowError::SchemaError(format!("no column '{name}' of the expected type")),
+    };
+    for batch in reader {
+        let b = batch.map_err(|source| Error::Arrow { path: path.to_path_buf(), source })?;
+        let col = |n: &str| b.column_by_name(n).ok_or_else(|| missing(n));
+        macro_rules! prim {
+            ($name:literal, $t:ty, $dst:expr) => {{
+                let a = col($name)?.as_primitive_opt::<$t>().ok_or_else(|| missing($name))?;
+                $dst.extend(a.values().iter().copied());
+            }};
+        }
+        prim!("episode", UInt32Type, out.episode);
+        prim!("agent", UInt16Type, out.agent);
+        prim!("step", UInt32Type, out.step);
+        prim!("action_v", Float64Type, out.action_v);
+        prim!("action_w", Float64Type, out.action_w);
+        prim!("reward", Float64Type, out.reward);
+        prim!("return_to_go", Float64Type, out.return_to_go);
+        let role = col("role")?.as_string_opt::<i32>().ok_or_else(|| missing("role"))?;
+        out.role.extend(role.iter().map(|s| s.unwrap_or_default().to_string()));
+        for (name, dst) in [("terminated", &mut out.terminated), ("truncated", &mut out.truncated)] {
+            let a = col(name)?.as_boolean_opt().ok_or_else(|| missing(name))?;
+            dst.extend(a.iter().map(|v| v.unwrap_or(false)));
+        }
+        let obs = col("obs")?.as_list_opt::<i32>().ok_or_else(|| missing("obs"))?;
+        for i in 0..obs.len() {
+            let v = obs.value(i);
+            let f = v.as_primitive_opt::<Float32Type>().ok_or_else(|| missing("obs"))?;
+            out.obs.push(f.values().to_vec());
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -286,6 +383,7 @@ mod tests {
             action_v: 2.0,
             action_w: -0.5,
             reward: 0.025,
+            return_to_go: 1.5,
             terminated: false,
             truncated: true,
             end_reason: Some("step-limit"),
@@ -320,5 +418,58 @@ mod tests {
         w.push(&row(&[1.0])).unwrap();
         drop(w);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn read_gives_back_what_was_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut w = TrajectoryWriter::create(&path, vec![("k".into(), "v".into())]).unwrap();
+        for k in 0..5 {
+            let obs = [k as f32, 0.5];
+            let mut r = row(&obs);
+            r.step = k;
+            r.reward = k as f64;
+            w.push(&r).unwrap();
+        }
+        w.finish().unwrap();
+        let t = read(&path).unwrap();
+        assert_eq!(t.step, vec![0, 1, 2, 3, 4]);
+        assert_eq!(t.obs[3], vec![3.0, 0.5]);
+        assert_eq!(t.reward[4], 4.0);
+        assert_eq!(t.role[0], "evader");
+        assert!(t.truncated.iter().all(|&b| b));
+        assert!(t.metadata.contains(&("k".to_string(), "v".to_string())));
+    }
+
+    #[test]
+    fn truncated_file_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut w = TrajectoryWriter::create(&path, vec![]).unwrap();
+        w.push(&row(&[1.0])).unwrap();
+        w.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn returns_to_go_is_the_reverse_cumulative_sum(
+            r in proptest::collection::vec(-1000.0f64..1000.0, 0..200)
+        ) {
+            let g = returns_to_go(&r);
+            proptest::prop_assert_eq!(g.len(), r.len());
+            if let (Some(first), Some(last)) = (g.first(), g.last()) {
+                proptest::prop_assert_eq!(*last, *r.last().unwrap());
+                let total: f64 = r.iter().sum();
+                proptest::prop_assert!((first - total).abs() <= 1e-9 * (1.0 + total.abs()) + 1e-6);
+            }
+            for t in 0..r.len().saturating_sub(1) {
+                proptest::prop_assert!((g[t] - (r[t] + g[t + 1])).abs() < 1e-9);
+            }
+        }
     }
 }

@@ -1,0 +1,249 @@
+//! Conservative Q-learning (Kumar et al. 2020, the CQL(H) variant on SAC), the second offline
+//! baseline of Fig 13: twin critics of three hidden layers (3 x 256), a tanh-squashed Gaussian
+//! actor, automatic entropy temperature, and the conservative term
+//! `weight * (logsumexp_a Q(s, a) - Q(s, a_data))`, with the log-sum-exp estimated from
+//! `samples` uniform actions and `samples` actions of the policy at s and at s' each, importance
+//! weighted by their densities.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tch::nn::{self, Module, OptimizerConfig};
+use tch::{Kind, Tensor};
+
+use crate::offline::{LossCurve, Normaliser, OfflineData};
+use crate::replay::Batch;
+use crate::sac::{squashed_sample, TwinCritic};
+
+/// Settings of CQL.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CqlConfig {
+    /// Hidden width (actor: 2 layers, critics: 3 layers).
+    pub hidden: i64,
+    /// Actor learning rate (3e-5).
+    pub policy_lr: f64,
+    /// Critic learning rate (3e-4).
+    pub q_lr: f64,
+    /// Conservative weight (10).
+    pub weight: f64,
+    /// Actions sampled per state for the log-sum-exp (10).
+    pub samples: i64,
+    /// Discount.
+    pub gamma: f64,
+    /// Soft-update coefficient of the target critics.
+    pub tau: f64,
+    /// Batch size.
+    pub batch: usize,
+    /// Gradient steps.
+    pub steps: u32,
+    /// Rewards are multiplied by this.
+    pub reward_scale: f64,
+}
+
+impl Default for CqlConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 256,
+            policy_lr: 3e-5,
+            q_lr: 3e-4,
+            weight: 10.0,
+            samples: 10,
+            gamma: 0.99,
+            tau: 0.005,
+            batch: 256,
+            steps: 5000,
+            reward_scale: 0.01,
+        }
+    }
+}
+
+/// A CQL learner: actor, twin critics and their targets, temperature.
+pub struct Cql {
+    cfg: CqlConfig,
+    act_dim: i64,
+    actor_vs: nn::VarStore,
+    actor: nn::Sequential,
+    critic_vs: nn::VarStore,
+    critic: TwinCritic,
+    target_vs: nn::VarStore,
+    target: TwinCritic,
+    alpha_vs: nn::VarStore,
+    log_alpha: Tensor,
+    actor_opt: nn::Optimizer,
+    critic_opt: nn::Optimizer,
+    alpha_opt: nn::Optimizer,
+    /// Observation normaliser.
+    pub norm: Normaliser,
+}
+
+/// Losses of one CQL update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CqlLosses {
+    /// TD loss of the critics.
+    pub td: f64,
+    /// Conservative term (before the weight).
+    pub conservative: f64,
+    /// Actor loss.
+    pub actor: f64,
+}
+
+impl Cql {
+    /// Fresh networks.
+    pub fn new(obs_dim: usize, act_dim: usize, cfg: CqlConfig, norm: Normaliser) -> Result<Self, tch::TchError> {
+        let (o, a, h) = (obs_dim as i64, act_dim as i64, cfg.hidden);
+        let dev = tch::Device::Cpu;
+        let actor_vs = nn::VarStore::new(dev);
+        let actor = crate::mlp(&(actor_vs.root() / "actor"), &[o, h, h, 2 * a]);
+        let critic_vs = nn::VarStore::new(dev);
+        let critic = TwinCritic::new(&(critic_vs.root() / "twin"), &[o + a, h, h, h, 1]);
+        let mut target_vs = nn::VarStore::new(dev);
+        let target = TwinCritic::new(&(target_vs.root() / "twin"), &[o + a, h, h, h, 1]);
+        target_vs.copy(&critic_vs)?;
+        target_vs.freeze();
+        let alpha_vs = nn::VarStore::new(dev);
+        let log_alpha = alpha_vs.root().var("log_alpha", &[1], nn::Init::Const(0.0));
+        let actor_opt = nn::Adam::default().build(&actor_vs, cfg.policy_lr)?;
+        let critic_opt = nn::Adam::default().build(&critic_vs, cfg.q_lr)?;
+        let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.policy_lr)?;
+        Ok(Self {
+            cfg,
+            act_dim: a,
+            actor_vs,
+            actor,
+            critic_vs,
+            critic,
+            target_vs,
+            target,
+            alpha_vs,
+            log_alpha,
+            actor_opt,
+            critic_opt,
+            alpha_opt,
+            norm,
+        })
+    }
+
+    /// Train on `data`; returns the learner and the curve of its critic loss (TD plus the
+    /// weighted conservative term), every 50 steps.
+    pub fn train(data: &OfflineData, cfg: &CqlConfig, seed: u64) -> Result<(Self, LossCurve), tch::TchError> {
+        crate::seeded(seed, || Self::train_seeded(data, cfg, seed))
+    }
+
+    fn train_seeded(data: &OfflineData, cfg: &CqlConfig, seed: u64) -> Result<(Self, LossCurve), tch::TchError> {
+        let mut cql = Self::new(data.obs_dim, data.act_dim, *cfg, data.normaliser())?;
+        let tr = data.transitions();
+        if tr.is_empty() {
+            return Err(tch::TchError::Kind("the data set has no transition".into()));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut curve = LossCurve::default();
+        let mut acc = (0.0, 0);
+        for step in 0..cfg.steps {
+            let mut b = tr.sample(cfg.batch, cfg.reward_scale as f32, &mut rng);
+            b.obs = cql.norm.tensor(&b.obs);
+            b.next = cql.norm.tensor(&b.next);
+            let l = cql.update(&b);
+            curve.push(step + 1, l.td + cfg.weight * l.conservative, 50, &mut acc);
+        }
+        Ok((cql, curve))
+    }
+
+    /// Both critics at (obs, act) for obs repeated: obs [B, d], act [B, N, A] -> [2, B, N].
+    fn q_many(net: &TwinCritic, obs: &Tensor, act: &Tensor) -> Tensor {
+        let (b, n) = (act.size()[0], act.size()[1]);
+        let o = obs.unsqueeze(1).expand([b, n, -1], false).reshape([b * n, -1]);
+        net.forward(&Tensor::cat(&[o, act.reshape([b * n, -1])], 1)).view([2, b, n])
+    }
+
+    /// Policy samples at obs [B, d]: actions [B, N, A] and log-probabilities [B, N].
+    fn sample_many(&self, obs: &Tensor, n: i64) -> (Tensor, Tensor) {
+        let b = obs.size()[0];
+        let o = obs.unsqueeze(1).expand([b, n, -1], false).reshape([b * n, -1]);
+        let (a, logp) = squashed_sample(&self.actor, self.act_dim, &o);
+        (a.view([b, n, -1]), logp.view([b, n]))
+    }
+
+    /// One update on a batch whose observations are already normalised.
+    pub fn update(&mut self, b: &Batch) -> CqlLosses {
+        let alpha = self.log_alpha.exp().detach();
+        let y: Tensor = tch::no_grad(|| {
+            let (a2, logp2) = squashed_sample(&self.actor, self.act_dim, &b.next);
+            let qt = self.target.forward(&Tensor::cat(&[&b.next, &a2], 1)).amin([0i64].as_slice(), false);
+            &b.rew + (1.0 - &b.term) * self.cfg.gamma * (qt - &alpha * logp2)
+        });
+        let q_data = self.critic.forward(&Tensor::cat(&[&b.obs, &b.act], 1)); // [2, B, 1]
+        let td = (&q_data - y.unsqueeze(0)).pow_tensor_scalar(2).mean(Kind::Float);
+        // The conservative term: log-sum-exp over uniform and policy actions.
+        let n = self.cfg.samples;
+        let bs = b.obs.size()[0];
+        let uniform = Tensor::rand([bs, n, self.act_dim], (Kind::Float, tch::Device::Cpu)) * 2.0 - 1.0;
+        let log_uniform = (self.act_dim as f64) * 0.5f64.ln();
+        let (a_cur, logp_cur, a_next, logp_next) = tch::no_grad(|| {
+            let (a, l) = self.sample_many(&b.obs, n);
+            let (a2, l2) = self.sample_many(&b.next, n);
+            (a, l, a2, l2)
+        });
+        let q_rand = Self::q_many(&self.critic, &b.obs, &uniform) - log_uniform;
+        let q_cur = Self::q_many(&self.critic, &b.obs, &a_cur) - logp_cur.unsqueeze(0);
+        let q_next = Self::q_many(&self.critic, &b.obs, &a_next) - logp_next.unsqueeze(0);
+        let cat = Tensor::cat(&[q_rand, q_cur, q_next], 2); // [2, B, 3N]
+        let lse = cat.logsumexp([2i64].as_slice(), false); // [2, B]
+        let conservative = (lse - q_data.squeeze_dim(2)).mean(Kind::Float);
+        let critic_loss = &td + self.cfg.weight * &conservative;
+        self.critic_opt.backward_step(&critic_loss);
+        // Actor and temperature, as in SAC (eqs 30, 32).
+        self.critic_vs.freeze();
+        let (a_new, logp) = squashed_sample(&self.actor, self.act_dim, &b.obs);
+        let q_new = self.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
+        let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
+        self.actor_opt.backward_step(&actor_loss);
+        self.critic_vs.unfreeze();
+        let alpha_loss = -(&self.log_alpha * (logp.detach() - self.act_dim as f64)).mean(Kind::Float);
+        self.alpha_opt.backward_step(&alpha_loss);
+        tch::no_grad(|| {
+            let tau = self.cfg.tau;
+            let pairs =
+                crate::sac::sorted_vars(&self.target_vs).into_iter().zip(crate::sac::sorted_vars(&self.critic_vs));
+            for ((_, mut t), (_, s)) in pairs {
+                let blended = &s * tau + &t * (1.0 - tau);
+                t.copy_(&blended);
+            }
+        });
+        CqlLosses {
+            td: td.double_value(&[]),
+            conservative: conservative.double_value(&[]),
+            actor: actor_loss.double_value(&[]),
+        }
+    }
+
+    /// The smaller critic value at raw observations `obs` [N, d] and actions `act` [N, A].
+    pub fn value(&self, obs: &Tensor, act: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            self.critic
+                .forward(&Tensor::cat(&[self.norm.tensor(obs), act.shallow_clone()], 1))
+                .amin([0i64].as_slice(), false)
+        })
+    }
+
+    /// The deterministic action tanh(mean) for one raw observation.
+    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let _ = (&self.alpha_vs, &self.actor_vs);
+        tch::no_grad(|| {
+            let mut o = obs.to_vec();
+            self.norm.apply(&mut o);
+            let x = Tensor::from_slice(&o).view([1, o.len() as i64]);
+            let a = self.actor.forward(&x).split(self.act_dim, 1)[0].tanh();
+            Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
+        })
+    }
+
+    /// Save the actor (safetensors): what acting needs.
+    pub fn save_actor(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.actor_vs.save(path)
+    }
+
+    /// Every weight, sorted by name.
+    pub fn weights(&self) -> Vec<f32> {
+        crate::flat_weights(&[&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs])
+    }
+}

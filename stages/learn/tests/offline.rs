@@ -1,0 +1,154 @@
+//! The offline learners: a Decision Transformer overfits a small data set, CQL values actions
+//! outside the data below what SAC values them, save then load acts identically, and the same
+//! seed gives the same weights.
+
+use mmots_learn::bc::{Bc, BcConfig};
+use mmots_learn::cql::{Cql, CqlConfig};
+use mmots_learn::dt::{DecisionTransformer, DtActor, DtConfig, SegmentSampler};
+use mmots_learn::offline::{OfflineData, Trajectory};
+use mmots_learn::sac::{Sac, SacConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tch::{Kind, Tensor};
+
+/// `n` trajectories of `len` steps in 4 dimensions; the action is a fixed function of the
+/// observation and of the step, the reward 1 per step.
+fn data(n: usize, len: usize, seed: u64, act: impl Fn(&[f32]) -> [f32; 2]) -> OfflineData {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let trajectories = (0..n)
+        .map(|_| {
+            let mut t = Trajectory::default();
+            for i in 0..len {
+                let o: Vec<f32> = (0..4).map(|_| rng.random_range(-1.0..1.0f32)).collect();
+                t.act.extend(act(&o));
+                t.obs.extend(o);
+                t.rew.push(1.0);
+                t.rtg.push((len - i) as f32);
+            }
+            t.terminated = true;
+            t
+        })
+        .collect();
+    OfflineData { obs_dim: 4, act_dim: 2, trajectories }
+}
+
+fn smooth(o: &[f32]) -> [f32; 2] {
+    [(o[0] - 0.5 * o[1]).tanh() * 0.8, (o[2] * o[3] + 0.3).tanh() * 0.8]
+}
+
+fn small_dt() -> DtConfig {
+    DtConfig {
+        context: 8,
+        width: 64,
+        layers: 2,
+        dropout: 0.0,
+        lr: 1e-3,
+        warmup: 10,
+        batch: 32,
+        steps: 400,
+        rtg_scale: 10.0,
+        max_timestep: 64,
+        ..DtConfig::default()
+    }
+}
+
+#[test]
+fn decision_transformer_overfits_a_small_data_set() {
+    let d = data(6, 30, 1, smooth);
+    let cfg = small_dt();
+    let fresh = mmots_learn::seeded(3, || DecisionTransformer::new(4, 2, cfg, d.normaliser()));
+    let mut sampler = SegmentSampler::new(&d, &fresh.norm, cfg.context as usize, cfg.rtg_scale, 9).unwrap();
+    let probe = sampler.sample(256);
+    let before = fresh.loss(&probe, false).double_value(&[]);
+    let (dt, curve) = DecisionTransformer::train(&d, &cfg, 3, |_, _| Ok(())).unwrap();
+    let after = dt.loss(&probe, false).double_value(&[]);
+    assert!(after * 10.0 <= before, "loss {before:.4} -> {after:.4}: not tenfold");
+    assert_eq!(curve.step.len(), 8);
+    assert!(curve.loss.last().unwrap() < curve.loss.first().unwrap());
+}
+
+#[test]
+fn padding_does_not_change_the_prediction_at_real_positions() {
+    // The same 3 real steps, once alone (padded to K) and once as the end of a longer history
+    // whose earlier steps are masked out: the prediction at the last step is the same.
+    let d = data(2, 12, 2, smooth);
+    let cfg = small_dt();
+    let dt = mmots_learn::seeded(5, || DecisionTransformer::new(4, 2, cfg, d.normaliser()));
+    let mut s = SegmentSampler::new(&d, &dt.norm, cfg.context as usize, cfg.rtg_scale, 1).unwrap().sample(1);
+    s.mask = Tensor::from_slice(&[0f32, 0., 0., 0., 0., 1., 1., 1.]).view([1, 8]);
+    let a = dt.forward(&s, false).select(1, 7);
+    s.obs = s.obs.shallow_clone() * s.mask.unsqueeze(2) + (1.0 - s.mask.unsqueeze(2)) * 5.0;
+    let b = dt.forward(&s, false).select(1, 7);
+    assert!(f64::try_from((a - b).abs().max()).unwrap() < 1e-5);
+}
+
+#[test]
+fn dt_save_then_load_acts_identically_and_weights_are_deterministic() {
+    let d = data(3, 20, 4, smooth);
+    let cfg = DtConfig { steps: 30, ..small_dt() };
+    let (a, _) = DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap();
+    let (b, _) = DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap();
+    assert!(a.weights() == b.weights(), "same seed, same weights");
+    let (c, _) = DecisionTransformer::train(&d, &cfg, 12, |_, _| Ok(())).unwrap();
+    assert!(a.weights() != c.weights());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dt.safetensors");
+    a.save(&path).unwrap();
+    let loaded = DecisionTransformer::load(&path, 4, 2, cfg, a.norm.clone()).unwrap();
+    let (mut x, mut y) = (DtActor::new(a, 20.0), DtActor::new(loaded, 20.0));
+    for t in 0..12 {
+        let o = &d.trajectories[0].obs[t * 4..(t + 1) * 4];
+        assert_eq!(x.act(o, 1.0), y.act(o, 1.0));
+    }
+}
+
+#[test]
+fn bc_learns_the_actions_and_round_trips() {
+    let d = data(8, 50, 5, smooth);
+    let cfg = BcConfig { hidden: 64, steps: 600, batch: 64, ..BcConfig::default() };
+    let (bc, curve) = Bc::train(&d, &cfg, 1).unwrap();
+    assert!(curve.loss.last().unwrap() * 5.0 < curve.loss[0], "{:?}", curve.loss);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bc.safetensors");
+    bc.save(&path).unwrap();
+    let back = Bc::load(&path, 4, 2, 64, bc.norm.clone()).unwrap();
+    let o = &d.trajectories[1].obs[..4];
+    assert_eq!(bc.act(o), back.act(o));
+    let (again, _) = Bc::train(&d, &cfg, 1).unwrap();
+    assert!(bc.weights() == again.weights());
+}
+
+#[test]
+fn cql_values_actions_outside_the_data_below_sac() {
+    // Every action in the data is near (0.5, 0.5); reward 1 per step. SAC's critics, trained
+    // offline on the same batches, extrapolate to the unseen corner (-0.9, -0.9); CQL's
+    // conservative term pushes it down.
+    let d = data(20, 50, 6, |o| [0.5 + 0.05 * o[0], 0.5 + 0.05 * o[1]]);
+    let tr = d.transitions();
+    let steps = 500;
+    let cfg = CqlConfig { hidden: 64, steps, batch: 128, reward_scale: 1.0, ..CqlConfig::default() };
+    let (cql, _) = Cql::train(&d, &cfg, 7).unwrap();
+    let norm = d.normaliser();
+    let sac = mmots_learn::seeded(7, || {
+        let mut sac = Sac::new(4, 2, SacConfig { hidden: 64, ..SacConfig::default() }).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..steps {
+            let mut b = tr.sample(128, 1.0, &mut rng);
+            b.obs = norm.tensor(&b.obs);
+            b.next = norm.tensor(&b.next);
+            sac.update(&b);
+        }
+        sac
+    });
+    let n = 200i64;
+    let obs = Tensor::from_slice(&tr.obs[..(n * 4) as usize]).view([n, 4]);
+    let ood = Tensor::full([n, 2], -0.9, (Kind::Float, tch::Device::Cpu));
+    let data_act = Tensor::from_slice(&tr.act[..(n * 2) as usize]).view([n, 2]);
+    let q_cql_ood = cql.value(&obs, &ood).mean(Kind::Float).double_value(&[]);
+    let q_cql_data = cql.value(&obs, &data_act).mean(Kind::Float).double_value(&[]);
+    let q_sac_ood = sac.value(&norm.tensor(&obs), &ood).mean(Kind::Float).double_value(&[]);
+    assert!(q_cql_ood < q_sac_ood, "CQL {q_cql_ood:.3} vs SAC {q_sac_ood:.3} outside the data");
+    assert!(q_cql_ood < q_cql_data, "CQL ranks outside ({q_cql_ood:.3}) below the data ({q_cql_data:.3})");
+    let (again, _) = Cql::train(&d, &cfg, 7).unwrap();
+    assert!(cql.weights() == again.weights());
+}
