@@ -7,6 +7,7 @@ pub mod episode;
 pub mod evaluate;
 pub mod game;
 pub mod maisac;
+pub mod offline;
 pub mod policy;
 pub mod rollout;
 pub mod scenario;
@@ -20,4 +21,6 @@ pub fn kinds() -> mmots_pipeline::Kinds {
         .with(evaluate::EvaluateKind)
         .with(summary::SummaryKind)
         .with(maisac::MaisacKind)
+        .with(offline::OfflineKind)
+        .with(maisac::IppoKind)
 }

@@ -161,11 +161,7 @@ impl StageKind for MaisacKind {
         let out = ctx.out_dir;
         let mut best: Option<(u32, f64)> = None;
         let mut sub: Option<(u32, f64)> = None;
-        let mut csv = String::from("episode,steps,pursuer_reward");
-        for n in &names {
-            let _ = write!(csv, ",{n}");
-        }
-        csv.push('\n');
+        let mut csv = history_header(&names);
         let save = |prefix: &str, agents: &[mmots_learn::sac::Sac]| -> Result<(), String> {
             for (a, n) in agents.iter().zip(&names) {
                 a.save_actor(&out.join(format!("{prefix}-{n}.safetensors"))).map_err(|e| e.to_string())?;
@@ -176,12 +172,7 @@ impl StageKind for MaisacKind {
             if ctx.cancelled() {
                 return Err("cancelled".into());
             }
-            let pr: f64 = rec.rewards[..np].iter().sum();
-            let _ = write!(csv, "{},{},{pr:.6}", rec.episode, rec.steps);
-            for r in &rec.rewards {
-                let _ = write!(csv, ",{r:.6}");
-            }
-            csv.push('\n');
+            let pr = history_row(&mut csv, rec, np);
             if best.is_none_or(|(_, b)| pr > b) {
                 best = Some((rec.episode, pr));
                 save("expert", agents)?;
@@ -206,4 +197,163 @@ impl StageKind for MaisacKind {
             .map_err(|e| e.to_string())?;
         Ok(StageOutput::default())
     }
+}
+
+/// Parameters of an IPPO run (the baseline of Fig 3): the game of a MAISAC run and PPO's own
+/// settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IppoParams {
+    /// Training episodes.
+    pub episodes: u32,
+    /// Hidden width.
+    #[serde(default = "d_hidden")]
+    pub hidden: i64,
+    /// Learning rate.
+    #[serde(default = "d_lr")]
+    pub lr: f64,
+    /// Reward multiplier.
+    #[serde(default = "d_scale")]
+    pub reward_scale: f64,
+    /// Steps of one vehicle per rollout.
+    #[serde(default = "d_horizon")]
+    pub horizon: usize,
+    /// Epochs per rollout.
+    #[serde(default = "d_epochs")]
+    pub epochs: usize,
+    /// Minibatch size.
+    #[serde(default = "d_minibatch")]
+    pub minibatch: usize,
+    /// Pursuers (stage 1: each with its own evader).
+    #[serde(default = "d_pursuers")]
+    pub pursuers: usize,
+    /// Stage of the game.
+    #[serde(default = "d_stage")]
+    pub stage: u8,
+    /// Step limit.
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+    /// Largest evader speed.
+    #[serde(default = "d_evader")]
+    pub evader_v_max: f64,
+}
+
+fn d_horizon() -> usize {
+    2048
+}
+fn d_epochs() -> usize {
+    10
+}
+fn d_minibatch() -> usize {
+    64
+}
+
+fn parse_ippo(params: &Value) -> Result<IppoParams, ParamError> {
+    let p: IppoParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    let checks: [(&str, bool, String); 8] = [
+        ("episodes", (1..=100_000).contains(&p.episodes), format!("expected 1..=100000, found {}", p.episodes)),
+        ("hidden", (1..=4096).contains(&p.hidden), format!("expected 1..=4096, found {}", p.hidden)),
+        ("lr", p.lr.is_finite() && p.lr > 0.0 && p.lr < 1.0, format!("expected 0 < lr < 1, found {}", p.lr)),
+        (
+            "reward_scale",
+            p.reward_scale.is_finite() && p.reward_scale > 0.0,
+            format!("expected a positive number, found {}", p.reward_scale),
+        ),
+        ("horizon", (1..=1_000_000).contains(&p.horizon), format!("expected 1..=1000000, found {}", p.horizon)),
+        ("epochs", (1..=1000).contains(&p.epochs), format!("expected 1..=1000, found {}", p.epochs)),
+        ("minibatch", (1..=65_536).contains(&p.minibatch), format!("expected 1..=65536, found {}", p.minibatch)),
+        ("pursuers", (1..=16).contains(&p.pursuers), format!("expected 1..=16, found {}", p.pursuers)),
+    ];
+    for (k, ok, msg) in checks {
+        if !ok {
+            return Err(ParamError::new(k, msg));
+        }
+    }
+    if !(1..=2).contains(&p.stage) {
+        return Err(ParamError::new("stage", format!("expected 1 or 2, found {}", p.stage)));
+    }
+    if !(p.evader_v_max.is_finite() && p.evader_v_max > 0.0 && p.evader_v_max <= 20.0) {
+        return Err(ParamError::new("evader_v_max", format!("expected 0 < v <= 20 m/s, found {}", p.evader_v_max)));
+    }
+    Ok(p)
+}
+
+/// The `ippo` kind: one PPO per vehicle in the game of a MAISAC run; writes `history.csv` in
+/// the same format as `maisac` (for Fig 3) and the final weights per vehicle.
+pub struct IppoKind;
+
+impl StageKind for IppoKind {
+    fn name(&self) -> &'static str {
+        "ippo"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "scenario", all: false, optional: false }]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(serde_json::to_value(parse_ippo(params)?).expect("serialisable"))
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        params["episodes"].as_u64().unwrap_or(1)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let p = parse_ippo(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let mut cfg = read_scenario(ctx)?;
+        cfg.stage = p.stage;
+        cfg.pursuers = p.pursuers;
+        cfg.evader.v_max = p.evader_v_max;
+        if let Some(m) = p.max_steps {
+            cfg.max_steps = m;
+        }
+        cfg.validate().map_err(|e| e.to_string())?;
+        let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let names = env.agent_names();
+        let pc = mmots_learn::ppo::PpoConfig {
+            hidden: p.hidden,
+            lr: p.lr,
+            reward_scale: p.reward_scale,
+            horizon: p.horizon,
+            epochs: p.epochs,
+            minibatch: p.minibatch,
+            ..Default::default()
+        };
+        let mut csv = history_header(&names);
+        let np = cfg.pursuers;
+        let (agents, _) = mmots_learn::ppo::train(&mut env, &pc, p.episodes, ctx.seed, |rec, _| {
+            if ctx.cancelled() {
+                return Err("cancelled".into());
+            }
+            let pr = history_row(&mut csv, rec, np);
+            ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
+            Ok(())
+        })?;
+        for (a, n) in agents.iter().zip(&names) {
+            a.save(&ctx.out_dir.join(format!("ppo-{n}.safetensors"))).map_err(|e| e.to_string())?;
+        }
+        std::fs::write(ctx.out_dir.join("history.csv"), csv).map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
+
+/// The header of `history.csv`.
+fn history_header(names: &[String]) -> String {
+    let mut csv = String::from("episode,steps,pursuer_reward");
+    for n in names {
+        let _ = write!(csv, ",{n}");
+    }
+    csv.push('\n');
+    csv
+}
+
+/// Append one episode to `history.csv`; returns the pursuers' total reward.
+fn history_row(csv: &mut String, rec: &mmots_learn::maisac::EpisodeRecord, pursuers: usize) -> f64 {
+    let pr: f64 = rec.rewards[..pursuers].iter().sum();
+    let _ = write!(csv, "{},{},{pr:.6}", rec.episode, rec.steps);
+    for r in &rec.rewards {
+        let _ = write!(csv, ",{r:.6}");
+    }
+    csv.push('\n');
+    pr
 }

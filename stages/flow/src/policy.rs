@@ -1,5 +1,6 @@
-//! Which policy drives each vehicle of a rollout or an evaluation: a built-in one, or a
-//! checkpoint of a MAISAC run (its expert or its suboptimal policy).
+//! Which policy drives each vehicle of a rollout or an evaluation: a built-in one, a
+//! checkpoint of a MAISAC run (its expert or its suboptimal policy), or a model of an offline
+//! stage (MAIDT, BC or CQL).
 //!
 //! A trained model has one actor per trained vehicle. Vehicle k of a role uses the actor of
 //! trained vehicle k mod n of that role, so four pursuers can run from a model trained with two
@@ -7,11 +8,16 @@
 
 use std::path::PathBuf;
 
-use mmots_learn::maisac::SacPolicy;
+use mmots_learn::bc::Bc;
+use mmots_learn::dt::{DecisionTransformer, DtActor};
+use mmots_learn::maisac::{to_command, SacPolicy};
+use mmots_learn::offline::Normaliser;
 use mmots_learn::sac::Actor;
 use mmots_pipeline::InputArtifact;
 use mmots_sim::policy::Policy;
-use mmots_sim::{BuiltinPolicy, Env, Role};
+use mmots_sim::{Action, BuiltinPolicy, Env, Role};
+
+use crate::offline::{Algo, OfflineCard};
 use serde::{Deserialize, Serialize};
 
 /// A policy for one role.
@@ -26,6 +32,12 @@ pub enum PolicyChoice {
     Expert,
     /// The early checkpoint of the `model` input.
     Suboptimal,
+    /// The Decision Transformers of an `offline` model input with `algo: maidt`.
+    Maidt,
+    /// The behaviour-cloning networks of an `offline` model input.
+    Bc,
+    /// The CQL actors of an `offline` model input.
+    Cql,
 }
 
 impl PolicyChoice {
@@ -36,12 +48,25 @@ impl PolicyChoice {
             PolicyChoice::Random => "random",
             PolicyChoice::Expert => "expert",
             PolicyChoice::Suboptimal => "suboptimal",
+            PolicyChoice::Maidt => "maidt",
+            PolicyChoice::Bc => "bc",
+            PolicyChoice::Cql => "cql",
         }
     }
 
     /// Whether it needs a trained model.
     pub fn needs_model(self) -> bool {
-        matches!(self, PolicyChoice::Expert | PolicyChoice::Suboptimal)
+        !matches!(self, PolicyChoice::Scripted | PolicyChoice::Random)
+    }
+
+    /// The offline learner it names, if any.
+    pub fn algo(self) -> Option<Algo> {
+        match self {
+            PolicyChoice::Maidt => Some(Algo::Maidt),
+            PolicyChoice::Bc => Some(Algo::Bc),
+            PolicyChoice::Cql => Some(Algo::Cql),
+            _ => None,
+        }
     }
 }
 
@@ -69,10 +94,20 @@ pub struct ModelCard {
     pub suboptimal: (u32, f64),
 }
 
+/// The card of a model input: a MAISAC run's or an offline stage's.
+#[derive(Debug, Clone)]
+pub enum Card {
+    /// From a `maisac` stage.
+    Maisac(ModelCard),
+    /// From an `offline` stage.
+    Offline(Box<OfflineCard>),
+}
+
 /// A trained model as an input of a stage.
 #[derive(Debug, Clone)]
 pub struct Model {
-    card: ModelCard,
+    card: Card,
+    instance: String,
     files: std::collections::BTreeMap<String, PathBuf>,
 }
 
@@ -81,31 +116,141 @@ impl Model {
     pub fn open(art: &InputArtifact) -> Result<Self, String> {
         let p = art.file("model.json")?;
         let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-        let card = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-        Ok(Self { card, files: art.files.clone() })
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+        let card = if v.get("algo").is_some() {
+            Card::Offline(Box::new(serde_json::from_value(v).map_err(|e| format!("{}: {e}", p.display()))?))
+        } else {
+            Card::Maisac(serde_json::from_value(v).map_err(|e| format!("{}: {e}", p.display()))?)
+        };
+        Ok(Self { card, instance: art.instance.clone(), files: art.files.clone() })
     }
 
     /// The card.
-    pub fn card(&self) -> &ModelCard {
+    pub fn card(&self) -> &Card {
         &self.card
     }
 
-    fn actor(&self, which: PolicyChoice, role: Role, k: usize, obs_dim: usize) -> Result<Actor, String> {
-        let trained: Vec<usize> = (0..self.card.agents.len()).filter(|&i| self.card.agents[i].1 == role).collect();
+    /// The MAISAC card, if it is one.
+    pub fn maisac(&self) -> Option<&ModelCard> {
+        match &self.card {
+            Card::Maisac(c) => Some(c),
+            Card::Offline(_) => None,
+        }
+    }
+
+    /// The trained vehicle whose model vehicle k of `role` uses (k mod the trained count).
+    fn pick(&self, role: Role, k: usize, obs_dim: usize) -> Result<usize, String> {
+        let (agents, dims) = match &self.card {
+            Card::Maisac(c) => (&c.agents, &c.obs_dims),
+            Card::Offline(c) => (&c.agents, &c.obs_dims),
+        };
+        let trained: Vec<usize> = (0..agents.len()).filter(|&i| agents[i].1 == role).collect();
         if trained.is_empty() {
-            return Err(format!("the model has no trained {}", role.as_str()));
+            return Err(format!("model {} has no trained {}", self.instance, role.as_str()));
         }
         let t = trained[k % trained.len()];
-        let name = &self.card.agents[t].0;
-        if self.card.obs_dims[t] != obs_dim {
+        if dims[t] != obs_dim {
             return Err(format!(
-                "{name} was trained on observations of {} values, this scenario gives {obs_dim}",
-                self.card.obs_dims[t]
+                "{} was trained on observations of {} values, this scenario gives {obs_dim}",
+                agents[t].0, dims[t]
             ));
         }
-        let file = format!("{}-{name}.safetensors", which.name());
-        let path = self.files.get(&file).ok_or_else(|| format!("the model has no file {file}"))?;
-        Actor::load(path, obs_dim as i64, 2, self.card.hidden).map_err(|e| format!("{file}: {e}"))
+        Ok(t)
+    }
+
+    fn path(&self, file: &str) -> Result<&std::path::Path, String> {
+        self.files.get(file).map(PathBuf::as_path).ok_or_else(|| format!("model {} has no file {file}", self.instance))
+    }
+
+    /// The policy `which` for vehicle k of `role`.
+    fn policy(
+        &self,
+        which: PolicyChoice,
+        role: Role,
+        k: usize,
+        obs_dim: usize,
+    ) -> Result<Box<dyn Policy + Send>, String> {
+        let t = self.pick(role, k, obs_dim)?;
+        match (&self.card, which.algo()) {
+            (Card::Maisac(c), None) => {
+                let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
+                let actor =
+                    Actor::load(self.path(&file)?, obs_dim as i64, 2, c.hidden).map_err(|e| format!("{file}: {e}"))?;
+                Ok(Box::new(SacPolicy::new(actor)))
+            }
+            (Card::Offline(c), Some(algo)) if algo == c.algo => {
+                let file = format!("{}-{}.safetensors", algo.name(), c.agents[t].0);
+                let path = self.path(&file)?;
+                let norm = c.norms[t].clone();
+                let e = |e: mmots_learn::TchError| format!("{file}: {e}");
+                Ok(match algo {
+                    Algo::Maidt => {
+                        let cfg = c.dt.ok_or("the MAIDT card has no settings")?;
+                        let dt = DecisionTransformer::load(path, obs_dim, 2, cfg, norm).map_err(e)?;
+                        Box::new(DtPolicy { actor: DtActor::new(dt, c.target_returns[t]) })
+                    }
+                    Algo::Bc => {
+                        let cfg = c.bc.ok_or("the BC card has no settings")?;
+                        Box::new(BcPolicy(Bc::load(path, obs_dim, 2, cfg.hidden, norm).map_err(e)?))
+                    }
+                    Algo::Cql => {
+                        let cfg = c.cql.ok_or("the CQL card has no settings")?;
+                        let actor = Actor::load(path, obs_dim as i64, 2, cfg.hidden).map_err(e)?;
+                        Box::new(NormalisedSac { actor, norm })
+                    }
+                })
+            }
+            (Card::Maisac(_), Some(_)) => Err(format!(
+                "policy '{}' needs an offline model; model {} is a MAISAC run",
+                which.name(),
+                self.instance
+            )),
+            (Card::Offline(c), _) => Err(format!(
+                "policy '{}' does not fit model {}, an offline model trained by {}",
+                which.name(),
+                self.instance,
+                c.algo.name()
+            )),
+        }
+    }
+}
+
+/// A vehicle driven by its Decision Transformer, conditioned on a falling target return.
+struct DtPolicy {
+    actor: DtActor,
+}
+
+impl Policy for DtPolicy {
+    fn act(&mut self, env: &Env, agent: usize) -> Action {
+        // The reward of the previous step (0 after a reset) lowers the return still to come.
+        let a = self.actor.act(env.obs(agent), env.rewards()[agent]);
+        to_command(&a, env.limits(env.role(agent)))
+    }
+    fn reset(&mut self, _seed: u64) {
+        self.actor.reset();
+    }
+}
+
+/// A vehicle driven by behaviour cloning.
+struct BcPolicy(Bc);
+
+impl Policy for BcPolicy {
+    fn act(&mut self, env: &Env, agent: usize) -> Action {
+        to_command(&self.0.act(env.obs(agent)), env.limits(env.role(agent)))
+    }
+}
+
+/// A vehicle driven by a CQL actor, which reads normalised observations.
+struct NormalisedSac {
+    actor: Actor,
+    norm: Normaliser,
+}
+
+impl Policy for NormalisedSac {
+    fn act(&mut self, env: &Env, agent: usize) -> Action {
+        let mut o = env.obs(agent).to_vec();
+        self.norm.apply(&mut o);
+        to_command(&self.actor.act(&o), env.limits(env.role(agent)))
     }
 }
 
@@ -144,7 +289,7 @@ impl PolicySet {
                             .model
                             .as_ref()
                             .ok_or_else(|| format!("policy '{}' needs a `model` input", which.name()))?;
-                        Box::new(SacPolicy::new(m.actor(which, role, k, env.obs_size(role))?))
+                        m.policy(which, role, k, env.obs_size(role))?
                     }
                 };
                 let mut built = built;
@@ -163,7 +308,7 @@ pub fn policy_seed(s: u64, i: usize) -> u64 {
 /// The inputs a game stage's resolved params need: `scenario`, and `model` when a role plays
 /// a trained policy.
 pub fn required_inputs(params: &serde_json::Value) -> Vec<&'static str> {
-    let trained = |v: &serde_json::Value| matches!(v.as_str(), Some("expert" | "suboptimal"));
+    let trained = |v: &serde_json::Value| matches!(v.as_str(), Some("expert" | "suboptimal" | "maidt" | "bc" | "cql"));
     let evader = if params["evader_policy"].is_null() { &params["policy"] } else { &params["evader_policy"] };
     if trained(&params["policy"]) || trained(evader) {
         vec!["scenario", "model"]

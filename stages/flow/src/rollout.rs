@@ -224,16 +224,45 @@ impl StageKind for RolloutKind {
             .iter()
             .map(|f| json!({"name": f.name(), "type": f.data_type().to_string()}))
             .collect();
+        // The policy's training reward, for the registry and the offline stages.
+        let training = match set.model.as_ref().and_then(|m| m.maisac()) {
+            Some(card) => {
+                let pick = |c: crate::policy::PolicyChoice| match c {
+                    crate::policy::PolicyChoice::Expert => Some(card.expert),
+                    crate::policy::PolicyChoice::Suboptimal => Some(card.suboptimal),
+                    _ => None,
+                };
+                match pick(game.policy) {
+                    Some((episode, reward)) => json!({"episode": episode, "pursuer_reward": reward}),
+                    None => Value::Null,
+                }
+            }
+            None => Value::Null,
+        };
+        let about = json!({
+            "dataset": dataset,
+            "policy": {"pursuer": policy_name(game.policy), "evader": policy_name(game.evader())},
+            "training": training.clone(),
+            "seeds": {"first": ctx.seed, "last": ctx.seed + game.episodes as u64 - 1},
+            "episodes": game.episodes,
+            "rows": rows,
+            "pursuers": cfg.pursuers,
+            "stage": cfg.stage,
+            "scenario": cfg.name,
+        });
+        std::fs::write(ctx.out_dir.join("dataset.json"), serde_json::to_vec_pretty(&about).expect("serialisable"))
+            .map_err(|e| e.to_string())?;
         let datasets = dataset
             .map(|name| DatasetOut {
                 name,
-                files: vec!["data.parquet".into()],
+                files: vec!["data.parquet".into(), "dataset.json".into()],
                 rows,
                 episodes: game.episodes as u64,
                 schema: Value::Array(schema),
                 info: json!({
                     "scenario": cfg,
                     "policy": {"pursuer": policy_name(game.policy), "evader": policy_name(game.evader())},
+                    "training": training,
                     "seeds": {"first": ctx.seed, "last": ctx.seed + game.episodes as u64 - 1},
                     "pursuers": cfg.pursuers,
                     "stage": cfg.stage,

@@ -163,32 +163,60 @@ impl DecisionTransformer {
 
     /// Predicted actions [B, K, A] for a batch of segments (eq 36).
     pub fn forward(&self, s: &Segments, train: bool) -> Tensor {
+        self.forward_with(s, train, false)
+    }
+
+    /// [`Self::forward`], computing every token through the last block when `full`. By default
+    /// the last block computes queries, the attention output and the MLP for the state tokens
+    /// only, since only they are read (the return and action tokens of the last block feed
+    /// nothing): the same function in about a sixth fewer operations.
+    // `x = x + ...` on purpose: tch's `+=` adds in place, which would overwrite a tensor that
+    // autograd saved for the backward pass.
+    #[allow(clippy::assign_op_pattern)]
+    pub fn forward_with(&self, s: &Segments, train: bool, full: bool) -> Tensor {
         let (b, k) = (s.obs.size()[0], s.obs.size()[1]);
         let h = self.cfg.width;
+        let p = self.cfg.dropout;
         let te = self.embed_t.forward(&s.t.clamp(0, self.cfg.max_timestep));
         let r = self.embed_r.forward(&s.rtg) + &te;
         let st = self.embed_s.forward(&s.obs) + &te;
         let ac = self.embed_a.forward(&s.act) + &te;
         // (R_1, s_1, a_1, R_2, ...): [B, K, 3, h] -> [B, 3K, h].
         let x = Tensor::stack(&[r, st, ac], 2).reshape([b, 3 * k, h]);
-        let mut x = self.ln_in.forward(&x).dropout(self.cfg.dropout, train);
+        let mut x = self.ln_in.forward(&x).dropout(p, train);
         // Causal mask and key padding, as one additive mask [B, 1, 3K, 3K].
         let keys = s.mask.unsqueeze(2).expand([b, k, 3], false).reshape([b, 1, 1, 3 * k]);
         let causal = Tensor::ones([3 * k, 3 * k], (Kind::Float, tch::Device::Cpu)).tril(0).view([1, 1, 3 * k, 3 * k]);
-        let allowed = causal * keys;
-        let bias = (allowed - 1.0) * 1e9;
+        let bias = (causal * keys - 1.0) * 1e9;
         let nh = self.cfg.heads;
         let hd = h / nh;
-        for blk in &self.blocks {
+        let scale = 1.0 / (hd as f64).sqrt();
+        let n = self.blocks.len();
+        for (i, blk) in self.blocks.iter().enumerate() {
             let y = blk.ln1.forward(&x);
+            if i + 1 == n && !full {
+                // Keys and values of every token, queries of the state tokens only.
+                let (w, bi) = (&blk.qkv.ws, blk.qkv.bs.as_ref().expect("qkv has a bias"));
+                let kv = y.matmul(&w.narrow(0, h, 2 * h).tr()) + bi.narrow(0, h, 2 * h);
+                let kv = kv.view([b, 3 * k, 2, nh, hd]).permute([2, 0, 3, 1, 4]);
+                let ys = y.view([b, k, 3, h]).select(2, 1);
+                let q = (ys.matmul(&w.narrow(0, 0, h).tr()) + bi.narrow(0, 0, h)).view([b, k, nh, hd]).transpose(1, 2);
+                let bias_s = bias.view([b, 1, k, 3, 3 * k]).select(3, 1);
+                let att = q.matmul(&kv.get(0).transpose(-2, -1)) * scale + bias_s;
+                let att = att.softmax(-1, Kind::Float).dropout(p, train);
+                let y = att.matmul(&kv.get(1)).transpose(1, 2).reshape([b, k, h]);
+                let xs = x.view([b, k, 3, h]).select(2, 1) + blk.proj.forward(&y).dropout(p, train);
+                let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&xs)).gelu("tanh"));
+                let xs = xs + y.dropout(p, train);
+                return self.head.forward(&self.ln_out.forward(&xs)).tanh();
+            }
             let qkv = blk.qkv.forward(&y).view([b, 3 * k, 3, nh, hd]).permute([2, 0, 3, 1, 4]);
-            let (q, kk, v) = (qkv.get(0), qkv.get(1), qkv.get(2));
-            let att = q.matmul(&kk.transpose(-2, -1)) * (1.0 / (hd as f64).sqrt()) + &bias;
-            let att = att.softmax(-1, Kind::Float).dropout(self.cfg.dropout, train);
-            let y = att.matmul(&v).permute([0, 2, 1, 3]).reshape([b, 3 * k, h]);
-            x = x + blk.proj.forward(&y).dropout(self.cfg.dropout, train);
-            let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&x)).gelu("none"));
-            x = x + y.dropout(self.cfg.dropout, train);
+            let att = qkv.get(0).matmul(&qkv.get(1).transpose(-2, -1)) * scale + &bias;
+            let att = att.softmax(-1, Kind::Float).dropout(p, train);
+            let y = att.matmul(&qkv.get(2)).permute([0, 2, 1, 3]).reshape([b, 3 * k, h]);
+            x = x + blk.proj.forward(&y).dropout(p, train);
+            let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&x)).gelu("tanh"));
+            x = x + y.dropout(p, train);
         }
         let x = self.ln_out.forward(&x).view([b, k, 3, h]).select(2, 1);
         self.head.forward(&x).tanh()
@@ -196,7 +224,11 @@ impl DecisionTransformer {
 
     /// Eq 37: mean squared action error over the real positions.
     pub fn loss(&self, s: &Segments, train: bool) -> Tensor {
-        let pred = self.forward(s, train);
+        self.loss_with(s, train, false)
+    }
+
+    fn loss_with(&self, s: &Segments, train: bool, full: bool) -> Tensor {
+        let pred = self.forward_with(s, train, full);
         let err = (pred - &s.act).pow_tensor_scalar(2).sum_dim_intlist([2i64].as_slice(), false, Kind::Float);
         (err * &s.mask).sum(Kind::Float) / (s.mask.sum(Kind::Float) * self.act_dim as f64)
     }
@@ -239,7 +271,12 @@ impl DecisionTransformer {
 
     /// One training step on a sampled batch (for benchmarks): returns the loss.
     pub fn step(&self, opt: &mut nn::Optimizer, seg: &Segments) -> f64 {
-        let loss = self.loss(seg, true);
+        self.step_with(opt, seg, false)
+    }
+
+    /// [`Self::step`] with every token through the last block when `full`.
+    pub fn step_with(&self, opt: &mut nn::Optimizer, seg: &Segments, full: bool) -> f64 {
+        let loss = self.loss_with(seg, true, full);
         opt.backward_step_clip_norm(&loss, self.cfg.clip);
         loss.double_value(&[])
     }

@@ -5,11 +5,14 @@
 //! Offline, on one vehicle's data set: the Decision Transformer of MAIDT, behaviour cloning
 //! and CQL.
 
+pub use tch::TchError;
+
 pub mod bc;
 pub mod cql;
 pub mod dt;
 pub mod maisac;
 pub mod offline;
+pub mod ppo;
 pub mod replay;
 pub mod sac;
 

@@ -75,3 +75,28 @@ fn a_saved_actor_acts_as_the_trained_one() {
         }
     }
 }
+
+#[test]
+fn ippo_trains_one_ppo_per_vehicle_deterministically() {
+    use mmots_learn::ppo::{train as ippo, PpoConfig};
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let cfg = PpoConfig { hidden: 32, horizon: 50, epochs: 2, minibatch: 16, ..PpoConfig::default() };
+    let run = |seed| {
+        let mut e = env();
+        let (agents, hist) = ippo(&mut e, &cfg, 3, seed, |_, a| {
+            assert_eq!(a.len(), 4);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(hist.len(), 3);
+        agents.iter().map(|a| a.weights()).collect::<Vec<_>>()
+    };
+    let fresh = {
+        let e = env();
+        mmots_learn::seeded(7, || mmots_learn::ppo::Ppo::new(e.obs_size(e.role(0)) as i64, 2, cfg).unwrap().weights())
+    };
+    let (a, b, c) = (run(7), run(7), run(8));
+    assert!(a == b, "same seed, same weights");
+    assert!(a != c);
+    assert!(a[0] != fresh, "the first pursuer's networks were updated");
+}

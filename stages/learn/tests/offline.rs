@@ -83,6 +83,18 @@ fn padding_does_not_change_the_prediction_at_real_positions() {
 }
 
 #[test]
+fn the_short_last_block_computes_the_same_actions() {
+    let d = data(3, 15, 3, smooth);
+    let cfg = DtConfig { layers: 3, ..small_dt() };
+    let dt = mmots_learn::seeded(8, || DecisionTransformer::new(4, 2, cfg, d.normaliser()));
+    let s = SegmentSampler::new(&d, &dt.norm, cfg.context as usize, cfg.rtg_scale, 2).unwrap().sample(16);
+    let short = dt.forward_with(&s, false, false);
+    let full = dt.forward_with(&s, false, true);
+    assert_eq!(short.size(), vec![16, 8, 2]);
+    assert!(f64::try_from((short - full).abs().max()).unwrap() < 1e-5);
+}
+
+#[test]
 fn dt_save_then_load_acts_identically_and_weights_are_deterministic() {
     let d = data(3, 20, 4, smooth);
     let cfg = DtConfig { steps: 30, ..small_dt() };
