@@ -65,6 +65,9 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Where the files of `report` stages are copied after the run: DIR/<spec name>/
+    #[arg(long, default_value = "reports")]
+    pub reports: PathBuf,
     #[command(flatten)]
     pub places: Places,
 }
@@ -131,7 +134,7 @@ pub enum DatasetsCmd {
 static CANCEL: AtomicBool = AtomicBool::new(false);
 
 fn load(spec: &Path, profile: Option<&str>) -> Result<(Plan, mmots_pipeline::Kinds)> {
-    let kinds = mmots_flow::kinds();
+    let kinds = all_kinds();
     let file = SpecFile::read(spec)?;
     let plan = plan(&file, profile, &kinds)?;
     Ok((plan, kinds))
@@ -222,6 +225,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
         }
     } else {
         failed = report.instances.iter().filter(|i| matches!(i.outcome, Outcome::Failed(_))).count();
+    }
+    if a.only.is_none() {
+        publish_reports(&plan, &report, &store, &a.reports, a.quiet)?;
     }
     if failed > 0 {
         let first = report.instances.iter().find_map(|i| {
@@ -348,4 +354,54 @@ pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Copy the files of every `report` instance that ran or was cached to `dir/<spec name>/`
+/// (`dir/<spec name>/<instance>/` when the spec has several). The copy is written beside the
+/// destination and renamed over it, so a reader never sees half a report.
+fn publish_reports(
+    plan: &mmots_pipeline::Plan,
+    report: &mmots_pipeline::RunReport,
+    store: &mmots_pipeline::Store,
+    dir: &std::path::Path,
+    quiet: bool,
+) -> Result<()> {
+    let reports: Vec<(&mmots_pipeline::InstanceReport, &str)> = report
+        .instances
+        .iter()
+        .filter_map(|r| {
+            let inst = plan.instances.iter().find(|i| i.id == r.id)?;
+            (inst.kind == "report" && matches!(r.outcome, Outcome::Ran | Outcome::Cached))
+                .then_some((r, inst.id.as_str()))
+        })
+        .collect();
+    for (r, id) in &reports {
+        let Some(m) = r.key.as_deref().and_then(|k| store.cached(k)) else { continue };
+        let safe: String = id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+        let dest = if reports.len() == 1 { dir.join(&plan.name) } else { dir.join(&plan.name).join(safe) };
+        let parent = dest.parent().unwrap_or(dir);
+        std::fs::create_dir_all(parent).with_context(|| format!("{}", parent.display()))?;
+        let tmp = parent.join(format!(".{}.{}.partial", plan.name, std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir_all(&tmp).with_context(|| format!("{}", tmp.display()))?;
+        for (name, f) in &m.outputs {
+            std::fs::copy(store.blob_path(&f.sha256), tmp.join(name))
+                .with_context(|| format!("{}", tmp.join(name).display()))?;
+        }
+        let old = parent.join(format!(".{}.{}.old", plan.name, std::process::id()));
+        if dest.exists() {
+            std::fs::rename(&dest, &old).with_context(|| format!("{}", dest.display()))?;
+        }
+        std::fs::rename(&tmp, &dest).with_context(|| format!("{}", dest.display()))?;
+        let _ = std::fs::remove_dir_all(&old);
+        if !quiet {
+            println!("report {id}: {}", dest.join("report.md").display());
+        }
+    }
+    Ok(())
+}
+
+/// Every stage kind of the binary: the game's and the report.
+pub fn all_kinds() -> mmots_pipeline::Kinds {
+    mmots_flow::kinds().with(mmots_report::ReportKind)
 }

@@ -154,6 +154,8 @@ impl Runner<'_> {
                     .iter()
                     .map(|m| InputArtifact {
                         instance: m.instance.clone(),
+                        key: m.key.clone(),
+                        datasets: m.datasets.iter().map(|d| d.name.clone()).collect(),
                         files: m.outputs.iter().map(|(f, e)| (f.clone(), self.store.blob_path(&e.sha256))).collect(),
                     })
                     .collect();

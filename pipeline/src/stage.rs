@@ -73,6 +73,10 @@ pub struct StageOutput {
 pub struct InputArtifact {
     /// Instance id of the producer.
     pub instance: String,
+    /// The producer's stage key (its cache address).
+    pub key: String,
+    /// Data sets the producer registered, by name.
+    pub datasets: Vec<String>,
     /// Its files, by name, as read-only paths in the store.
     pub files: BTreeMap<String, PathBuf>,
 }

@@ -38,8 +38,20 @@ impl Policy for Idle {
     }
 }
 
-fn parse(params: &Value) -> Result<(Game, u64, Option<FilterConfig>), ParamError> {
+/// What an evaluation's params come to: the game, the seed offset, the filter, and the name of
+/// the pursuers' policy in tables.
+type Parsed = (Game, u64, Option<FilterConfig>, Option<String>);
+
+fn parse(params: &Value) -> Result<Parsed, ParamError> {
     let (rest, off) = take(params, "seed_offset")?;
+    let (rest, name) = take(&rest, "label")?;
+    let name = match name {
+        None | Some(Value::Null) => None,
+        Some(Value::String(s)) if !s.trim().is_empty() && !s.contains(',') => Some(s),
+        Some(other) => {
+            return Err(ParamError::new("label", format!("expected a non-empty name without commas, found {other}")))
+        }
+    };
     let (rest, filter) = take(&rest, "filter")?;
     let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
     game.check()?;
@@ -59,14 +71,16 @@ fn parse(params: &Value) -> Result<(Game, u64, Option<FilterConfig>), ParamError
             Some(f)
         }
     };
-    Ok((game, off, filter))
+    Ok((game, off, filter, name))
 }
 
-/// The label of the pursuers' policy in tables: `scripted`, or `scripted + filter`.
-fn label(game: &Game, filter: &Option<FilterConfig>) -> String {
+/// The label of the pursuers' policy in tables: `scripted`, or `scripted + filter`; `name`
+/// (the `label` param, e.g. `maidt (expert data)`) replaces the policy's name.
+fn label(game: &Game, filter: &Option<FilterConfig>, name: &Option<String>) -> String {
+    let base = name.clone().unwrap_or_else(|| policy_name(game.policy).to_string());
     match filter {
-        Some(_) => format!("{} + filter", policy_name(game.policy)),
-        None => policy_name(game.policy).to_string(),
+        Some(_) => format!("{base} + filter"),
+        None => base,
     }
 }
 
@@ -85,9 +99,12 @@ impl StageKind for EvaluateKind {
         ]
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
-        let (game, off, filter) = parse(params)?;
+        let (game, off, filter, name) = parse(params)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["seed_offset"] = json!(off);
+        if let Some(n) = name {
+            v["label"] = json!(n);
+        }
         v["filter"] = serde_json::to_value(filter).expect("serialisable");
         Ok(v)
     }
@@ -98,8 +115,8 @@ impl StageKind for EvaluateKind {
         params["episodes"].as_u64().unwrap_or(1)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
-        let (game, off, filter) = parse(ctx.params).map_err(|e| e.message)?;
-        let policy_label = label(&game, &filter);
+        let (game, off, filter, name) = parse(ctx.params).map_err(|e| e.message)?;
+        let policy_label = label(&game, &filter, &name);
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
         let set = policy_set(ctx, &game)?;

@@ -21,6 +21,11 @@ use crate::scenario::read_scenario;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaisacParams {
+    /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
+    /// x replicate), so a sweep over it gives independent runs that one report can gather
+    /// (a sweep over `seed` gives each its own report).
+    #[serde(default)]
+    pub replicate: u32,
     /// Training episodes (Table I: 140).
     pub episodes: u32,
     /// Random-action steps before learning starts.
@@ -56,6 +61,10 @@ pub struct MaisacParams {
     /// Where in training the suboptimal checkpoint is taken, as a fraction of the episodes.
     #[serde(default = "d_sub")]
     pub suboptimal_at: f64,
+    /// Whether the evaders learn too (default, as in the paper); when false they play the
+    /// scripted evader and the model holds the pursuers only.
+    #[serde(default = "d_true")]
+    pub learn_evaders: bool,
 }
 
 fn d_warmup() -> usize {
@@ -87,6 +96,9 @@ fn d_evader() -> f64 {
 }
 fn d_sub() -> f64 {
     0.2
+}
+fn d_true() -> bool {
+    true
 }
 
 fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
@@ -125,7 +137,8 @@ impl StageKind for MaisacKind {
         "maisac"
     }
     fn version(&self) -> u32 {
-        1
+        // 2: one actor pass over (s, s') per update and the soft update as a lerp.
+        2
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "scenario", all: false, optional: false }]
@@ -156,7 +169,9 @@ impl StageKind for MaisacKind {
             batch: p.batch,
             replay: p.replay,
             reward_scale: p.reward_scale,
+            learn_evaders: p.learn_evaders,
         };
+        let learners = if p.learn_evaders { env.n_agents() } else { np };
         let sub_ep = (p.suboptimal_at * (p.episodes - 1) as f64).floor() as u32;
         let out = ctx.out_dir;
         let mut best: Option<(u32, f64)> = None;
@@ -168,7 +183,7 @@ impl StageKind for MaisacKind {
             }
             Ok(())
         };
-        train(&mut env, &mc, ctx.seed, |rec, agents| {
+        train(&mut env, &mc, run_seed(ctx.seed, p.replicate), |rec, agents| {
             if ctx.cancelled() {
                 return Err("cancelled".into());
             }
@@ -185,8 +200,8 @@ impl StageKind for MaisacKind {
             Ok(())
         })?;
         let card = ModelCard {
-            agents: (0..env.n_agents()).map(|i| (names[i].clone(), env.role(i))).collect(),
-            obs_dims: (0..env.n_agents()).map(|i| env.obs_size(env.role(i))).collect(),
+            agents: (0..learners).map(|i| (names[i].clone(), env.role(i))).collect(),
+            obs_dims: (0..learners).map(|i| env.obs_size(env.role(i))).collect(),
             hidden: p.hidden,
             expert: best.expect("at least one episode"),
             suboptimal: sub.expect("the suboptimal episode is within training"),
@@ -204,6 +219,11 @@ impl StageKind for MaisacKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IppoParams {
+    /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
+    /// x replicate), so a sweep over it gives independent runs that one report can gather
+    /// (a sweep over `seed` gives each its own report).
+    #[serde(default)]
+    pub replicate: u32,
     /// Training episodes.
     pub episodes: u32,
     /// Hidden width.
@@ -321,14 +341,15 @@ impl StageKind for IppoKind {
         };
         let mut csv = history_header(&names);
         let np = cfg.pursuers;
-        let (agents, _) = mmots_learn::ppo::train(&mut env, &pc, p.episodes, ctx.seed, |rec, _| {
-            if ctx.cancelled() {
-                return Err("cancelled".into());
-            }
-            let pr = history_row(&mut csv, rec, np);
-            ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
-            Ok(())
-        })?;
+        let (agents, _) =
+            mmots_learn::ppo::train(&mut env, &pc, p.episodes, run_seed(ctx.seed, p.replicate), |rec, _| {
+                if ctx.cancelled() {
+                    return Err("cancelled".into());
+                }
+                let pr = history_row(&mut csv, rec, np);
+                ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
+                Ok(())
+            })?;
         for (a, n) in agents.iter().zip(&names) {
             a.save(&ctx.out_dir.join(format!("ppo-{n}.safetensors"))).map_err(|e| e.to_string())?;
         }
@@ -356,4 +377,9 @@ fn history_row(csv: &mut String, rec: &mmots_learn::maisac::EpisodeRecord, pursu
     }
     csv.push('\n');
     pr
+}
+
+/// The training seed of replicate `r` of a stage with seed `seed`.
+fn run_seed(seed: u64, r: u32) -> u64 {
+    seed.wrapping_add(7919 * r as u64)
 }

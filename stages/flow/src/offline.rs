@@ -400,6 +400,17 @@ impl StageKind for OfflineKind {
         let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
         let mut target_returns = Vec::new();
         let max_t = vd.scenario.max_steps as i64;
+        // The bar has steps/50 units for the whole stage: vehicle i's step s is at
+        // (i * steps + s) / (50 n) of it.
+        let total_units = (p.steps as u64).div_ceil(50);
+        let done = std::cell::Cell::new(0u64);
+        let advance = |i: usize, s: u64, msg: &str| {
+            let at = ((i as u64 * p.steps as u64 + s) * total_units) / (p.steps as u64 * n as u64);
+            if at > done.get() {
+                ctx.progress.inc(at - done.get(), msg);
+                done.set(at);
+            }
+        };
         for (i, ((name, _), data)) in vd.agents.iter().zip(&vd.data).enumerate() {
             if data.steps() == 0 {
                 return Err(format!("{name} has no step in the data set"));
@@ -414,7 +425,7 @@ impl StageKind for OfflineKind {
                         if ctx.cancelled() {
                             return Err("cancelled".into());
                         }
-                        ctx.progress.inc(1, &format!("{name}: step {step}, loss {loss:.4}"));
+                        advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
                         Ok(())
                     })?;
                     dt.save(&file).map_err(|e| e.to_string())?;

@@ -25,6 +25,7 @@ fn main() {
         batch: num(3, 128.0) as usize,
         replay: 200_000,
         reward_scale: num(4, 0.01),
+        learn_evaders: std::env::var("EVADERS").is_ok(),
     };
     let mut env = Env::new(cfg).expect("env");
     let t0 = std::time::Instant::now();

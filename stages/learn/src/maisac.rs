@@ -26,11 +26,22 @@ pub struct MaisacConfig {
     pub replay: usize,
     /// Rewards are multiplied by this before they enter the buffers (a capture is 900).
     pub reward_scale: f64,
+    /// Whether the evaders learn too (the paper: every vehicle learns). When not, they play
+    /// the scripted evader and only the pursuers have networks.
+    pub learn_evaders: bool,
 }
 
 impl Default for MaisacConfig {
     fn default() -> Self {
-        Self { sac: SacConfig::default(), episodes: 140, warmup: 1000, batch: 256, replay: 500_000, reward_scale: 0.01 }
+        Self {
+            sac: SacConfig::default(),
+            episodes: 140,
+            warmup: 1000,
+            batch: 256,
+            replay: 500_000,
+            reward_scale: 0.01,
+            learn_evaders: true,
+        }
     }
 }
 
@@ -80,9 +91,13 @@ fn train_seeded(
     mut after: impl FnMut(&EpisodeRecord, &[Sac]) -> Result<(), String>,
 ) -> Result<(Vec<Sac>, Vec<EpisodeRecord>), String> {
     let n = env.n_agents();
-    let mut agents = Vec::with_capacity(n);
-    let mut buffers = Vec::with_capacity(n);
-    for i in 0..n {
+    // Learners first (every vehicle, or the pursuers only); the others are scripted.
+    let learners = if cfg.learn_evaders { n } else { env.config().pursuers };
+    let mut scripted: Vec<Box<dyn Policy + Send>> =
+        (learners..n).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
+    let mut agents = Vec::with_capacity(learners);
+    let mut buffers = Vec::with_capacity(learners);
+    for i in 0..learners {
         let d = env.obs_size(env.role(i));
         agents.push(Sac::new(d as i64, 2, cfg.sac).map_err(|e| e.to_string())?);
         buffers.push(Replay::new(cfg.replay, d, 2, seed.wrapping_add(i as u64)));
@@ -93,7 +108,11 @@ fn train_seeded(
     let mut acts = vec![Action::default(); n];
     let mut raw: Vec<[f32; 2]> = vec![[0.0; 2]; n];
     for ep in 0..cfg.episodes {
-        env.reset_in_place(seed.wrapping_mul(1_000_003).wrapping_add(ep as u64)).map_err(|e| e.to_string())?;
+        let ep_seed = seed.wrapping_mul(1_000_003).wrapping_add(ep as u64);
+        env.reset_in_place(ep_seed).map_err(|e| e.to_string())?;
+        for p in scripted.iter_mut() {
+            p.reset(ep_seed);
+        }
         let mut rewards = vec![0.0; n];
         let mut near_steps = vec![0u32; n];
         let mut captures = vec![0u32; n];
@@ -101,7 +120,12 @@ fn train_seeded(
         while env.running() {
             let before: Vec<Vec<f32>> = (0..n).map(|i| env.obs(i).to_vec()).collect();
             let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
-            for i in 0..n {
+            for i in learners..n {
+                if active[i] {
+                    acts[i] = scripted[i - learners].act(env, i);
+                }
+            }
+            for i in 0..learners {
                 if !active[i] {
                     continue;
                 }
@@ -126,6 +150,9 @@ fn train_seeded(
                 captures[i] += info.captures;
                 if let Some(e) = info.end {
                     ends[i] = e.as_str();
+                }
+                if i >= learners {
+                    continue;
                 }
                 // Truncation is not an end: the learner bootstraps through it.
                 buffers[i].push(&before[i], &raw[i], (r * cfg.reward_scale) as f32, env.obs(i), env.terminated()[i]);

@@ -106,6 +106,8 @@ pub struct Sac {
     actor_opt: nn::Optimizer,
     critic_opt: nn::Optimizer,
     alpha_opt: nn::Optimizer,
+    /// (target, critic) tensors in name order, for the soft update.
+    pairs: Vec<(Tensor, Tensor)>,
 }
 
 /// The twin critics as one ensemble of two MLPs: every layer is a batched matrix product over
@@ -193,7 +195,10 @@ impl Sac {
         let actor_opt = nn::Adam::default().build(&actor_vs, cfg.lr)?;
         let critic_opt = nn::Adam::default().build(&critic_vs, cfg.lr)?;
         let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.lr)?;
+        let pairs =
+            sorted_vars(&target_vs).into_iter().zip(sorted_vars(&critic_vs)).map(|((_, t), (_, s))| (t, s)).collect();
         Ok(Self {
+            pairs,
             cfg,
             act_dim,
             actor_vs,
@@ -243,9 +248,15 @@ impl Sac {
     /// One gradient step on every network from a batch, then the soft target update.
     pub fn update(&mut self, b: &Batch) -> SacLosses {
         let alpha = self.log_alpha.exp().detach();
+        // One actor pass over (s, s'): the critic step below does not touch the actor, so the
+        // sample at s' for the target and the sample at s for eq 30 come from the same
+        // weights as two passes would give, in one call.
+        let n = b.obs.size()[0];
+        let (a_both, logp_both) = self.sample(&Tensor::cat(&[&b.obs, &b.next], 0));
+        let (a_new, a2) = (a_both.narrow(0, 0, n), a_both.narrow(0, n, n).detach());
+        let (logp, logp2) = (logp_both.narrow(0, 0, n), logp_both.narrow(0, n, n).detach());
         // eqs 25-28: targets through the target critics, no bootstrap after a termination.
         let y: Tensor = tch::no_grad(|| {
-            let (a2, logp2) = self.sample(&b.next);
             let qt = Self::q_min(&self.target, &b.next, &a2) - &alpha * logp2;
             &b.rew + (1.0 - &b.term) * self.cfg.gamma * qt
         });
@@ -256,7 +267,6 @@ impl Sac {
         // eq 30 with the reparameterised sample. The critics are frozen meanwhile: the actor's
         // loss needs gradients through them, not of their weights.
         self.critic_vs.freeze();
-        let (a_new, logp) = self.sample(&b.obs);
         let q_new = Self::q_min(&self.critic, &b.obs, &a_new);
         let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
         self.actor_opt.backward_step(&actor_loss);
@@ -275,11 +285,11 @@ impl Sac {
     }
 
     fn soft_update(&mut self) {
+        // Algorithm 1 line 15: target <- tau critic + (1 - tau) target, as one lerp per tensor.
         let tau = self.cfg.tau;
         tch::no_grad(|| {
-            for ((_, mut t), (_, s)) in sorted_vars(&self.target_vs).into_iter().zip(sorted_vars(&self.critic_vs)) {
-                let blended = &s * tau + &t * (1.0 - tau);
-                t.copy_(&blended);
+            for (t, s) in self.pairs.iter_mut() {
+                let _ = t.lerp_(s, tau);
             }
         });
     }

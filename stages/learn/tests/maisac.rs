@@ -23,6 +23,7 @@ fn cfg() -> MaisacConfig {
         batch: 32,
         replay: 1000,
         reward_scale: 0.01,
+        learn_evaders: true,
     }
 }
 

@@ -3,6 +3,8 @@
 //! Text uses DejaVu Sans, bundled with the project, so no system font is needed; the output
 //! is PNG or SVG by the file's extension.
 
+pub mod lines;
+
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 

@@ -290,6 +290,12 @@ pub struct Table {
     pub role: Vec<String>,
     /// Step index.
     pub step: Vec<u32>,
+    /// Position x before the step (m).
+    pub x: Vec<f64>,
+    /// Position y before the step (m).
+    pub y: Vec<f64>,
+    /// Captures during the step.
+    pub captures: Vec<u32>,
     /// Observations, `obs_dim` values per row (every row of one role has the same size).
     pub obs: Vec<Vec<f32>>,
     /// Commanded surge speed.
@@ -339,6 +345,9 @@ pub fn read(path: &Path) -> Result<Table> {
         prim!("episode", UInt32Type, out.episode);
         prim!("agent", UInt16Type, out.agent);
         prim!("step", UInt32Type, out.step);
+        prim!("x", Float64Type, out.x);
+        prim!("y", Float64Type, out.y);
+        prim!("captures", UInt32Type, out.captures);
         prim!("action_v", Float64Type, out.action_v);
         prim!("action_w", Float64Type, out.action_w);
         prim!("reward", Float64Type, out.reward);

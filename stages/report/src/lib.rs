@@ -1,0 +1,207 @@
+//! The `report` stage: the paper's figures (PNG and SVG, drawn with plotters and the bundled
+//! font), tables computed with polars from the evaluation Parquet files, and `report.md`, which
+//! embeds the figures, names the stage keys and data sets each came from, and sets the results
+//! beside the paper's. Everything is a function of the inputs' bytes, so a warm re-run gives
+//! the same files.
+//!
+//! Inputs, all fan-in and optional: `histories` (maisac or ippo stages: learning curves, Figs
+//! 3-6), `losses` (offline stages: Fig 8), `evals` (evaluate stages: Fig 13 and the table),
+//! `tracks` (rollout stages: Figs 7, 9-12).
+
+mod claims;
+mod curves;
+mod table;
+
+use std::fmt::Write;
+
+use mmots_pipeline::{InputArtifact, InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+pub use table::{iqm, stratified_bootstrap_iqm, EvalRow};
+
+/// Parameters of a report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportParams {
+    /// Title of the report.
+    pub title: String,
+    /// Moving-average window of the learning curves (episodes).
+    #[serde(default = "d_smooth")]
+    pub smooth: usize,
+    /// Bootstrap resamples of the interquartile-mean interval.
+    #[serde(default = "d_bootstrap")]
+    pub bootstrap: usize,
+    /// A sentence or two on what this report shows, put under the title.
+    #[serde(default)]
+    pub about: String,
+}
+
+fn d_smooth() -> usize {
+    10
+}
+fn d_bootstrap() -> usize {
+    2000
+}
+
+fn parse(params: &Value) -> Result<ReportParams, ParamError> {
+    let p: ReportParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    if p.title.trim().is_empty() {
+        return Err(ParamError::new("title", "expected a non-empty title"));
+    }
+    if !(1..=10_000).contains(&p.smooth) {
+        return Err(ParamError::new("smooth", format!("expected 1..=10000, found {}", p.smooth)));
+    }
+    if !(100..=1_000_000).contains(&p.bootstrap) {
+        return Err(ParamError::new("bootstrap", format!("expected 100..=1000000, found {}", p.bootstrap)));
+    }
+    Ok(p)
+}
+
+/// The `report` kind.
+pub struct ReportKind;
+
+/// A figure drawn, for the report.
+#[derive(Debug, Clone)]
+pub(crate) struct Figure {
+    /// Base file name (without extension).
+    pub name: String,
+    /// Caption.
+    pub caption: String,
+    /// Where it came from: (instance, key, data sets).
+    pub sources: Vec<(String, String, Vec<String>)>,
+}
+
+pub(crate) fn source(a: &InputArtifact) -> (String, String, Vec<String>) {
+    (a.instance.clone(), a.key.clone(), a.datasets.clone())
+}
+
+pub(crate) fn both(
+    out: &std::path::Path,
+    name: &str,
+    draw: impl Fn(&std::path::Path) -> Result<(), String>,
+) -> Result<(), String> {
+    draw(&out.join(format!("{name}.png")))?;
+    draw(&out.join(format!("{name}.svg")))
+}
+
+impl StageKind for ReportKind {
+    fn name(&self) -> &'static str {
+        "report"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[
+            InputSpec { name: "histories", all: true, optional: true },
+            InputSpec { name: "losses", all: true, optional: true },
+            InputSpec { name: "evals", all: true, optional: true },
+            InputSpec { name: "tracks", all: true, optional: true },
+        ]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let out = ctx.out_dir;
+        let get = |n: &str| ctx.inputs.get(n).cloned().unwrap_or_default();
+        let mut figures = Vec::new();
+        let mut sections = String::new();
+        let mut facts = claims::Facts::default();
+        let histories = get("histories");
+        if !histories.is_empty() {
+            curves::learning(out, &histories, p.smooth, &mut figures, &mut sections, &mut facts)?;
+        }
+        let losses = get("losses");
+        if !losses.is_empty() {
+            curves::losses(out, &losses, &mut figures, &mut sections, &mut facts)?;
+        }
+        let evals = get("evals");
+        if !evals.is_empty() {
+            table::evaluations(out, &evals, p.bootstrap, ctx.seed, &mut figures, &mut sections, &mut facts)?;
+        }
+        let tracks = get("tracks");
+        if !tracks.is_empty() {
+            curves::tracks(out, &tracks, &mut figures, &mut sections)?;
+        }
+        ctx.progress.inc(1, "figures drawn");
+        let mut md = format!("# {}\n\n", p.title);
+        if !p.about.is_empty() {
+            let _ = writeln!(md, "{}\n", p.about.trim());
+        }
+        let _ = writeln!(
+            md,
+            "Generated by the stage instance `{}` (kind `report`) from the cached artifacts listed at the end; \
+             rerunning the spec redraws the same bytes.\n",
+            ctx.instance
+        );
+        md.push_str(&sections);
+        let cmp = claims::compare(&facts);
+        if !cmp.is_empty() {
+            md.push_str("## Beside the paper\n\n");
+            md.push_str(&cmp);
+            md.push('\n');
+        }
+        md.push_str("## Figures and their sources\n\n");
+        for f in &figures {
+            let _ = writeln!(md, "- `{}` ({}): {}", f.name, f.caption, source_list(&f.sources));
+        }
+        std::fs::write(out.join("report.md"), md).map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
+
+fn source_list(sources: &[(String, String, Vec<String>)]) -> String {
+    sources
+        .iter()
+        .map(|(i, k, d)| {
+            let ds = if d.is_empty() { String::new() } else { format!(", data set {}", d.join(", ")) };
+            format!("{i} (key {}{ds})", &k[..k.len().min(12)])
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The label of an instance without its seed (or replicate) axis, and the value of each other axis:
+/// `train[seed=1,scenario.pursuer.v_max=2.4]` gives `train[scenario.pursuer.v_max=2.4]` and
+/// `[("scenario.pursuer.v_max", "2.4")]`.
+pub fn split_instance(id: &str) -> (String, Vec<(String, String)>, Option<String>) {
+    let Some(open) = id.find('[') else {
+        return (id.to_string(), Vec::new(), None);
+    };
+    let name = &id[..open];
+    let inner = id[open + 1..].trim_end_matches(']');
+    let mut axes = Vec::new();
+    let mut seed = None;
+    for part in inner.split(',') {
+        if let Some((k, v)) = part.split_once('=') {
+            if k == "seed" || k == "replicate" {
+                seed = Some(v.to_string());
+            } else {
+                axes.push((k.to_string(), v.to_string()));
+            }
+        }
+    }
+    let label = if axes.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name}[{}]", axes.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(","))
+    };
+    (label, axes, seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn instance_labels_split_into_name_axes_and_seed() {
+        let (l, a, s) = split_instance("train[seed=1,scenario.pursuer.v_max=2.4]");
+        assert_eq!(l, "train[scenario.pursuer.v_max=2.4]");
+        assert_eq!(a, vec![("scenario.pursuer.v_max".to_string(), "2.4".to_string())]);
+        assert_eq!(s.as_deref(), Some("1"));
+        assert_eq!(split_instance("ippo").0, "ippo");
+    }
+}

@@ -1,0 +1,260 @@
+//! The evaluation table (polars over every evaluation's Parquet file) and Fig 13: mean and
+//! variance of the pursuers' total reward per policy, scenario and number of pursuers, with
+//! the interquartile mean and its 95 % stratified-bootstrap interval (Agarwal et al. 2021).
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+use mmots_pipeline::InputArtifact;
+use mmots_plot::lines::{draw_lines, Chart, Series};
+use polars::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::claims::Facts;
+use crate::{both, source, Figure};
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalRow {
+    /// Scenario name.
+    pub scenario: String,
+    /// Pursuer policy (with " + filter" when filtered).
+    pub policy: String,
+    /// Number of pursuers.
+    pub pursuers: u32,
+    /// Episodes.
+    pub episodes: usize,
+    /// Mean total pursuer reward.
+    pub mean: f64,
+    /// Its variance (n - 1).
+    pub var: f64,
+    /// Interquartile mean.
+    pub iqm: f64,
+    /// 95 % interval of the interquartile mean.
+    pub ci: (f64, f64),
+    /// Share of episodes with a capture.
+    pub capture_rate: f64,
+    /// Collisions per episode.
+    pub collisions: f64,
+}
+
+/// Interquartile mean: the mean of the middle half, by the trimmed-mean rule of rliable
+/// (`scipy.stats.trim_mean(x, 0.25)`: drop floor(n/4) from each end).
+pub fn iqm(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let cut = s.len() / 4;
+    let mid = &s[cut..s.len() - cut];
+    if mid.is_empty() {
+        return f64::NAN;
+    }
+    mid.iter().sum::<f64>() / mid.len() as f64
+}
+
+/// The 95 % percentile interval of the IQM over `reps` stratified resamples: each stratum is
+/// resampled with replacement on its own, and the IQM taken over their union.
+pub fn stratified_bootstrap_iqm(strata: &[Vec<f64>], reps: usize, seed: u64) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut stats = Vec::with_capacity(reps);
+    let mut buf = Vec::new();
+    for _ in 0..reps {
+        buf.clear();
+        for s in strata.iter().filter(|s| !s.is_empty()) {
+            for _ in 0..s.len() {
+                buf.push(s[rng.random_range(0..s.len())]);
+            }
+        }
+        stats.push(iqm(&buf));
+    }
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (reps - 1) as f64).round() as usize).min(reps - 1)];
+    (at(0.025), at(0.975))
+}
+
+fn pl(e: PolarsError) -> String {
+    format!("polars: {e}")
+}
+
+/// Read every evaluation with polars and summarise it.
+pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<EvalRow>, String> {
+    let mut frames = Vec::with_capacity(arts.len());
+    for a in arts {
+        let path = a.file("eval.parquet")?;
+        let pl_path = PlRefPath::try_from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let lf = LazyFrame::scan_parquet(pl_path, ScanArgsParquet::default())
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .select([
+                col("scenario"),
+                col("policy"),
+                col("pursuers").cast(DataType::UInt32),
+                col("pursuer_reward"),
+                col("captured").cast(DataType::Float64),
+                col("collisions").cast(DataType::Float64),
+            ])
+            .with_column(lit(a.instance.clone()).alias("instance"));
+        frames.push(lf);
+    }
+    let df = concat(frames, UnionArgs::default())
+        .map_err(pl)?
+        .group_by([col("scenario"), col("policy"), col("pursuers"), col("instance")])
+        .agg([col("pursuer_reward").alias("rewards"), col("captured").sum(), col("collisions").sum()])
+        .sort(["scenario", "policy", "pursuers", "instance"], SortMultipleOptions::default())
+        .collect()
+        .map_err(pl)?;
+    // Pool the instances of one cell (several seeds of a spec), keeping them as strata.
+    type Cell = (Vec<Vec<f64>>, f64, f64);
+    let mut cells: BTreeMap<(String, String, u32), Cell> = BTreeMap::new();
+    let s = |n: &str| df.column(n).map_err(pl);
+    let (sc, po, pu) =
+        (s("scenario")?.str().map_err(pl)?, s("policy")?.str().map_err(pl)?, s("pursuers")?.u32().map_err(pl)?);
+    let (rw, ca, co) =
+        (s("rewards")?.list().map_err(pl)?, s("captured")?.f64().map_err(pl)?, s("collisions")?.f64().map_err(pl)?);
+    for i in 0..df.height() {
+        let key = (sc.get(i).unwrap_or("").to_string(), po.get(i).unwrap_or("").to_string(), pu.get(i).unwrap_or(0));
+        let rewards: Vec<f64> = match rw.get_as_series(i) {
+            Some(series) => series.f64().map_err(pl)?.iter().flatten().collect(),
+            None => Vec::new(),
+        };
+        let e = cells.entry(key).or_insert((Vec::new(), 0.0, 0.0));
+        e.0.push(rewards);
+        e.1 += ca.get(i).unwrap_or(0.0);
+        e.2 += co.get(i).unwrap_or(0.0);
+    }
+    let mut rows = Vec::new();
+    for (k, ((scenario, policy, pursuers), (strata, caps, cols))) in cells.into_iter().enumerate() {
+        let all: Vec<f64> = strata.iter().flatten().copied().collect();
+        let n = all.len();
+        if n == 0 {
+            continue;
+        }
+        let mean = all.iter().sum::<f64>() / n as f64;
+        let var = if n > 1 { all.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        let ci = stratified_bootstrap_iqm(&strata, reps, seed.wrapping_add(k as u64));
+        rows.push(EvalRow {
+            scenario,
+            policy,
+            pursuers,
+            episodes: n,
+            mean,
+            var,
+            iqm: iqm(&all),
+            ci,
+            capture_rate: caps / n as f64,
+            collisions: cols / n as f64,
+        });
+    }
+    Ok(rows)
+}
+
+/// The table and Fig 13.
+pub(crate) fn evaluations(
+    out: &Path,
+    arts: &[InputArtifact],
+    reps: usize,
+    seed: u64,
+    figures: &mut Vec<Figure>,
+    md: &mut String,
+    facts: &mut Facts,
+) -> Result<(), String> {
+    let rows = summarise(arts, reps, seed)?;
+    let _ = writeln!(md, "## Evaluation\n");
+    let _ = writeln!(
+        md,
+        "Total pursuer reward per episode over fixed evaluation seeds (episode i uses seed base + i for \
+         every policy). IQM: interquartile mean, with its 95 % stratified-bootstrap interval ({reps} resamples).\n"
+    );
+    let _ = writeln!(md, "| scenario | policy | pursuers | episodes | mean | variance | IQM | IQM 95 % CI | capture rate | collisions / ep |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut csv =
+        String::from("scenario,policy,pursuers,episodes,mean,variance,iqm,iqm_lo,iqm_hi,capture_rate,collisions\n");
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.0} | {:.3e} | {:.0} | [{:.0}, {:.0}] | {:.2} | {:.2} |",
+            r.scenario,
+            r.policy,
+            r.pursuers,
+            r.episodes,
+            r.mean,
+            r.var,
+            r.iqm,
+            r.ci.0,
+            r.ci.1,
+            r.capture_rate,
+            r.collisions
+        );
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            r.scenario,
+            r.policy,
+            r.pursuers,
+            r.episodes,
+            r.mean,
+            r.var,
+            r.iqm,
+            r.ci.0,
+            r.ci.1,
+            r.capture_rate,
+            r.collisions
+        );
+    }
+    md.push('\n');
+    std::fs::write(out.join("eval.csv"), csv).map_err(|e| e.to_string())?;
+    // Fig 13: reward against pursuers, one line per scenario and policy (bars: one standard deviation).
+    let mut lines: BTreeMap<String, Vec<&EvalRow>> = BTreeMap::new();
+    for r in &rows {
+        lines.entry(format!("{} ({})", r.policy, r.scenario)).or_default().push(r);
+    }
+    let series: Vec<Series> = lines
+        .iter()
+        .filter(|(_, v)| v.len() > 1)
+        .map(|(label, v)| Series {
+            label: label.clone(),
+            points: v.iter().map(|r| (r.pursuers as f64, r.mean)).collect(),
+            band: v.iter().map(|r| (r.pursuers as f64, r.mean - r.var.sqrt(), r.mean + r.var.sqrt())).collect(),
+            markers: true,
+        })
+        .collect();
+    if !series.is_empty() {
+        let chart = Chart {
+            title: "Total pursuer reward against the number of pursuers",
+            x: "pursuers",
+            y: "mean total reward",
+            log_y: false,
+        };
+        both(out, "reward-vs-pursuers", |p| draw_lines(p, &chart, &series).map_err(|e| e.to_string()))?;
+        let _ = writeln!(md, "![reward against pursuers](reward-vs-pursuers.png)\n");
+        figures.push(Figure {
+            name: "reward-vs-pursuers".into(),
+            caption: "mean total reward with 1 to 4 pursuers, bars one standard deviation (Fig 13)".into(),
+            sources: arts.iter().map(source).collect(),
+        });
+    }
+    facts.evals = rows;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iqm_drops_a_quarter_at_each_end() {
+        assert_eq!(iqm(&[1.0, 2.0, 3.0, 4.0, 100.0, -100.0, 5.0, 6.0]), 3.5);
+        assert_eq!(iqm(&[2.0]), 2.0);
+    }
+
+    #[test]
+    fn bootstrap_interval_holds_the_iqm_and_is_reproducible() {
+        let strata = vec![(0..40).map(|i| i as f64).collect::<Vec<_>>(), (0..40).map(|i| 2.0 * i as f64).collect()];
+        let all: Vec<f64> = strata.iter().flatten().copied().collect();
+        let (lo, hi) = stratified_bootstrap_iqm(&strata, 1000, 3);
+        assert!(lo < iqm(&all) && iqm(&all) < hi, "{lo} {hi}");
+        assert_eq!((lo, hi), stratified_bootstrap_iqm(&strata, 1000, 3));
+        let (a, b) = stratified_bootstrap_iqm(&[vec![5.0; 10]], 200, 1);
+        assert_eq!((a, b), (5.0, 5.0));
+    }
+}
