@@ -40,6 +40,11 @@ pub struct KeyMaterial {
     pub scenario: Value,
     /// Input name -> content digests of the upstream artifacts, in plan order.
     pub inputs: BTreeMap<String, Vec<String>>,
+    /// Input name -> the upstream instance ids, for kinds whose output names them (a report
+    /// labels its figures by instance); absent for every other kind, whose keys it leaves as
+    /// they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_ids: Option<BTreeMap<String, Vec<String>>>,
 }
 
 impl KeyMaterial {
@@ -158,6 +163,7 @@ mod tests {
             seed: 0,
             scenario: Value::Null,
             inputs: BTreeMap::from([("scenario".to_string(), vec!["ab".to_string()])]),
+            input_ids: None,
         }
     }
 

@@ -78,8 +78,14 @@ impl RunReport {
 }
 
 /// The key material of `inst` given its inputs' manifests.
-pub fn material(inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<String, Vec<&Manifest>>) -> KeyMaterial {
+pub fn material(plan: &Plan, inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<String, Vec<&Manifest>>) -> KeyMaterial {
     let kind = kinds.get(&inst.kind).expect("planned kinds exist");
+    let input_ids = kind.reads_input_ids().then(|| {
+        inst.inputs
+            .iter()
+            .map(|(k, v)| (k.clone(), v.iter().map(|&i| plan.instances[i].id.clone()).collect()))
+            .collect()
+    });
     KeyMaterial {
         format: KEY_FORMAT,
         kind: inst.kind.clone(),
@@ -89,6 +95,7 @@ pub fn material(inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<String, Vec<&M
         seed: inst.seed,
         scenario: inst.scenario.clone(),
         inputs: inputs.iter().map(|(k, v)| (k.clone(), v.iter().map(|m| m.output_digest.clone()).collect())).collect(),
+        input_ids,
     }
 }
 
@@ -129,7 +136,7 @@ impl Runner<'_> {
         inputs: &BTreeMap<String, Vec<&Manifest>>,
         force: bool,
     ) -> std::result::Result<(Manifest, Outcome), String> {
-        let mat = material(inst, self.kinds, inputs);
+        let mat = material(self.plan, inst, self.kinds, inputs);
         let key = mat.key();
         if !force {
             if let Some(m) = self.store.cached(&key) {
@@ -150,10 +157,14 @@ impl Runner<'_> {
         let stage_inputs = inputs
             .iter()
             .map(|(name, ms)| {
+                // The planned instance ids: two instances with the same key share one manifest,
+                // whose own `instance` names whichever computed it first.
+                let ids = inst.inputs.get(name).map(|v| v.as_slice()).unwrap_or(&[]);
                 let arts = ms
                     .iter()
-                    .map(|m| InputArtifact {
-                        instance: m.instance.clone(),
+                    .enumerate()
+                    .map(|(k, m)| InputArtifact {
+                        instance: ids.get(k).map_or_else(|| m.instance.clone(), |&i| self.plan.instances[i].id.clone()),
                         key: m.key.clone(),
                         datasets: m.datasets.iter().map(|d| d.name.clone()).collect(),
                         files: m.outputs.iter().map(|(f, e)| (f.clone(), self.store.blob_path(&e.sha256))).collect(),
@@ -208,7 +219,7 @@ impl Runner<'_> {
         let mut ms: Vec<Option<Manifest>> = vec![None; self.plan.instances.len()];
         for (i, inst) in self.plan.instances.iter().enumerate() {
             if let Some(inputs) = self.inputs_of(inst, &ms) {
-                let key = material(inst, self.kinds, &inputs).key();
+                let key = material(self.plan, inst, self.kinds, &inputs).key();
                 ms[i] = self.store.cached(&key);
             }
         }
@@ -405,7 +416,7 @@ impl Runner<'_> {
                 });
                 continue;
             };
-            let mat = material(inst, self.kinds, &inputs);
+            let mat = material(self.plan, inst, self.kinds, &inputs);
             let key = mat.key();
             let cached = ms[i].is_some() && !force.contains(&inst.stage);
             let why = if cached {

@@ -157,6 +157,11 @@ pub trait StageKind: Send + Sync {
     fn work_units(&self, _params: &Value) -> u64 {
         1
     }
+    /// Whether the output depends on the upstream instance ids (a report that labels its
+    /// figures with them); if so they join the key. Default: no.
+    fn reads_input_ids(&self) -> bool {
+        false
+    }
     /// Run: read the inputs, write the outputs into `ctx.out_dir`.
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String>;
 }

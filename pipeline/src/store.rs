@@ -430,6 +430,7 @@ mod tests {
             seed: 0,
             scenario: serde_json::Value::Null,
             inputs: BTreeMap::new(),
+            input_ids: None,
         }
     }
 

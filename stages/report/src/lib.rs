@@ -92,6 +92,9 @@ impl StageKind for ReportKind {
     fn version(&self) -> u32 {
         1
     }
+    fn reads_input_ids(&self) -> bool {
+        true
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
             InputSpec { name: "histories", all: true, optional: true },
