@@ -76,6 +76,14 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
     params: {episodes: 5, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000, filter: true}
+  eval-bc-expert-filter:
+    kind: evaluate
+    inputs: {scenario: scenario, model: bc-expert}
+    params: {episodes: 5, policy: bc, evader_policy: scripted, max_steps: 1000, filter: true}
+  eval-cql-expert-filter:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert}
+    params: {episodes: 5, policy: cql, evader_policy: scripted, max_steps: 1000, filter: true}
   eval-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: train}
@@ -118,7 +126,7 @@ stages:
       histories: [train]
       losses: [maidt-expert, maidt-suboptimal, bc-expert, cql-expert]
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
-              eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex]
+              eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex]
       tracks: [tracks-expert, tracks-suboptimal, tracks-expert-complex, tracks-suboptimal-complex]
     params:
       title: "Quick profile: the MMOTS chain"
@@ -130,7 +138,7 @@ stages:
     kind: summary
     inputs:
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
-              eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex]
+              eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex]
 sweeps:
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
@@ -138,6 +146,8 @@ sweeps:
   stages.eval-bc-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-cql-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-expert-filter.params.pursuers: [1, 2, 3, 4]
+  stages.eval-bc-expert-filter.params.pursuers: [1, 2, 3, 4]
+  stages.eval-cql-expert-filter.params.pursuers: [1, 2, 3, 4]
   stages.eval-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-scripted.params.pursuers: [1, 2, 3, 4]
@@ -175,6 +185,10 @@ profiles:
     stages.eval-bc-expert.params.max_steps: 6000
     stages.eval-cql-expert.params.episodes: 140
     stages.eval-cql-expert.params.max_steps: 6000
+    stages.eval-bc-expert-filter.params.episodes: 140
+    stages.eval-bc-expert-filter.params.max_steps: 6000
+    stages.eval-cql-expert-filter.params.episodes: 140
+    stages.eval-cql-expert-filter.params.max_steps: 6000
     stages.eval-maidt-expert-filter.params.episodes: 140
     stages.eval-maidt-expert-filter.params.max_steps: 6000
     stages.eval-expert.params.episodes: 140
