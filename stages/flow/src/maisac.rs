@@ -151,15 +151,7 @@ impl StageKind for MaisacKind {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
         let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
-        let mut cfg = read_scenario(ctx)?;
-        cfg.stage = p.stage;
-        cfg.pursuers = p.pursuers;
-        cfg.evader.v_max = p.evader_v_max;
-        if let Some(m) = p.max_steps {
-            cfg.max_steps = m;
-        }
-        cfg.validate().map_err(|e| e.to_string())?;
-        let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let (cfg, mut env) = training_env(ctx, p.stage, p.pursuers, p.evader_v_max, p.max_steps)?;
         let names = env.agent_names();
         let np = cfg.pursuers;
         let mc = MaisacConfig {
@@ -320,15 +312,7 @@ impl StageKind for IppoKind {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
         let p = parse_ippo(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
-        let mut cfg = read_scenario(ctx)?;
-        cfg.stage = p.stage;
-        cfg.pursuers = p.pursuers;
-        cfg.evader.v_max = p.evader_v_max;
-        if let Some(m) = p.max_steps {
-            cfg.max_steps = m;
-        }
-        cfg.validate().map_err(|e| e.to_string())?;
-        let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let (cfg, mut env) = training_env(ctx, p.stage, p.pursuers, p.evader_v_max, p.max_steps)?;
         let names = env.agent_names();
         let pc = mmots_learn::ppo::PpoConfig {
             hidden: p.hidden,
@@ -382,4 +366,25 @@ fn history_row(csv: &mut String, rec: &mmots_learn::maisac::EpisodeRecord, pursu
 /// The training seed of replicate `r` of a stage with seed `seed`.
 fn run_seed(seed: u64, r: u32) -> u64 {
     seed.wrapping_add(7919 * r as u64)
+}
+
+/// The game a training stage plays: the input scenario with its stage, pursuers, evader speed
+/// and step limit.
+fn training_env(
+    ctx: &StageContext<'_>,
+    stage: u8,
+    pursuers: usize,
+    evader_v_max: f64,
+    max_steps: Option<u32>,
+) -> Result<(mmots_sim::ScenarioConfig, Env), String> {
+    let mut cfg = read_scenario(ctx)?;
+    cfg.stage = stage;
+    cfg.pursuers = pursuers;
+    cfg.evader.v_max = evader_v_max;
+    if let Some(m) = max_steps {
+        cfg.max_steps = m;
+    }
+    cfg.validate().map_err(|e| e.to_string())?;
+    let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+    Ok((cfg, env))
 }

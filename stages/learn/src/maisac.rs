@@ -62,6 +62,44 @@ pub struct EpisodeRecord {
     pub ends: Vec<&'static str>,
 }
 
+/// What a training loop counts of an episode, vehicle by vehicle.
+pub(crate) struct Tally {
+    rewards: Vec<f64>,
+    near_steps: Vec<u32>,
+    captures: Vec<u32>,
+    ends: Vec<&'static str>,
+}
+
+impl Tally {
+    /// Nothing counted yet for `n` vehicles.
+    pub(crate) fn new(n: usize) -> Self {
+        Self { rewards: vec![0.0; n], near_steps: vec![0; n], captures: vec![0; n], ends: vec!["running"; n] }
+    }
+
+    /// Count vehicle `i`'s last step.
+    pub(crate) fn see(&mut self, env: &Env, i: usize) {
+        let info = &env.infos()[i];
+        self.rewards[i] += env.rewards()[i];
+        self.near_steps[i] += u32::from(info.terms.collision != 0.0);
+        self.captures[i] += info.captures;
+        if let Some(e) = info.end {
+            self.ends[i] = e.as_str();
+        }
+    }
+
+    /// The record of episode `episode`, which lasted `steps`.
+    pub(crate) fn finish(self, episode: u32, steps: u32) -> EpisodeRecord {
+        EpisodeRecord {
+            episode,
+            steps,
+            rewards: self.rewards,
+            captures: self.captures,
+            near_steps: self.near_steps,
+            ends: self.ends,
+        }
+    }
+}
+
 /// A command in the role's box from an action in [-1, 1]^2.
 pub fn to_command(a: &[f32], l: &RoleLimits) -> Action {
     Action::new(l.v_min + (a[0] as f64 + 1.0) * 0.5 * (l.v_max - l.v_min), a[1] as f64 * l.w_max)
@@ -113,10 +151,7 @@ fn train_seeded(
         for p in scripted.iter_mut() {
             p.reset(ep_seed);
         }
-        let mut rewards = vec![0.0; n];
-        let mut near_steps = vec![0u32; n];
-        let mut captures = vec![0u32; n];
-        let mut ends = vec!["running"; n];
+        let mut tally = Tally::new(n);
         while env.running() {
             let before: Vec<Vec<f32>> = (0..n).map(|i| env.obs(i).to_vec()).collect();
             let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
@@ -144,13 +179,7 @@ fn train_seeded(
                     continue;
                 }
                 let r = env.rewards()[i];
-                rewards[i] += r;
-                let info = &env.infos()[i];
-                near_steps[i] += u32::from(info.terms.collision != 0.0);
-                captures[i] += info.captures;
-                if let Some(e) = info.end {
-                    ends[i] = e.as_str();
-                }
+                tally.see(env, i);
                 if i >= learners {
                     continue;
                 }
@@ -162,7 +191,7 @@ fn train_seeded(
                 }
             }
         }
-        let rec = EpisodeRecord { episode: ep, steps: env.t(), rewards, captures, near_steps, ends };
+        let rec = tally.finish(ep, env.t());
         after(&rec, &agents)?;
         history.push(rec);
     }

@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use tch::nn::{self, Module, OptimizerConfig};
 use tch::{Kind, Tensor};
 
-use crate::maisac::{to_command, EpisodeRecord};
+use crate::maisac::{to_command, EpisodeRecord, Tally};
 
 /// PPO settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -247,10 +247,7 @@ fn train_seeded(
     let mut taken: Vec<(Vec<f32>, f32, f32)> = vec![(Vec::new(), 0.0, 0.0); n];
     for ep in 0..episodes {
         env.reset_in_place(seed.wrapping_mul(1_000_003).wrapping_add(ep as u64)).map_err(|e| e.to_string())?;
-        let mut rewards = vec![0.0; n];
-        let mut near_steps = vec![0u32; n];
-        let mut captures = vec![0u32; n];
-        let mut ends = vec!["running"; n];
+        let mut tally = Tally::new(n);
         while env.running() {
             let before: Vec<Vec<f32>> = (0..n).map(|i| env.obs(i).to_vec()).collect();
             let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
@@ -267,13 +264,7 @@ fn train_seeded(
                     continue;
                 }
                 let r = env.rewards()[i];
-                let info = &env.infos()[i];
-                rewards[i] += r;
-                near_steps[i] += u32::from(info.terms.collision != 0.0);
-                captures[i] += info.captures;
-                if let Some(e) = info.end {
-                    ends[i] = e.as_str();
-                }
+                tally.see(env, i);
                 let cut = env.truncated()[i].then(|| agents[i].value(env.obs(i)));
                 let (a, logp, v) = &taken[i];
                 let (a, logp, v) = (a.clone(), *logp, *v);
@@ -284,7 +275,7 @@ fn train_seeded(
                 }
             }
         }
-        let rec = EpisodeRecord { episode: ep, steps: env.t(), rewards, captures, near_steps, ends };
+        let rec = tally.finish(ep, env.t());
         after(&rec, &agents)?;
         history.push(rec);
     }

@@ -59,24 +59,7 @@ impl Actor {
     pub fn load(path: &std::path::Path, obs_dim: i64, act_dim: i64, hidden: i64) -> Result<Self, tch::TchError> {
         let mut vs = nn::VarStore::new(tch::Device::Cpu);
         let net = crate::mlp_init(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim], true);
-        let saved: std::collections::HashMap<String, Tensor> = Tensor::read_safetensors(path)?.into_iter().collect();
-        tch::no_grad(|| -> Result<(), tch::TchError> {
-            for (name, mut var) in vs.variables() {
-                let src = saved
-                    .get(&name)
-                    .ok_or_else(|| tch::TchError::FileFormat(format!("{}: no tensor '{name}'", path.display())))?;
-                if src.size() != var.size() {
-                    return Err(tch::TchError::Shape(format!(
-                        "{name}: saved {:?}, expected {:?}",
-                        src.size(),
-                        var.size()
-                    )));
-                }
-                var.copy_(src);
-            }
-            Ok(())
-        })?;
-        vs.freeze();
+        crate::load_safetensors(&mut vs, path)?;
         Ok(Self { vs, net, act_dim })
     }
 
