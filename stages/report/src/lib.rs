@@ -90,7 +90,8 @@ impl StageKind for ReportKind {
         "report"
     }
     fn version(&self) -> u32 {
-        1
+        // 2: Fig 13 draws the offline learners only; twelve colours. 3: its title says so.
+        3
     }
     fn reads_input_ids(&self) -> bool {
         true

@@ -204,8 +204,10 @@ pub(crate) fn evaluations(
     md.push('\n');
     std::fs::write(out.join("eval.csv"), csv).map_err(|e| e.to_string())?;
     // Fig 13: reward against pursuers, one line per scenario and policy (bars: one standard deviation).
+    // Only the offline learners, as in the paper (every policy stays in the table).
+    let offline = |p: &str| ["maidt", "bc", "cql"].iter().any(|a| p == *a || p.starts_with(&format!("{a} ")));
     let mut lines: BTreeMap<String, Vec<&EvalRow>> = BTreeMap::new();
-    for r in &rows {
+    for r in rows.iter().filter(|r| offline(&r.policy)) {
         lines.entry(format!("{} ({})", r.policy, r.scenario)).or_default().push(r);
     }
     let series: Vec<Series> = lines
@@ -220,7 +222,7 @@ pub(crate) fn evaluations(
         .collect();
     if !series.is_empty() {
         let chart = Chart {
-            title: "Total pursuer reward against the number of pursuers",
+            title: "MAIDT, BC and CQL: total pursuer reward against the number of pursuers",
             x: "pursuers",
             y: "mean total reward",
             log_y: false,
@@ -229,7 +231,8 @@ pub(crate) fn evaluations(
         let _ = writeln!(md, "![reward against pursuers](reward-vs-pursuers.png)\n");
         figures.push(Figure {
             name: "reward-vs-pursuers".into(),
-            caption: "mean total reward with 1 to 4 pursuers, bars one standard deviation (Fig 13)".into(),
+            caption: "MAIDT, BC and CQL, mean total reward with 1 to 4 pursuers, bars one standard deviation (Fig 13)"
+                .into(),
             sources: arts.iter().map(source).collect(),
         });
     }
