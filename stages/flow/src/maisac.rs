@@ -101,31 +101,53 @@ fn d_true() -> bool {
     true
 }
 
-fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
-    let p: MaisacParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
-    let checks: [(&str, bool, String); 9] = [
-        ("episodes", (1..=100_000).contains(&p.episodes), format!("expected 1..=100000, found {}", p.episodes)),
-        ("batch", (1..=65_536).contains(&p.batch), format!("expected 1..=65536, found {}", p.batch)),
-        ("replay", p.replay >= p.batch && p.replay <= 50_000_000, format!("expected batch..=5e7, found {}", p.replay)),
-        ("hidden", (1..=4096).contains(&p.hidden), format!("expected 1..=4096, found {}", p.hidden)),
-        ("lr", p.lr.is_finite() && p.lr > 0.0 && p.lr < 1.0, format!("expected 0 < lr < 1, found {}", p.lr)),
+/// The checks that MAISAC and IPPO share: the game they train in and the common settings.
+#[allow(clippy::too_many_arguments)]
+fn check_training(
+    episodes: u32,
+    hidden: i64,
+    lr: f64,
+    reward_scale: f64,
+    pursuers: usize,
+    stage: u8,
+    evader_v_max: f64,
+) -> Result<(), ParamError> {
+    let checks: [(&str, bool, String); 7] = [
+        ("episodes", (1..=100_000).contains(&episodes), format!("expected 1..=100000, found {episodes}")),
+        ("hidden", (1..=4096).contains(&hidden), format!("expected 1..=4096, found {hidden}")),
+        ("lr", lr.is_finite() && lr > 0.0 && lr < 1.0, format!("expected 0 < lr < 1, found {lr}")),
         (
             "reward_scale",
-            p.reward_scale.is_finite() && p.reward_scale > 0.0,
-            format!("expected a positive number, found {}", p.reward_scale),
+            reward_scale.is_finite() && reward_scale > 0.0,
+            format!("expected a positive number, found {reward_scale}"),
         ),
-        ("pursuers", (1..=16).contains(&p.pursuers), format!("expected 1..=16, found {}", p.pursuers)),
-        ("stage", (1..=2).contains(&p.stage), format!("expected 1 or 2, found {}", p.stage)),
-        ("suboptimal_at", (0.0..=1.0).contains(&p.suboptimal_at), format!("expected 0..=1, found {}", p.suboptimal_at)),
+        ("pursuers", (1..=16).contains(&pursuers), format!("expected 1..=16, found {pursuers}")),
+        ("stage", (1..=2).contains(&stage), format!("expected 1 or 2, found {stage}")),
+        (
+            "evader_v_max",
+            evader_v_max.is_finite() && evader_v_max > 0.0 && evader_v_max <= 20.0,
+            format!("expected 0 < v <= 20 m/s, found {evader_v_max}"),
+        ),
     ];
-    for (k, ok, msg) in checks {
-        if !ok {
-            return Err(ParamError::new(k, msg));
-        }
+    first_failure(checks)
+}
+
+/// The first failed check as an error naming its key.
+fn first_failure<const N: usize>(checks: [(&str, bool, String); N]) -> Result<(), ParamError> {
+    match checks.into_iter().find(|c| !c.1) {
+        Some((k, _, msg)) => Err(ParamError::new(k, msg)),
+        None => Ok(()),
     }
-    if !(p.evader_v_max.is_finite() && p.evader_v_max > 0.0 && p.evader_v_max <= 20.0) {
-        return Err(ParamError::new("evader_v_max", format!("expected 0 < v <= 20 m/s, found {}", p.evader_v_max)));
-    }
+}
+
+fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
+    let p: MaisacParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    check_training(p.episodes, p.hidden, p.lr, p.reward_scale, p.pursuers, p.stage, p.evader_v_max)?;
+    first_failure([
+        ("batch", (1..=65_536).contains(&p.batch), format!("expected 1..=65536, found {}", p.batch)),
+        ("replay", p.replay >= p.batch && p.replay <= 50_000_000, format!("expected batch..=5e7, found {}", p.replay)),
+        ("suboptimal_at", (0.0..=1.0).contains(&p.suboptimal_at), format!("expected 0..=1, found {}", p.suboptimal_at)),
+    ])?;
     Ok(p)
 }
 
@@ -262,31 +284,12 @@ fn d_minibatch() -> usize {
 
 fn parse_ippo(params: &Value) -> Result<IppoParams, ParamError> {
     let p: IppoParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
-    let checks: [(&str, bool, String); 8] = [
-        ("episodes", (1..=100_000).contains(&p.episodes), format!("expected 1..=100000, found {}", p.episodes)),
-        ("hidden", (1..=4096).contains(&p.hidden), format!("expected 1..=4096, found {}", p.hidden)),
-        ("lr", p.lr.is_finite() && p.lr > 0.0 && p.lr < 1.0, format!("expected 0 < lr < 1, found {}", p.lr)),
-        (
-            "reward_scale",
-            p.reward_scale.is_finite() && p.reward_scale > 0.0,
-            format!("expected a positive number, found {}", p.reward_scale),
-        ),
+    check_training(p.episodes, p.hidden, p.lr, p.reward_scale, p.pursuers, p.stage, p.evader_v_max)?;
+    first_failure([
         ("horizon", (1..=1_000_000).contains(&p.horizon), format!("expected 1..=1000000, found {}", p.horizon)),
         ("epochs", (1..=1000).contains(&p.epochs), format!("expected 1..=1000, found {}", p.epochs)),
         ("minibatch", (1..=65_536).contains(&p.minibatch), format!("expected 1..=65536, found {}", p.minibatch)),
-        ("pursuers", (1..=16).contains(&p.pursuers), format!("expected 1..=16, found {}", p.pursuers)),
-    ];
-    for (k, ok, msg) in checks {
-        if !ok {
-            return Err(ParamError::new(k, msg));
-        }
-    }
-    if !(1..=2).contains(&p.stage) {
-        return Err(ParamError::new("stage", format!("expected 1 or 2, found {}", p.stage)));
-    }
-    if !(p.evader_v_max.is_finite() && p.evader_v_max > 0.0 && p.evader_v_max <= 20.0) {
-        return Err(ParamError::new("evader_v_max", format!("expected 0 < v <= 20 m/s, found {}", p.evader_v_max)));
-    }
+    ])?;
     Ok(p)
 }
 
