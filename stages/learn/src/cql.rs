@@ -8,7 +8,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, Module, OptimizerConfig};
+use tch::nn::{self, OptimizerConfig};
 use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
@@ -222,18 +222,6 @@ impl Cql {
             self.critic
                 .forward(&Tensor::cat(&[self.norm.tensor(obs), act.shallow_clone()], 1))
                 .amin([0i64].as_slice(), false)
-        })
-    }
-
-    /// The deterministic action tanh(mean) for one raw observation.
-    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
-        let _ = (&self.alpha_vs, &self.actor_vs);
-        tch::no_grad(|| {
-            let mut o = obs.to_vec();
-            self.norm.apply(&mut o);
-            let x = Tensor::from_slice(&o).view([1, o.len() as i64]);
-            let a = self.actor.forward(&x).split(self.act_dim, 1)[0].tanh();
-            Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
         })
     }
 

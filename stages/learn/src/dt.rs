@@ -169,7 +169,7 @@ impl DecisionTransformer {
     /// [`Self::forward`], computing every token through the last block when `full`. By default
     /// the last block computes queries, the attention output and the MLP for the state tokens
     /// only, since only they are read (the return and action tokens of the last block feed
-    /// nothing): the same function in about a sixth fewer operations.
+    /// nothing): the same function, in a fifth less time (`benches/dt.rs`).
     // `x = x + ...` on purpose: tch's `+=` adds in place, which would overwrite a tensor that
     // autograd saved for the backward pass.
     #[allow(clippy::assign_op_pattern)]
@@ -307,11 +307,6 @@ impl DecisionTransformer {
     /// Every weight, sorted by name.
     pub fn weights(&self) -> Vec<f32> {
         crate::flat_weights(&[&self.vs])
-    }
-
-    /// Observation size.
-    pub fn obs_dim(&self) -> usize {
-        self.obs_dim as usize
     }
 }
 

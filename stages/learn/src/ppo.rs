@@ -126,14 +126,6 @@ impl Ppo {
         })
     }
 
-    /// The mean action, clipped to [-1, 1].
-    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
-        tch::no_grad(|| {
-            let o = Tensor::from_slice(obs).view([1, obs.len() as i64]);
-            Vec::<f32>::try_from(self.actor.forward(&o).clamp(-1.0, 1.0).view([-1])).expect("float")
-        })
-    }
-
     /// Record one step. `cut_value` is V(s') when the episode was truncated after it.
     #[allow(clippy::too_many_arguments)]
     pub fn record(&mut self, obs: &[f32], act: &[f32], logp: f32, value: f32, rew: f64, term: bool, cut: Option<f32>) {
