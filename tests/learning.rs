@@ -23,7 +23,7 @@ stages:
   maidt:
     kind: offline
     inputs: {data: data}
-    params: {algo: maidt, steps: 6, batch: 4, context: 4, width: 16, layers: 1}
+    params: {algo: maidt, steps: 6, batch: 4, context: 4, width: 16, layers: 1, roles: [pursuer]}
   bc:
     kind: offline
     inputs: {data: data}
@@ -106,6 +106,9 @@ fn the_chain_runs_reports_and_reruns_warm_with_the_same_bytes() {
             assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{} missing or empty", p.display());
         }
     }
+    // `roles: [pursuer]`: a model per pursuer, none for the evader.
+    let listing = mmots(ws.path(), &["outputs", "tiny.yaml"]);
+    assert!(listing.contains("maidt-pursuer_1.safetensors") && !listing.contains("maidt-evader_0"), "{listing}");
     let before = files(&report);
     let warm = mmots(ws.path(), &["run", "tiny.yaml"]);
     assert!(warm.lines().any(|l| l.starts_with("0 ran, ")), "{warm}");
@@ -135,4 +138,66 @@ fn offline_settings_of_another_learner_are_refused() {
         "{err}"
     );
     assert!(!ws.path().join(".mmots").exists(), "nothing ran");
+}
+
+const SELECT: &str = r#"
+name: select
+seed: 5
+scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
+stages:
+  scenario: {kind: scenario}
+  train:
+    kind: maisac
+    inputs: {scenario: scenario, selection: scenario}
+    params:
+      {episodes: 5, max_steps: 60, hidden: 16, batch: 16, warmup: 40, replay: 1000, learn_evaders: false,
+       select: {every: 2, episodes: 2, max_steps: 50}}
+"#;
+
+/// The path in the store of one output file of a spec's last run.
+fn output(dir: &Path, spec: &str, instance: &str, file: &str) -> std::path::PathBuf {
+    let listing = mmots(dir, &["outputs", spec]);
+    let line = listing
+        .lines()
+        .find(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            w.len() >= 2 && w[0] == instance && w[1] == file
+        })
+        .unwrap_or_else(|| panic!("no {instance} {file} in:\n{listing}"));
+    dir.join(line.split_whitespace().last().unwrap())
+}
+
+#[test]
+fn the_expert_picked_by_playing_is_the_best_candidate() {
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::write(ws.path().join("select.yaml"), SELECT).unwrap();
+    mmots(ws.path(), &["run", "select.yaml", "--quiet"]);
+    let csv = std::fs::read_to_string(output(ws.path(), "select.yaml", "train", "selection.csv")).unwrap();
+    let rows: Vec<(u32, f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].parse().unwrap())
+        })
+        .collect();
+    let episodes: Vec<u32> = rows.iter().map(|r| r.0).collect();
+    // Every second checkpoint, and every training record (the first episode is one).
+    for e in [0, 1, 3] {
+        assert!(episodes.contains(&e), "candidate {e} missing: {csv}");
+    }
+    let card: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(output(ws.path(), "select.yaml", "train", "model.json")).unwrap())
+            .unwrap();
+    let best = rows.iter().fold(rows[0], |b, r| if r.2 > b.2 { *r } else { b });
+    assert_eq!(card["expert"][0].as_u64(), Some(best.0 as u64), "{card}\n{csv}");
+    assert_eq!(card["selection"]["candidates"].as_u64(), Some(rows.len() as u64));
+    assert!((card["selection"]["expert_reward"].as_f64().unwrap() - best.2).abs() < 1e-3, "{card}");
+    // Without the scenario it plays in, the spec is refused before anything runs.
+    let bad = SELECT.replace("inputs: {scenario: scenario, selection: scenario}", "inputs: {scenario: scenario}");
+    std::fs::write(ws.path().join("bad.yaml"), bad).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_mmots")).current_dir(ws.path()).args(["run", "bad.yaml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("bad.yaml") && err.contains("selection"), "{err}");
 }

@@ -4,6 +4,12 @@
 //! checkpoint (the episode with the highest total pursuer reward, as in the paper), the
 //! suboptimal one (the checkpoint after episode floor(suboptimal_at x (episodes - 1)), early in
 //! training; default 20 %), one safetensors file per vehicle each, and `model.json`.
+//!
+//! With `select`, the expert is instead the candidate checkpoint (every `every`-th episode,
+//! and every episode that sets a new training record) with the highest mean pursuer reward
+//! over `episodes` games of the data-collection game (the `selection` input's scenario with
+//! `pursuers` pursuers and the scripted evader), played on seeds of their own;
+//! `selection.csv` lists the candidates.
 
 use std::fmt::Write;
 
@@ -65,7 +71,31 @@ pub struct MaisacParams {
     /// scripted evader and the model holds the pursuers only.
     #[serde(default = "d_true")]
     pub learn_evaders: bool,
+    /// Pick the expert by playing candidate checkpoints (default: by training reward, as in
+    /// the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub select: Option<Selection>,
 }
+
+/// How the expert is picked when it is picked by playing (the `select` parameter).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Selection {
+    /// Every `every`-th episode's checkpoint is a candidate (besides every training record).
+    pub every: u32,
+    /// Games each candidate plays.
+    pub episodes: u32,
+    /// Pursuers in those games (default 2, the data sets' number).
+    #[serde(default = "d_pursuers")]
+    pub pursuers: usize,
+    /// Step limit of those games (default: the scenario's).
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+}
+
+/// Seeds of the selection games: game i uses the stage seed + this + i, apart from the
+/// evaluations' (`evaluate::SEED_OFFSET`) and the rollouts' (from 0).
+pub const SELECTION_SEED_OFFSET: u64 = 2_000_000;
 
 fn d_warmup() -> usize {
     1000
@@ -148,6 +178,18 @@ fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
         ("replay", p.replay >= p.batch && p.replay <= 50_000_000, format!("expected batch..=5e7, found {}", p.replay)),
         ("suboptimal_at", (0.0..=1.0).contains(&p.suboptimal_at), format!("expected 0..=1, found {}", p.suboptimal_at)),
     ])?;
+    if let Some(sel) = &p.select {
+        first_failure([
+            ("select.every", (1..=100_000).contains(&sel.every), format!("expected 1..=100000, found {}", sel.every)),
+            (
+                "select.episodes",
+                (1..=10_000).contains(&sel.episodes),
+                format!("expected 1..=10000, found {}", sel.episodes),
+            ),
+            ("select.pursuers", (1..=16).contains(&sel.pursuers), format!("expected 1..=16, found {}", sel.pursuers)),
+            ("select.max_steps", sel.max_steps != Some(0), "expected at least 1".to_string()),
+        ])?;
+    }
     Ok(p)
 }
 
@@ -163,10 +205,20 @@ impl StageKind for MaisacKind {
         2
     }
     fn inputs(&self) -> &'static [InputSpec] {
-        &[InputSpec { name: "scenario", all: false, optional: false }]
+        &[
+            InputSpec { name: "scenario", all: false, optional: false },
+            InputSpec { name: "selection", all: false, optional: true },
+        ]
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+    }
+    fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
+        if params.get("select").is_some_and(|v| !v.is_null()) {
+            vec!["scenario", "selection"]
+        } else {
+            vec!["scenario"]
+        }
     }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
@@ -190,6 +242,10 @@ impl StageKind for MaisacKind {
         let out = ctx.out_dir;
         let mut best: Option<(u32, f64)> = None;
         let mut sub: Option<(u32, f64)> = None;
+        let mut picker = match &p.select {
+            Some(sel) => Some(Picker::new(ctx, sel)?),
+            None => None,
+        };
         let mut csv = history_header(&names);
         let save = |prefix: &str, agents: &[mmots_learn::sac::Sac]| -> Result<(), String> {
             for (a, n) in agents.iter().zip(&names) {
@@ -202,9 +258,20 @@ impl StageKind for MaisacKind {
                 return Err("cancelled".into());
             }
             let pr = history_row(&mut csv, rec, np);
-            if best.is_none_or(|(_, b)| pr > b) {
+            let record = best.is_none_or(|(_, b)| pr > b);
+            if record {
                 best = Some((rec.episode, pr));
-                save("expert", agents)?;
+            }
+            match picker.as_mut() {
+                None if record => save("expert", agents)?,
+                None => {}
+                Some(pk) => {
+                    if record || (rec.episode + 1) % pk.sel.every == 0 {
+                        if pk.try_candidate(rec.episode, pr, &agents[..np.min(agents.len())])? {
+                            save("expert", agents)?;
+                        }
+                    }
+                }
             }
             if rec.episode == sub_ep {
                 sub = Some((rec.episode, pr));
@@ -213,18 +280,118 @@ impl StageKind for MaisacKind {
             ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
             Ok(())
         })?;
+        let (expert, selection) = match picker {
+            None => (best.expect("at least one episode"), None),
+            Some(pk) => {
+                std::fs::write(out.join("selection.csv"), pk.csv()).map_err(|e| e.to_string())?;
+                pk.finish()
+            }
+        };
         let card = ModelCard {
             agents: (0..learners).map(|i| (names[i].clone(), env.role(i))).collect(),
             obs_dims: (0..learners).map(|i| env.obs_size(env.role(i))).collect(),
             hidden: p.hidden,
-            expert: best.expect("at least one episode"),
+            expert,
             suboptimal: sub.expect("the suboptimal episode is within training"),
+            selection,
         };
         let _ = Role::Pursuer;
         std::fs::write(out.join("history.csv"), csv).map_err(|e| e.to_string())?;
         std::fs::write(out.join("model.json"), serde_json::to_vec_pretty(&card).expect("serialisable"))
             .map_err(|e| e.to_string())?;
         Ok(StageOutput::default())
+    }
+}
+
+/// Plays candidate checkpoints in the data-collection game and keeps the best (`select`).
+struct Picker<'s> {
+    sel: &'s Selection,
+    env: Env,
+    evader: Vec<Box<dyn mmots_sim::Policy + Send>>,
+    seed: u64,
+    /// (episode, training reward, selection score) per candidate, in training order.
+    tried: Vec<(u32, f64, f64)>,
+    best: Option<usize>,
+}
+
+impl<'s> Picker<'s> {
+    fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, String> {
+        let mut cfg = crate::scenario::read_scenario_from(ctx, "selection")?;
+        cfg.pursuers = sel.pursuers;
+        if let Some(m) = sel.max_steps {
+            cfg.max_steps = m;
+        }
+        cfg.validate().map_err(|e| format!("select: {e}"))?;
+        let env = Env::new(cfg).map_err(|e| e.to_string())?;
+        let evader =
+            (sel.pursuers..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
+        Ok(Self { sel, env, evader, seed: ctx.seed.wrapping_add(SELECTION_SEED_OFFSET), tried: vec![], best: None })
+    }
+
+    /// Play the pursuers' actors (pursuer k drives with actor k mod their number, by its mean
+    /// action) against the scripted evader; true when they are the best so far.
+    fn try_candidate(
+        &mut self,
+        episode: u32,
+        training_reward: f64,
+        actors: &[mmots_learn::sac::Sac],
+    ) -> Result<bool, String> {
+        let env = &mut self.env;
+        let np = self.sel.pursuers;
+        let n = env.n_agents();
+        let mut acts = vec![mmots_sim::Action::default(); n];
+        let mut total = 0.0;
+        for g in 0..self.sel.episodes {
+            let seed = self.seed.wrapping_add(g as u64);
+            env.reset_in_place(seed).map_err(|e| format!("select: game {g} (seed {seed}): {e}"))?;
+            for e in self.evader.iter_mut() {
+                e.reset(seed);
+            }
+            while env.running() {
+                for (i, act) in acts.iter_mut().enumerate() {
+                    if !env.active(i) {
+                        continue;
+                    }
+                    *act = if i < np {
+                        let a = actors[i % actors.len()].act(env.obs(i), true);
+                        mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
+                    } else {
+                        self.evader[i - np].act(env, i)
+                    };
+                }
+                env.step_in_place(&acts).map_err(|e| format!("select: game {g} (seed {seed}): {e}"))?;
+                total += env.rewards()[..np].iter().sum::<f64>();
+            }
+        }
+        let score = total / self.sel.episodes as f64;
+        self.tried.push((episode, training_reward, score));
+        let better = self.best.is_none_or(|b| score > self.tried[b].2);
+        if better {
+            self.best = Some(self.tried.len() - 1);
+        }
+        Ok(better)
+    }
+
+    fn csv(&self) -> String {
+        let mut s = String::from("episode,training_reward,selection_reward\n");
+        for (e, t, r) in &self.tried {
+            let _ = writeln!(s, "{e},{t:.6},{r:.6}");
+        }
+        s
+    }
+
+    /// The expert (episode, training reward) and the card's record of the selection.
+    fn finish(self) -> ((u32, f64), Option<crate::policy::SelectionCard>) {
+        let b = self.best.expect("the first episode is a candidate");
+        let (e, t, r) = self.tried[b];
+        let card = crate::policy::SelectionCard {
+            episodes: self.sel.episodes,
+            pursuers: self.sel.pursuers,
+            seed_offset: SELECTION_SEED_OFFSET,
+            candidates: self.tried.len(),
+            expert_reward: r,
+        };
+        ((e, t), Some(card))
     }
 }
 

@@ -105,6 +105,10 @@ pub struct OfflineParams {
     /// CQL reward multiplier (0.01).
     #[serde(default)]
     pub reward_scale: Option<f64>,
+    /// Train the vehicles of these roles only (default: every vehicle of the data set); an
+    /// evaluation whose evader plays the scripted policy needs no evader model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roles: Option<Vec<Role>>,
 }
 
 /// What `model.json` of an offline stage holds.
@@ -184,6 +188,7 @@ fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
         ("policy_lr", pos(p.policy_lr), format!("expected a positive number, found {:?}", p.policy_lr)),
         ("q_lr", pos(p.q_lr), format!("expected a positive number, found {:?}", p.q_lr)),
         ("reward_scale", pos(p.reward_scale), format!("expected a positive number, found {:?}", p.reward_scale)),
+        ("roles", p.roles.as_ref().is_none_or(|r| !r.is_empty()), "expected at least one role".to_string()),
     ];
     for (k, ok, msg) in checks {
         if !ok {
@@ -388,7 +393,17 @@ impl StageKind for OfflineKind {
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
         let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
         let input = ctx.input("data")?;
-        let vd = read_vehicle_data(input.file("data.parquet")?)?;
+        let mut vd = read_vehicle_data(input.file("data.parquet")?)?;
+        if let Some(roles) = &p.roles {
+            let keep: Vec<bool> = vd.agents.iter().map(|(_, r)| roles.contains(r)).collect();
+            let mut k = keep.iter();
+            vd.agents.retain(|_| *k.next().expect("one flag per vehicle"));
+            let mut k = keep.iter();
+            vd.data.retain(|_| *k.next().expect("one flag per vehicle"));
+            if vd.agents.is_empty() {
+                return Err(format!("roles {roles:?}: the data set has no vehicle of these roles"));
+            }
+        }
         let data_info: Value = match input.files.get("dataset.json") {
             Some(f) => serde_json::from_slice(&std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?)
                 .map_err(|e| format!("{}: {e}", f.display()))?,

@@ -92,6 +92,24 @@ pub struct ModelCard {
     pub expert: (u32, f64),
     /// Episode whose checkpoint is the suboptimal policy, and its total pursuer reward.
     pub suboptimal: (u32, f64),
+    /// How the expert was picked, when it was picked by playing (`select`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection: Option<SelectionCard>,
+}
+
+/// The record of an expert picked by playing candidate checkpoints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SelectionCard {
+    /// Games per candidate.
+    pub episodes: u32,
+    /// Pursuers in those games.
+    pub pursuers: usize,
+    /// Game i used the stage seed + this + i.
+    pub seed_offset: u64,
+    /// Candidates played.
+    pub candidates: usize,
+    /// The expert's mean pursuer reward over those games.
+    pub expert_reward: f64,
 }
 
 /// The card of a model input: a MAISAC run's or an offline stage's.

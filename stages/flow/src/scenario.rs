@@ -94,9 +94,14 @@ impl StageKind for ScenarioKind {
     }
 }
 
-/// Read the `scenario.json` of an input.
+/// Read the `scenario.json` of the `scenario` input.
 pub fn read_scenario(ctx: &StageContext<'_>) -> Result<ScenarioConfig, String> {
-    let p = ctx.input("scenario")?.file("scenario.json")?;
+    read_scenario_from(ctx, "scenario")
+}
+
+/// Read the `scenario.json` of the input `name`.
+pub fn read_scenario_from(ctx: &StageContext<'_>, name: &str) -> Result<ScenarioConfig, String> {
+    let p = ctx.input(name)?.file("scenario.json")?;
     let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
 }

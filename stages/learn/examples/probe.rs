@@ -18,6 +18,12 @@ fn main() {
     if let Some(v) = var("APPROACH") {
         cfg.reward.w_approach = v;
     }
+    if let Some(v) = var("COLLISION") {
+        cfg.reward.w_collision = v;
+    }
+    if let Some(v) = var("CAPTURE") {
+        cfg.reward.w_capture = v;
+    }
     let mc = MaisacConfig {
         sac: SacConfig { hidden: num(2, 128.0) as i64, ..SacConfig::default() },
         episodes: num(0, 20.0) as u32,
