@@ -13,7 +13,7 @@
 
 use std::fmt::Write;
 
-use mmots_learn::maisac::{train, MaisacConfig};
+use mmots_learn::maisac::{train, Learners, MaisacConfig};
 use mmots_learn::sac::SacConfig;
 use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_sim::{Env, Role};
@@ -202,7 +202,9 @@ impl StageKind for MaisacKind {
     }
     fn version(&self) -> u32 {
         // 2: one actor pass over (s, s') per update and the soft update as a lerp.
-        2
+        // 3: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
+        // 4: the vehicles of a role as one batched ensemble, every one updated every step.
+        4
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
@@ -247,9 +249,9 @@ impl StageKind for MaisacKind {
             None => None,
         };
         let mut csv = history_header(&names);
-        let save = |prefix: &str, agents: &[mmots_learn::sac::Sac]| -> Result<(), String> {
-            for (a, n) in agents.iter().zip(&names) {
-                a.save_actor(&out.join(format!("{prefix}-{n}.safetensors"))).map_err(|e| e.to_string())?;
+        let save = |prefix: &str, agents: &Learners| -> Result<(), String> {
+            for (i, n) in names.iter().enumerate().take(agents.len()) {
+                agents.save_actor(i, &out.join(format!("{prefix}-{n}.safetensors"))).map_err(|e| e.to_string())?;
             }
             Ok(())
         };
@@ -266,10 +268,9 @@ impl StageKind for MaisacKind {
                 None if record => save("expert", agents)?,
                 None => {}
                 Some(pk) => {
-                    if record || (rec.episode + 1) % pk.sel.every == 0 {
-                        if pk.try_candidate(rec.episode, pr, &agents[..np.min(agents.len())])? {
-                            save("expert", agents)?;
-                        }
+                    let candidate = record || (rec.episode + 1) % pk.sel.every == 0;
+                    if candidate && pk.try_candidate(rec.episode, pr, agents, np.min(agents.len()))? {
+                        save("expert", agents)?;
                     }
                 }
             }
@@ -334,8 +335,11 @@ impl<'s> Picker<'s> {
         &mut self,
         episode: u32,
         training_reward: f64,
-        actors: &[mmots_learn::sac::Sac],
+        learners: &Learners,
+        trained_pursuers: usize,
     ) -> Result<bool, String> {
+        let actors: Vec<mmots_learn::sac::Actor> =
+            (0..trained_pursuers).map(|i| learners.actor(i)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
         let env = &mut self.env;
         let np = self.sel.pursuers;
         let n = env.n_agents();
@@ -353,7 +357,8 @@ impl<'s> Picker<'s> {
                         continue;
                     }
                     *act = if i < np {
-                        let a = actors[i % actors.len()].act(env.obs(i), true);
+                        // The stand-alone actor, as the rollouts and evaluations load it.
+                        let a = actors[i % trained_pursuers].act(env.obs(i));
                         mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
                     } else {
                         self.evader[i - np].act(env, i)
@@ -469,7 +474,8 @@ impl StageKind for IppoKind {
         "ippo"
     }
     fn version(&self) -> u32 {
-        1
+        // 2: torch's draws seeded per draw (`mmots_learn::draw`).
+        2
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "scenario", all: false, optional: false }]

@@ -379,7 +379,8 @@ impl StageKind for OfflineKind {
         "offline"
     }
     fn version(&self) -> u32 {
-        1
+        // 2: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
+        2
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "data", all: false, optional: false }]

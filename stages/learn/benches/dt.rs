@@ -41,13 +41,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("step_k20_width128_layers3_batch64", |b| {
         b.iter(|| {
             let seg = sampler.sample(cfg.batch);
-            black_box(dt.step(&mut opt, &seg))
+            // Inside `seeded`, as in training: every dropout reseeds torch's generator.
+            black_box(mmots_learn::seeded(0, || dt.step(&mut opt, &seg)))
         })
     });
     g.bench_function("step_full_last_block", |b| {
         b.iter(|| {
             let seg = sampler.sample(cfg.batch);
-            black_box(dt.step_with(&mut opt, &seg, true))
+            black_box(mmots_learn::seeded(0, || dt.step_with(&mut opt, &seg, true)))
         })
     });
     g.finish();

@@ -4,6 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use mmots_learn::ensemble::SacEnsemble;
 use mmots_learn::replay::Replay;
 use mmots_learn::sac::{Sac, SacConfig};
 use rand::{Rng, SeedableRng};
@@ -25,9 +26,31 @@ fn bench(c: &mut Criterion) {
     g.bench_function("update_hidden256_batch256", |b| {
         b.iter(|| {
             let batch = buf.sample(256);
-            black_box(sac.update(&batch))
+            // Inside `seeded`, as in training: the actor's noise reseeds torch's generator.
+            black_box(mmots_learn::seeded(0, || sac.update(&batch)))
         })
     });
+    // Two vehicles: two separate updates against one update of the two as an ensemble, at
+    // the paper's size and at the quick profile's (hidden 64, batch 64).
+    for (hidden, bs) in [(256i64, 256usize), (64, 64)] {
+        let cfg = SacConfig { hidden, ..SacConfig::default() };
+        let mut two: Vec<Sac> = (0..2).map(|_| Sac::new(obs as i64, act as i64, cfg).unwrap()).collect();
+        g.bench_function(format!("two_separate_hidden{hidden}_batch{bs}"), |b| {
+            b.iter(|| {
+                for s in two.iter_mut() {
+                    let batch = buf.sample(bs);
+                    black_box(mmots_learn::seeded(0, || s.update(&batch)));
+                }
+            })
+        });
+        let mut ens = SacEnsemble::new(2, obs as i64, act as i64, cfg).unwrap();
+        g.bench_function(format!("two_as_ensemble_hidden{hidden}_batch{bs}"), |b| {
+            b.iter(|| {
+                let batches = [buf.sample(bs), buf.sample(bs)];
+                mmots_learn::seeded(0, || ens.update(&batches));
+            })
+        });
+    }
     g.finish();
 }
 

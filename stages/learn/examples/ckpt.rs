@@ -66,8 +66,8 @@ fn main() {
     let mut train_rewards = Vec::new();
     train(&mut env, &mc, 0, |r, agents| {
         train_rewards.push(r.rewards[..2].iter().sum::<f64>() / 2.0);
-        for (i, s) in agents.iter().enumerate() {
-            s.save_actor(&dir.join(format!("ep{}-p{i}.safetensors", r.episode))).unwrap();
+        for i in 0..agents.len() {
+            agents.save_actor(i, &dir.join(format!("ep{}-p{i}.safetensors", r.episode))).unwrap();
         }
         Ok(())
     })

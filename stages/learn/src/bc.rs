@@ -41,7 +41,7 @@ pub struct Bc {
 impl Bc {
     /// Untrained network for observations of `obs_dim`.
     pub fn new(obs_dim: usize, act_dim: usize, hidden: i64, norm: Normaliser) -> Self {
-        Self::build(obs_dim, act_dim, hidden, norm, false)
+        crate::draw(|| Self::build(obs_dim, act_dim, hidden, norm, false))
     }
 
     fn build(obs_dim: usize, act_dim: usize, hidden: i64, norm: Normaliser, zeros: bool) -> Self {

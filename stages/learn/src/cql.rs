@@ -90,14 +90,18 @@ pub struct CqlLosses {
 impl Cql {
     /// Fresh networks.
     pub fn new(obs_dim: usize, act_dim: usize, cfg: CqlConfig, norm: Normaliser) -> Result<Self, tch::TchError> {
+        crate::draw(|| Self::build(obs_dim, act_dim, cfg, norm))
+    }
+
+    fn build(obs_dim: usize, act_dim: usize, cfg: CqlConfig, norm: Normaliser) -> Result<Self, tch::TchError> {
         let (o, a, h) = (obs_dim as i64, act_dim as i64, cfg.hidden);
         let dev = tch::Device::Cpu;
         let actor_vs = nn::VarStore::new(dev);
         let actor = crate::mlp(&(actor_vs.root() / "actor"), &[o, h, h, 2 * a]);
         let critic_vs = nn::VarStore::new(dev);
-        let critic = TwinCritic::new(&(critic_vs.root() / "twin"), &[o + a, h, h, h, 1]);
+        let critic = TwinCritic::new(&(critic_vs.root() / "twin"), 2, &[o + a, h, h, h, 1]);
         let mut target_vs = nn::VarStore::new(dev);
-        let target = TwinCritic::new(&(target_vs.root() / "twin"), &[o + a, h, h, h, 1]);
+        let target = TwinCritic::new(&(target_vs.root() / "twin"), 2, &[o + a, h, h, h, 1]);
         target_vs.copy(&critic_vs)?;
         target_vs.freeze();
         let alpha_vs = nn::VarStore::new(dev);
@@ -176,7 +180,7 @@ impl Cql {
         // The conservative term: log-sum-exp over uniform and policy actions.
         let n = self.cfg.samples;
         let bs = b.obs.size()[0];
-        let uniform = Tensor::rand([bs, n, self.act_dim], (Kind::Float, tch::Device::Cpu)) * 2.0 - 1.0;
+        let uniform = crate::draw(|| Tensor::rand([bs, n, self.act_dim], (Kind::Float, tch::Device::Cpu))) * 2.0 - 1.0;
         let log_uniform = (self.act_dim as f64) * 0.5f64.ln();
         let (a_cur, logp_cur, a_next, logp_next) = tch::no_grad(|| {
             let (a, l) = self.sample_many(&b.obs, n);

@@ -112,7 +112,7 @@ pub struct Segments {
 impl DecisionTransformer {
     /// Fresh network (seed torch first for reproducible weights).
     pub fn new(obs_dim: usize, act_dim: usize, cfg: DtConfig, norm: Normaliser) -> Self {
-        Self::build(obs_dim, act_dim, cfg, norm, false)
+        crate::draw(|| Self::build(obs_dim, act_dim, cfg, norm, false))
     }
 
     fn build(obs_dim: usize, act_dim: usize, cfg: DtConfig, norm: Normaliser, zeros: bool) -> Self {
@@ -183,7 +183,7 @@ impl DecisionTransformer {
         let ac = self.embed_a.forward(&s.act) + &te;
         // (R_1, s_1, a_1, R_2, ...): [B, K, 3, h] -> [B, 3K, h].
         let x = Tensor::stack(&[r, st, ac], 2).reshape([b, 3 * k, h]);
-        let mut x = self.ln_in.forward(&x).dropout(p, train);
+        let mut x = crate::dropout(self.ln_in.forward(&x), p, train);
         // Causal mask and key padding, as one additive mask [B, 1, 3K, 3K].
         let keys = s.mask.unsqueeze(2).expand([b, k, 3], false).reshape([b, 1, 1, 3 * k]);
         let causal = Tensor::ones([3 * k, 3 * k], (Kind::Float, tch::Device::Cpu)).tril(0).view([1, 1, 3 * k, 3 * k]);
@@ -203,20 +203,20 @@ impl DecisionTransformer {
                 let q = (ys.matmul(&w.narrow(0, 0, h).tr()) + bi.narrow(0, 0, h)).view([b, k, nh, hd]).transpose(1, 2);
                 let bias_s = bias.view([b, 1, k, 3, 3 * k]).select(3, 1);
                 let att = q.matmul(&kv.get(0).transpose(-2, -1)) * scale + bias_s;
-                let att = att.softmax(-1, Kind::Float).dropout(p, train);
+                let att = crate::dropout(att.softmax(-1, Kind::Float), p, train);
                 let y = att.matmul(&kv.get(1)).transpose(1, 2).reshape([b, k, h]);
-                let xs = x.view([b, k, 3, h]).select(2, 1) + blk.proj.forward(&y).dropout(p, train);
+                let xs = x.view([b, k, 3, h]).select(2, 1) + crate::dropout(blk.proj.forward(&y), p, train);
                 let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&xs)).gelu("tanh"));
-                let xs = xs + y.dropout(p, train);
+                let xs = xs + crate::dropout(y, p, train);
                 return self.head.forward(&self.ln_out.forward(&xs)).tanh();
             }
             let qkv = blk.qkv.forward(&y).view([b, 3 * k, 3, nh, hd]).permute([2, 0, 3, 1, 4]);
             let att = qkv.get(0).matmul(&qkv.get(1).transpose(-2, -1)) * scale + &bias;
-            let att = att.softmax(-1, Kind::Float).dropout(p, train);
+            let att = crate::dropout(att.softmax(-1, Kind::Float), p, train);
             let y = att.matmul(&qkv.get(2)).permute([0, 2, 1, 3]).reshape([b, 3 * k, h]);
-            x = x + blk.proj.forward(&y).dropout(p, train);
+            x = x + crate::dropout(blk.proj.forward(&y), p, train);
             let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&x)).gelu("tanh"));
-            x = x + y.dropout(p, train);
+            x = x + crate::dropout(y, p, train);
         }
         let x = self.ln_out.forward(&x).view([b, k, 3, h]).select(2, 1);
         self.head.forward(&x).tanh()

@@ -10,6 +10,7 @@ pub use tch::TchError;
 pub mod bc;
 pub mod cql;
 pub mod dt;
+pub mod ensemble;
 pub mod maisac;
 pub mod offline;
 pub mod ppo;
@@ -28,13 +29,51 @@ pub fn deterministic(seed: i64, threads: i32) {
 
 static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Run `f` with torch seeded by `seed` on one thread, holding the process-wide lock of
-/// torch's global generator, so that two trainings in one process (the pipeline runs stages
-/// on several threads) neither share nor reorder its draws. Not reentrant.
+thread_local! {
+    /// The seed of the training this thread runs inside [`seeded`], and its draws so far.
+    static DRAWS: std::cell::Cell<Option<(u64, u64)>> = const { std::cell::Cell::new(None) };
+}
+
+/// Run `f`, a training, with torch on one thread and its random draws tied to `seed`: every
+/// draw it makes through [`draw`] (initialisation, noise, dropout) gets torch's generator
+/// seeded from (`seed`, the draw's number), so two trainings on two threads of one process
+/// (the pipeline runs stages on several) neither share nor reorder draws, and both run at
+/// once. Nests: an inner call has its own draws and the outer ones resume after it.
 pub fn seeded<T>(seed: u64, f: impl FnOnce() -> T) -> T {
+    tch::set_num_threads(1);
+    let outer = DRAWS.with(|d| d.replace(Some((seed, 0))));
+    let out = f();
+    DRAWS.with(|d| d.set(outer));
+    out
+}
+
+/// Run `f`, which draws from torch's generator (an initialisation, `randn`, `dropout`),
+/// holding the process-wide lock of that generator. Inside [`seeded`] the generator is first
+/// seeded from the training's seed and the number of this draw (a SplitMix64 mix); outside, it
+/// draws on from wherever the generator is (single-threaded code after [`deterministic`]).
+pub fn draw<T>(f: impl FnOnce() -> T) -> T {
     let _guard = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
-    deterministic(seed as i64, 1);
+    if let Some((seed, n)) = DRAWS.with(|d| d.get()) {
+        DRAWS.with(|d| d.set(Some((seed, n + 1))));
+        tch::manual_seed(splitmix(seed ^ splitmix(n)) as i64);
+    }
     f()
+}
+
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Dropout with probability `p` when `train` (a draw, see [`draw`]); `x` itself otherwise.
+pub fn dropout(x: tch::Tensor, p: f64, train: bool) -> tch::Tensor {
+    if train && p > 0.0 {
+        draw(|| x.dropout(p, true))
+    } else {
+        x
+    }
 }
 
 /// A multilayer perceptron with ReLU between layers (`sizes[0]` in, `sizes.last()` out).

@@ -90,6 +90,10 @@ struct Rollout {
 impl Ppo {
     /// Fresh networks.
     pub fn new(obs_dim: i64, act_dim: i64, cfg: PpoConfig) -> Result<Self, tch::TchError> {
+        crate::draw(|| Self::build(obs_dim, act_dim, cfg))
+    }
+
+    fn build(obs_dim: i64, act_dim: i64, cfg: PpoConfig) -> Result<Self, tch::TchError> {
         let vs = nn::VarStore::new(tch::Device::Cpu);
         let actor = crate::mlp(&(vs.root() / "actor"), &[obs_dim, cfg.hidden, cfg.hidden, act_dim]);
         let critic = crate::mlp(&(vs.root() / "critic"), &[obs_dim, cfg.hidden, cfg.hidden, 1]);
@@ -112,7 +116,7 @@ impl Ppo {
         tch::no_grad(|| {
             let o = Tensor::from_slice(obs).view([1, obs.len() as i64]);
             let mean = self.actor.forward(&o);
-            let a = &mean + Tensor::randn_like(&mean) * self.log_std.exp();
+            let a = &mean + crate::draw(|| Tensor::randn_like(&mean)) * self.log_std.exp();
             let logp = self.log_prob(&mean, &a).double_value(&[0]) as f32;
             let v = self.critic.forward(&o).double_value(&[0, 0]) as f32;
             (Vec::<f32>::try_from(a.view([-1])).expect("float"), logp, v)

@@ -63,6 +63,33 @@ impl Actor {
         Ok(Self { vs, net, act_dim })
     }
 
+    /// An actor of the given sizes with the named tensors (the layout of a saved actor), as
+    /// [`Actor::load`] would build it from a file holding them; draws nothing.
+    pub fn from_tensors(
+        tensors: &[(String, Tensor)],
+        obs_dim: i64,
+        act_dim: i64,
+        hidden: i64,
+    ) -> Result<Self, tch::TchError> {
+        let mut vs = nn::VarStore::new(tch::Device::Cpu);
+        let net = crate::mlp_init(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim], true);
+        let by_name: std::collections::HashMap<&str, &Tensor> = tensors.iter().map(|(n, t)| (n.as_str(), t)).collect();
+        tch::no_grad(|| -> Result<(), tch::TchError> {
+            for (name, mut var) in vs.variables() {
+                let src = by_name
+                    .get(name.as_str())
+                    .ok_or_else(|| tch::TchError::FileFormat(format!("no tensor '{name}'")))?;
+                if src.size() != var.size() {
+                    return Err(tch::TchError::Shape(format!("{name}: {:?}, expected {:?}", src.size(), var.size())));
+                }
+                var.copy_(src);
+            }
+            Ok(())
+        })?;
+        vs.freeze();
+        Ok(Self { vs, net, act_dim })
+    }
+
     /// The action in [-1, 1]^act for one observation.
     pub fn act(&self, obs: &[f32]) -> Vec<f32> {
         let _ = &self.vs;
@@ -93,33 +120,55 @@ pub struct Sac {
     pairs: Vec<(Tensor, Tensor)>,
 }
 
-/// The twin critics as one ensemble of two MLPs: every layer is a batched matrix product over
-/// a leading dimension of 2, so both critics run in the same kernels (the same functions as
-/// two separate networks, in half the calls).
-pub(crate) struct TwinCritic {
+/// Several MLPs of the same sizes as one ensemble: every layer is a batched matrix product
+/// over a leading member dimension, so all members run in the same kernels (the same
+/// functions as separate networks, in fewer calls). The twin critics are a stack of two.
+pub struct Stack {
     layers: Vec<(Tensor, Tensor)>,
 }
 
-impl TwinCritic {
-    /// Two MLPs of `sizes` (the input first, 1 last).
-    pub(crate) fn new(p: &nn::Path, sizes: &[i64]) -> Self {
+/// The twin critics.
+pub(crate) type TwinCritic = Stack;
+
+impl Stack {
+    /// `members` MLPs of `sizes` (the input first), with PyTorch's default for nn.Linear:
+    /// weights and biases U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
+    pub fn new(p: &nn::Path, members: i64, sizes: &[i64]) -> Self {
+        Self::with_bounds(p, members, sizes, 1.0)
+    }
+
+    /// [`Stack::new`] with tch's default for `nn::linear` instead (the actors' initialisation):
+    /// weights U(-sqrt(6/fan_in), sqrt(6/fan_in)), biases U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
+    pub fn like_linear(p: &nn::Path, members: i64, sizes: &[i64]) -> Self {
+        Self::with_bounds(p, members, sizes, 6f64.sqrt())
+    }
+
+    fn with_bounds(p: &nn::Path, members: i64, sizes: &[i64], weight_gain: f64) -> Self {
         let layers = sizes
             .windows(2)
             .enumerate()
             .map(|(k, w)| {
-                // PyTorch's default for nn.Linear: U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
                 let bound = 1.0 / (w[0] as f64).sqrt();
-                let init = nn::Init::Uniform { lo: -bound, up: bound };
-                (p.var(&format!("w{k}"), &[2, w[0], w[1]], init), p.var(&format!("b{k}"), &[2, 1, w[1]], init))
+                let wb = weight_gain * bound;
+                (
+                    p.var(&format!("w{k}"), &[members, w[0], w[1]], nn::Init::Uniform { lo: -wb, up: wb }),
+                    p.var(&format!("b{k}"), &[members, 1, w[1]], nn::Init::Uniform { lo: -bound, up: bound }),
+                )
             })
             .collect();
         Self { layers }
     }
 
-    /// Both critics' values, [2, B, 1] (or [2, N, B, 1] for inputs [N, B, in]).
-    pub(crate) fn forward(&self, x: &Tensor) -> Tensor {
+    /// Every member on the same input [B, in] (expanded), or each on its own [members, B, in];
+    /// gives [members, B, out].
+    pub fn forward(&self, x: &Tensor) -> Tensor {
         let n = self.layers.len();
-        let mut h = x.unsqueeze(0).expand([2, -1, -1], false);
+        let mut h = if x.dim() == 2 {
+            let m = self.layers[0].0.size()[0];
+            x.unsqueeze(0).expand([m, -1, -1], false)
+        } else {
+            x.shallow_clone()
+        };
         for (k, (w, b)) in self.layers.iter().enumerate() {
             h = b.baddbmm(&h, w, 1.0, 1.0);
             if k + 1 < n {
@@ -128,20 +177,36 @@ impl TwinCritic {
         }
         h
     }
+
+    /// Member `i` as the tensors of an `nn::linear` MLP under `prefix` (`prefix.layer<k>.weight`
+    /// [out, in] and `.bias` [out]), the layout [`Actor::load`] reads.
+    pub fn member_tensors(&self, i: i64, prefix: &str) -> Vec<(String, Tensor)> {
+        let mut v = Vec::new();
+        for (k, (w, b)) in self.layers.iter().enumerate() {
+            v.push((format!("{prefix}.layer{k}.weight"), w.get(i).transpose(0, 1).contiguous()));
+            v.push((format!("{prefix}.layer{k}.bias"), b.get(i).flatten(0, -1).contiguous()));
+        }
+        v
+    }
 }
 
 fn critics(p: &nn::Path, obs: i64, act: i64, h: i64) -> TwinCritic {
-    TwinCritic::new(&(p / "twin"), &[obs + act, h, h, 1])
+    TwinCritic::new(&(p / "twin"), 2, &[obs + act, h, h, 1])
 }
 
 /// A tanh-squashed Gaussian sample from an actor whose output is (mean, log std), and its
 /// log-probability with the change-of-variables correction (eq 29).
 pub(crate) fn squashed_sample(actor: &nn::Sequential, act_dim: i64, obs: &Tensor) -> (Tensor, Tensor) {
-    let out = actor.forward(obs);
+    squash(&actor.forward(obs), act_dim)
+}
+
+/// A tanh-squashed Gaussian sample and its log-probability from an actor's output (mean and
+/// log standard deviation along the last axis), for any leading shape.
+pub(crate) fn squash(out: &Tensor, act_dim: i64) -> (Tensor, Tensor) {
     let parts = out.split(act_dim, -1);
     let (mean, log_std) = (&parts[0], parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX));
     let std = log_std.exp();
-    let eps = Tensor::randn_like(mean);
+    let eps = crate::draw(|| Tensor::randn_like(mean));
     let u = mean + &std * &eps;
     let a = u.tanh();
     // log N(u; mean, std) - sum log(1 - tanh(u)^2): the change of variables of the squash.
@@ -164,6 +229,10 @@ pub(crate) fn sorted_vars(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
 impl Sac {
     /// Fresh networks for observations of `obs_dim` and actions of `act_dim` in [-1, 1].
     pub fn new(obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
+        crate::draw(|| Self::build(obs_dim, act_dim, cfg))
+    }
+
+    fn build(obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
         let dev = tch::Device::Cpu;
         let actor_vs = nn::VarStore::new(dev);
         let actor = mlp(&(actor_vs.root() / "actor"), &[obs_dim, cfg.hidden, cfg.hidden, 2 * act_dim]);

@@ -41,7 +41,7 @@ fn every_vehicle_learns_on_its_own_and_the_same_seed_gives_the_same_weights() {
         .unwrap();
         assert_eq!((seen, hist.len()), (3, 3));
         assert!(hist.iter().all(|h| h.rewards.len() == 4 && h.steps > 0));
-        agents.iter().map(|a| a.weights()).collect::<Vec<_>>()
+        (0..agents.len()).map(|i| agents.weights(i)).collect::<Vec<_>>()
     };
     let (a, b, c) = (run(7), run(7), run(8));
     assert_eq!(a.len(), 4);
@@ -60,14 +60,19 @@ fn a_saved_actor_acts_as_the_trained_one() {
     let mut e = env();
     let (agents, _) = train(&mut e, &cfg(), 3, |_, _| Ok(())).unwrap();
     let path = dir.path().join("pursuer_0.safetensors");
-    agents[0].save_actor(&path).unwrap();
+    agents.save_actor(0, &path).unwrap();
     let d = e.obs_size(mmots_sim::Role::Pursuer) as i64;
     let mut pol = SacPolicy::new(Actor::load(&path, d, 2, 32).unwrap());
     e.reset(11).unwrap();
     for _ in 0..20 {
-        let want = mmots_learn::maisac::to_command(&agents[0].act(e.obs(0), true), e.limits(mmots_sim::Role::Pursuer));
+        // The actor taken out of the ensemble acts bit for bit as the file; the ensemble
+        // itself (batched products) to rounding.
+        let lim = e.limits(mmots_sim::Role::Pursuer);
+        let want = mmots_learn::maisac::to_command(&agents.actor(0).unwrap().act(e.obs(0)), lim);
         let got = pol.act(&e, 0);
         assert_eq!((want.v.to_bits(), want.w.to_bits()), (got.v.to_bits(), got.w.to_bits()));
+        let inside = mmots_learn::maisac::to_command(&agents.act(0, e.obs(0), true), lim);
+        assert!((inside.v - got.v).abs() < 1e-5 && (inside.w - got.w).abs() < 1e-5);
         let acts: Vec<_> =
             (0..e.n_agents()).map(|i| if i == 0 { got } else { mmots_sim::Action::new(1.0, 0.1) }).collect();
         e.step_in_place(&acts).unwrap();

@@ -164,3 +164,19 @@ fn cql_values_actions_outside_the_data_below_sac() {
     let (again, _) = Cql::train(&d, &cfg, 7).unwrap();
     assert!(cql.weights() == again.weights());
 }
+
+#[test]
+fn trainings_on_two_threads_at_once_give_the_weights_they_give_alone() {
+    // Torch has one generator per process; every draw of a training is seeded from the
+    // training's seed and the draw's number, so a training next to another is unchanged.
+    let d = data(4, 25, 6, smooth);
+    let cfg = DtConfig { steps: 40, dropout: 0.1, ..small_dt() };
+    let alone = DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap().0.weights();
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(|| DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap().0.weights());
+        let b = s.spawn(|| DecisionTransformer::train(&d, &cfg, 12, |_, _| Ok(())).unwrap().0.weights());
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    assert!(alone.iter().zip(&a).all(|(x, y)| x.to_bits() == y.to_bits()), "the training changed beside another");
+    assert_ne!(a, b, "another seed, other weights");
+}

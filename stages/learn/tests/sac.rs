@@ -98,3 +98,77 @@ fn same_seed_same_weights() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     assert_ne!(a, c);
 }
+
+/// Two vehicles, each in its own copy of the tiny task, trained as one ensemble.
+fn train_ensemble(seed: u64, episodes: u64) -> mmots_learn::ensemble::SacEnsemble {
+    mmots_learn::seeded(seed, || {
+        let mut envs = [tiny(), tiny()];
+        let obs_dim = envs[0].obs_size(mmots_sim::Role::Pursuer);
+        let cfg = SacConfig { hidden: 64, ..SacConfig::default() };
+        let mut ens = mmots_learn::ensemble::SacEnsemble::new(2, obs_dim as i64, 2, cfg).unwrap();
+        let mut bufs: Vec<Replay> = (0..2).map(|i| Replay::new(100_000, obs_dim, 2, seed + i as u64)).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut steps = 0;
+        for ep in 0..episodes {
+            for (i, env) in envs.iter_mut().enumerate() {
+                env.reset(seed * 1000 + ep * 2 + i as u64).unwrap();
+            }
+            // Both copies run 300 steps (the tiny task's limit) unless one ends early; a copy
+            // that ended waits for the other.
+            while envs.iter().any(|e| e.running()) {
+                let obs: Vec<Vec<f32>> = envs.iter().map(|e| e.obs(0).to_vec()).collect();
+                let refs: Vec<&[f32]> = obs.iter().map(|o| o.as_slice()).collect();
+                let acts: Vec<Vec<f32>> = if steps < 500 {
+                    (0..2).map(|_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]).collect()
+                } else {
+                    ens.act(&refs, false)
+                };
+                for (i, env) in envs.iter_mut().enumerate() {
+                    if env.running() {
+                        env.step_in_place(&[to_env(&acts[i]), Action::new(0.0, 0.0)]).unwrap();
+                        let r = (env.rewards()[0] / 10.0) as f32;
+                        bufs[i].push(&obs[i], &acts[i], r, env.obs(0), env.terminated()[0]);
+                    }
+                }
+                steps += 1;
+                if steps >= 500 {
+                    let batches = [bufs[0].sample(128), bufs[1].sample(128)];
+                    ens.update(&batches);
+                }
+            }
+        }
+        ens
+    })
+}
+
+#[test]
+fn an_ensemble_of_two_learns_the_task_for_both_and_each_member_is_a_sac_actor() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let ens = train_ensemble(1, 30);
+    let dir = tempfile::tempdir().unwrap();
+    let mut env = tiny();
+    let d = env.obs_size(mmots_sim::Role::Pursuer);
+    for i in 0..2 {
+        let path = dir.path().join(format!("actor-{i}.safetensors"));
+        ens.save_actor(i, &path).unwrap();
+        let actor = mmots_learn::sac::Actor::load(&path, d as i64, 2, 64).unwrap();
+        // The saved member acts as the member does inside the ensemble.
+        let o: Vec<f32> = (0..d).map(|j| (j as f32 * 0.37).sin()).collect();
+        let inside = &ens.act(&[o.as_slice(), o.as_slice()], true)[i as usize];
+        let alone = actor.act(&o);
+        assert!(inside.iter().zip(&alone).all(|(x, y)| (x - y).abs() < 1e-6), "{inside:?} vs {alone:?}");
+        let rate = capture_rate(&mut env, 30, |o| actor.act(o));
+        eprintln!("ensemble member {i}: capture rate {rate:.2}");
+        assert!(rate >= 0.8, "member {i} did not learn: {rate}");
+    }
+}
+
+#[test]
+fn an_ensemble_gives_the_same_weights_for_the_same_seed() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let a = train_ensemble(3, 3).weights();
+    let b = train_ensemble(3, 3).weights();
+    let c = train_ensemble(4, 3).weights();
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert_ne!(a, c);
+}

@@ -1,0 +1,176 @@
+//! The SACs of several vehicles computed as one batched ensemble: each vehicle keeps its own
+//! actor, twin critics, targets, temperature and Adam state (stacked along a leading vehicle
+//! axis, so every product is a batched matrix product and Adam, being elementwise, updates each
+//! vehicle's slice as it would update that vehicle alone). The losses are summed over vehicles,
+//! so each vehicle's gradients are those of its own SAC update (eqs 25-32). Only the noise
+//! differs from separate updates: one draw of shape [vehicles, ...] instead of one per vehicle.
+//! `benches/sac.rs` measures whether it pays against separate [`crate::sac::Sac`] updates.
+
+use tch::nn::{self, OptimizerConfig};
+use tch::{Kind, Tensor};
+
+use crate::replay::Batch;
+use crate::sac::{SacConfig, Stack};
+
+/// The SACs of `vehicles` vehicles with the same observation and action sizes.
+pub struct SacEnsemble {
+    cfg: SacConfig,
+    vehicles: i64,
+    act_dim: i64,
+    actor_vs: nn::VarStore,
+    actor: Stack,
+    critic_vs: nn::VarStore,
+    critic: Stack,
+    target_vs: nn::VarStore,
+    target: Stack,
+    log_alpha: Tensor,
+    alpha_vs: nn::VarStore,
+    actor_opt: nn::Optimizer,
+    critic_opt: nn::Optimizer,
+    alpha_opt: nn::Optimizer,
+    pairs: Vec<(Tensor, Tensor)>,
+}
+
+impl SacEnsemble {
+    /// Fresh networks for `vehicles` vehicles (a draw, see [`crate::draw`]).
+    pub fn new(vehicles: i64, obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
+        crate::draw(|| Self::build(vehicles, obs_dim, act_dim, cfg))
+    }
+
+    fn build(vehicles: i64, obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
+        let dev = tch::Device::Cpu;
+        let h = cfg.hidden;
+        let actor_vs = nn::VarStore::new(dev);
+        let actor = Stack::like_linear(&(actor_vs.root() / "actor"), vehicles, &[obs_dim, h, h, 2 * act_dim]);
+        let critic_vs = nn::VarStore::new(dev);
+        let critic = Stack::new(&(critic_vs.root() / "twin"), 2 * vehicles, &[obs_dim + act_dim, h, h, 1]);
+        let mut target_vs = nn::VarStore::new(dev);
+        let target = Stack::new(&(target_vs.root() / "twin"), 2 * vehicles, &[obs_dim + act_dim, h, h, 1]);
+        target_vs.copy(&critic_vs)?;
+        target_vs.freeze();
+        let alpha_vs = nn::VarStore::new(dev);
+        let log_alpha = alpha_vs.root().var("log_alpha", &[vehicles, 1, 1], nn::Init::Const(cfg.alpha.ln()));
+        let actor_opt = nn::Adam::default().build(&actor_vs, cfg.lr)?;
+        let critic_opt = nn::Adam::default().build(&critic_vs, cfg.lr)?;
+        let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.lr)?;
+        let pairs = crate::sac::sorted_vars(&target_vs)
+            .into_iter()
+            .zip(crate::sac::sorted_vars(&critic_vs))
+            .map(|((_, t), (_, s))| (t, s))
+            .collect();
+        Ok(Self {
+            cfg,
+            vehicles,
+            act_dim,
+            actor_vs,
+            actor,
+            critic_vs,
+            critic,
+            target_vs,
+            target,
+            log_alpha,
+            alpha_vs,
+            actor_opt,
+            critic_opt,
+            alpha_opt,
+            pairs,
+        })
+    }
+
+    /// Twin Q of every vehicle, [2V, B, 1] viewed as [V, 2, B, 1], from [V, B, obs + act].
+    fn q(net: &Stack, x: &Tensor) -> Tensor {
+        let (v, b, d) = (x.size()[0], x.size()[1], x.size()[2]);
+        let twins = x.unsqueeze(1).expand([v, 2, b, d], false).reshape([2 * v, b, d]);
+        net.forward(&twins).view([v, 2, b, 1])
+    }
+
+    /// One SAC update of every vehicle, vehicle i on `batches[i]` (all of one size).
+    pub fn update(&mut self, batches: &[Batch]) {
+        let stack = |f: fn(&Batch) -> &Tensor| Tensor::stack(&batches.iter().map(f).collect::<Vec<_>>(), 0);
+        let (obs, act, rew, next, term) =
+            (stack(|b| &b.obs), stack(|b| &b.act), stack(|b| &b.rew), stack(|b| &b.next), stack(|b| &b.term));
+        let n = obs.size()[1];
+        let alpha = self.log_alpha.exp().detach();
+        let out = self.actor.forward(&Tensor::cat(&[&obs, &next], 1));
+        let (a_both, logp_both) = crate::sac::squash(&out, self.act_dim);
+        let (a_new, a2) = (a_both.narrow(1, 0, n), a_both.narrow(1, n, n).detach());
+        let (logp, logp2) = (logp_both.narrow(1, 0, n), logp_both.narrow(1, n, n).detach());
+        let v = self.vehicles as f64;
+        let y: Tensor = tch::no_grad(|| {
+            let qt =
+                Self::q(&self.target, &Tensor::cat(&[&next, &a2], 2)).amin([1i64].as_slice(), false) - &alpha * logp2;
+            &rew + (1.0 - &term) * self.cfg.gamma * qt
+        });
+        // The sum over vehicles of each one's mean over twins and batch.
+        let critic_loss = (Self::q(&self.critic, &Tensor::cat(&[&obs, &act], 2)) - y.unsqueeze(1))
+            .pow_tensor_scalar(2)
+            .mean(Kind::Float)
+            * v;
+        self.critic_opt.backward_step(&critic_loss);
+        self.critic_vs.freeze();
+        let q_new = Self::q(&self.critic, &Tensor::cat(&[&obs, &a_new], 2)).amin([1i64].as_slice(), false);
+        let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float) * v;
+        self.actor_opt.backward_step(&actor_loss);
+        self.critic_vs.unfreeze();
+        let target = -(self.act_dim as f64);
+        let alpha_loss = -(&self.log_alpha * (logp.detach() + target)).mean(Kind::Float) * v;
+        self.alpha_opt.backward_step(&alpha_loss);
+        let tau = self.cfg.tau;
+        tch::no_grad(|| {
+            for (t, s) in self.pairs.iter_mut() {
+                let _ = t.lerp_(s, tau);
+            }
+        });
+    }
+
+    /// Every vehicle's action for its observation (`obs[i]`), sampled or by the mean.
+    pub fn act(&self, obs: &[&[f32]], deterministic: bool) -> Vec<Vec<f32>> {
+        let _ = &self.actor_vs;
+        tch::no_grad(|| {
+            let d = obs[0].len() as i64;
+            let flat: Vec<f32> = obs.iter().flat_map(|o| o.iter().copied()).collect();
+            let o = Tensor::from_slice(&flat).view([obs.len() as i64, 1, d]);
+            let out = self.actor.forward(&o);
+            let a = if deterministic {
+                out.split(self.act_dim, -1)[0].tanh()
+            } else {
+                crate::sac::squash(&out, self.act_dim).0
+            };
+            (0..obs.len() as i64)
+                .map(|i| Vec::<f32>::try_from(a.get(i).flatten(0, -1)).expect("float tensor"))
+                .collect()
+        })
+    }
+
+    /// Vehicle `i`'s actor as a stand-alone [`crate::sac::Actor`]: the network that a saved
+    /// and loaded actor is, so it acts bit for bit as the saved file will.
+    pub fn actor(&self, i: i64) -> Result<crate::sac::Actor, tch::TchError> {
+        let t = self.actor.member_tensors(i, "actor");
+        let obs_dim = t[0].1.size()[1];
+        crate::sac::Actor::from_tensors(&t, obs_dim, self.act_dim, self.cfg.hidden)
+    }
+
+    /// Save vehicle `i`'s actor in the layout of [`crate::sac::Sac::save_actor`], which
+    /// [`crate::sac::Actor::load`] reads.
+    pub fn save_actor(&self, i: i64, path: &std::path::Path) -> Result<(), tch::TchError> {
+        Tensor::write_safetensors(&self.actor.member_tensors(i, "actor"), path)
+    }
+
+    /// Every weight (actors, critics, targets, temperatures), sorted by name, flattened.
+    pub fn weights(&self) -> Vec<f32> {
+        crate::flat_weights(&[&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs])
+    }
+
+    /// Vehicle `i`'s own weights, in the order of [`Self::weights`]: its slice of every
+    /// stacked tensor (its two critics of the twin stacks).
+    pub fn member_weights(&self, i: i64) -> Vec<f32> {
+        let mut out = Vec::new();
+        for vs in [&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs] {
+            for (_, t) in crate::sac::sorted_vars(vs) {
+                let part = if t.size()[0] == 2 * self.vehicles { t.narrow(0, 2 * i, 2) } else { t.get(i) };
+                out.extend(Vec::<f32>::try_from(part.flatten(0, -1)).expect("float tensor"));
+            }
+        }
+        out
+    }
+}
