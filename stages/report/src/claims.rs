@@ -20,6 +20,11 @@ pub(crate) struct Facts {
 
 fn trend(ys: &[f64]) -> &'static str {
     let (first, last) = (ys[0], ys[ys.len() - 1]);
+    // More than one change of direction is no trend the paper names (noise, at our scale).
+    let steps: Vec<f64> = ys.windows(2).map(|w| w[1] - w[0]).filter(|d| *d != 0.0).collect();
+    if steps.windows(2).filter(|d| (d[0] > 0.0) != (d[1] > 0.0)).count() > 1 {
+        return "goes up and down";
+    }
     let (imax, _) = ys.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (i, &y)| if y > b.1 { (i, y) } else { b });
     let (imin, _) = ys.iter().enumerate().fold((0, f64::INFINITY), |b, (i, &y)| if y < b.1 { (i, y) } else { b });
     let inner = |i: usize| i > 0 && i + 1 < ys.len();
@@ -192,5 +197,7 @@ mod tests {
         assert_eq!(trend(&[1.0, 3.0, 2.0]), "rises then falls");
         assert_eq!(trend(&[3.0, 1.0, 2.0]), "falls then rises");
         assert_eq!(trend(&[3.0, 2.0, 1.0]), "falls");
+        assert_eq!(trend(&[1.0, 3.0, 3.0, 2.0]), "rises then falls");
+        assert_eq!(trend(&[-17.0, -5.6, -16.0, -6.7, -11.6]), "goes up and down");
     }
 }

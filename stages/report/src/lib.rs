@@ -91,7 +91,8 @@ impl StageKind for ReportKind {
     }
     fn version(&self) -> u32 {
         // 2: Fig 13 draws the offline learners only; twelve colours. 3: its title says so.
-        3
+        // 4: a sweep that changes direction more than once "goes up and down".
+        4
     }
     fn reads_input_ids(&self) -> bool {
         true
