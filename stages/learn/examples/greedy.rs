@@ -33,7 +33,7 @@ fn main() {
             env.step_in_place(&acts).unwrap();
             for i in 0..n {
                 tot[i] += env.rewards()[i];
-                caps[i] = env.infos()[i].captures;
+                caps[i] += env.infos()[i].captures;
             }
         }
         println!(

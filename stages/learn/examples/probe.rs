@@ -1,6 +1,8 @@
 //! Train MAISAC in the stage-1 game and print every episode: a probe for choosing the quick
 //! profile's scale. `cargo run --release -p mmots-learn --example probe -- EPISODES STEPS
-//! HIDDEN BATCH REWARD_SCALE WARMUP [SCENARIO]`.
+//! HIDDEN BATCH REWARD_SCALE WARMUP [SCENARIO]`; environment variables SEP, APPROACH,
+//! COLLISION and CAPTURE override the spawn separation and the reward weights, EVADERS trains
+//! the evaders too.
 
 use mmots_learn::maisac::{train, MaisacConfig};
 use mmots_learn::sac::SacConfig;

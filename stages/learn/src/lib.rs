@@ -113,15 +113,23 @@ pub fn mse(net: &impl Module, x: &tch::Tensor, y: &tch::Tensor) -> tch::Tensor {
 pub fn load_safetensors(vs: &mut nn::VarStore, path: &std::path::Path) -> Result<(), tch::TchError> {
     let saved: std::collections::HashMap<String, tch::Tensor> =
         tch::Tensor::read_safetensors(path)?.into_iter().collect();
+    fill(vs, &saved, &path.display().to_string())
+}
+
+/// Copy the tensors of `saved` into `vs` by name, checking every name and shape (errors start
+/// with `what`), then freeze `vs`.
+pub fn fill(
+    vs: &mut nn::VarStore,
+    saved: &std::collections::HashMap<String, tch::Tensor>,
+    what: &str,
+) -> Result<(), tch::TchError> {
     tch::no_grad(|| -> Result<(), tch::TchError> {
         for (name, mut var) in vs.variables() {
-            let src = saved
-                .get(&name)
-                .ok_or_else(|| tch::TchError::FileFormat(format!("{}: no tensor '{name}'", path.display())))?;
+            let src =
+                saved.get(&name).ok_or_else(|| tch::TchError::FileFormat(format!("{what}: no tensor '{name}'")))?;
             if src.size() != var.size() {
                 return Err(tch::TchError::Shape(format!(
-                    "{}: {name}: saved {:?}, expected {:?}",
-                    path.display(),
+                    "{what}: {name}: saved {:?}, expected {:?}",
                     src.size(),
                     var.size()
                 )));

@@ -73,20 +73,8 @@ impl Actor {
     ) -> Result<Self, tch::TchError> {
         let mut vs = nn::VarStore::new(tch::Device::Cpu);
         let net = crate::mlp_init(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim], true);
-        let by_name: std::collections::HashMap<&str, &Tensor> = tensors.iter().map(|(n, t)| (n.as_str(), t)).collect();
-        tch::no_grad(|| -> Result<(), tch::TchError> {
-            for (name, mut var) in vs.variables() {
-                let src = by_name
-                    .get(name.as_str())
-                    .ok_or_else(|| tch::TchError::FileFormat(format!("no tensor '{name}'")))?;
-                if src.size() != var.size() {
-                    return Err(tch::TchError::Shape(format!("{name}: {:?}, expected {:?}", src.size(), var.size())));
-                }
-                var.copy_(src);
-            }
-            Ok(())
-        })?;
-        vs.freeze();
+        let saved = tensors.iter().map(|(n, t)| (n.clone(), t.shallow_clone())).collect();
+        crate::fill(&mut vs, &saved, "ensemble member")?;
         Ok(Self { vs, net, act_dim })
     }
 
