@@ -51,6 +51,30 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The optimiser alone on the twin critics' parameters (2 x (25x256, 256x256, 256x1) with
+    // biases): the fused Adam of `mmots_learn::optim` against libtorch's, which tch wraps.
+    for fused in [true, false] {
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        let twin = mmots_learn::sac::Stack::new(&(vs.root() / "twin"), 2, &[25, 256, 256, 1]);
+        let x = mmots_learn::seeded(0, || mmots_learn::draw(|| tch::Tensor::randn([256, 25], tch::kind::FLOAT_CPU)));
+        let loss = || twin.forward(&x).mean(tch::Kind::Float);
+        if fused {
+            let mut opt = mmots_learn::optim::Adam::new(&vs, 3e-4).unwrap();
+            g.bench_function("adam_step_fused_twin256", |b| b.iter(|| opt.backward_step(&loss())));
+            g.bench_function("adam_only_fused_twin256", |b| b.iter(|| opt.step()));
+        } else {
+            use tch::nn::OptimizerConfig;
+            let mut opt = tch::nn::Adam::default().build(&vs, 3e-4).unwrap();
+            g.bench_function("adam_step_libtorch_twin256", |b| b.iter(|| opt.backward_step(&loss())));
+            g.bench_function("adam_only_libtorch_twin256", |b| b.iter(|| opt.step()));
+            g.bench_function("fwd_bwd_twin256", |b| {
+                b.iter(|| {
+                    opt.zero_grad();
+                    loss().backward()
+                })
+            });
+        }
+    }
     g.finish();
 }
 

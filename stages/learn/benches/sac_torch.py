@@ -1,6 +1,6 @@
 """The same SAC update as benches/sac.rs in PyTorch (twin 256-256 critics, batch 256, 23
-inputs, 2 actions, one thread), timed over 300 updates after 30 of warm-up. Run by
-scripts/bench-learn beside the Rust benchmark."""
+inputs, 2 actions, one thread), timed over 300 updates after 30 of warm-up, then again with
+subnormals flushed to zero. Run by scripts/bench-learn beside the Rust benchmark."""
 import math
 import time
 
@@ -67,12 +67,20 @@ def update():
             t.mul_(0.99).add_(0.01 * s)
 
 
-for _ in range(30):
-    update()
-times = []
-for _ in range(300):
-    t = time.perf_counter()
-    update()
-    times.append(time.perf_counter() - t)
-times.sort()
-print(f"pytorch sac update (hidden 256, batch 256, 1 thread): median {times[len(times) // 2] * 1e3:.2f} ms, mean {sum(times) / len(times) * 1e3:.2f} ms")
+def timed(label):
+    for _ in range(30):
+        update()
+    times = []
+    for _ in range(300):
+        t = time.perf_counter()
+        update()
+        times.append(time.perf_counter() - t)
+    times.sort()
+    print(f"pytorch sac update (hidden 256, batch 256, 1 thread{label}): median {times[len(times) // 2] * 1e3:.2f} ms, mean {sum(times) / len(times) * 1e3:.2f} ms")
+
+
+timed("")
+# The same with subnormal floats flushed to zero (the Rust update keeps its Adam out of the
+# subnormal range; PyTorch's user can get most of that effect with this switch).
+if torch.set_flush_denormal(True):
+    timed(", set_flush_denormal(True)")

@@ -10,7 +10,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, Module, OptimizerConfig};
+use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
@@ -251,7 +251,7 @@ impl DecisionTransformer {
         mut progress: impl FnMut(u32, f64) -> Result<(), String>,
     ) -> Result<(Self, LossCurve), String> {
         let dt = Self::new(data.obs_dim, data.act_dim, *cfg, data.normaliser());
-        let mut opt = nn::AdamW::default().wd(cfg.weight_decay).build(&dt.vs, cfg.lr).map_err(|e| e.to_string())?;
+        let mut opt = crate::optim::Adam::adamw(&dt.vs, cfg.lr, cfg.weight_decay).map_err(|e| e.to_string())?;
         let mut sampler = SegmentSampler::new(data, &dt.norm, cfg.context as usize, cfg.rtg_scale, seed)?;
         let mut curve = LossCurve::default();
         let mut acc = (0.0, 0);
@@ -270,20 +270,21 @@ impl DecisionTransformer {
     }
 
     /// One training step on a sampled batch (for benchmarks): returns the loss.
-    pub fn step(&self, opt: &mut nn::Optimizer, seg: &Segments) -> f64 {
+    pub fn step(&self, opt: &mut crate::optim::Adam, seg: &Segments) -> f64 {
         self.step_with(opt, seg, false)
     }
 
     /// [`Self::step`] with every token through the last block when `full`.
-    pub fn step_with(&self, opt: &mut nn::Optimizer, seg: &Segments, full: bool) -> f64 {
+    pub fn step_with(&self, opt: &mut crate::optim::Adam, seg: &Segments, full: bool) -> f64 {
         let loss = self.loss_with(seg, true, full);
         opt.backward_step_clip_norm(&loss, self.cfg.clip);
         loss.double_value(&[])
     }
 
-    /// An AdamW optimiser of this network with its settings.
-    pub fn optimizer(&self) -> Result<nn::Optimizer, tch::TchError> {
-        nn::AdamW::default().wd(self.cfg.weight_decay).build(&self.vs, self.cfg.lr)
+    /// An AdamW optimiser of this network with its settings (the fused one of
+    /// [`crate::optim`]).
+    pub fn optimizer(&self) -> Result<crate::optim::Adam, tch::TchError> {
+        crate::optim::Adam::adamw(&self.vs, self.cfg.lr, self.cfg.weight_decay)
     }
 
     /// Save the weights (safetensors).

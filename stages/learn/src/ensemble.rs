@@ -6,7 +6,7 @@
 //! differs from separate updates: one draw of shape [vehicles, ...] instead of one per vehicle.
 //! `benches/sac.rs` measures whether it pays against separate [`crate::sac::Sac`] updates.
 
-use tch::nn::{self, OptimizerConfig};
+use tch::nn;
 use tch::{Kind, Tensor};
 
 use crate::replay::Batch;
@@ -25,9 +25,9 @@ pub struct SacEnsemble {
     target: Stack,
     log_alpha: Tensor,
     alpha_vs: nn::VarStore,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
-    alpha_opt: nn::Optimizer,
+    actor_opt: crate::optim::Adam,
+    critic_opt: crate::optim::Adam,
+    alpha_opt: crate::optim::Adam,
     pairs: Vec<(Tensor, Tensor)>,
 }
 
@@ -50,9 +50,9 @@ impl SacEnsemble {
         target_vs.freeze();
         let alpha_vs = nn::VarStore::new(dev);
         let log_alpha = alpha_vs.root().var("log_alpha", &[vehicles, 1, 1], nn::Init::Const(cfg.alpha.ln()));
-        let actor_opt = nn::Adam::default().build(&actor_vs, cfg.lr)?;
-        let critic_opt = nn::Adam::default().build(&critic_vs, cfg.lr)?;
-        let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.lr)?;
+        let actor_opt = crate::optim::Adam::new(&actor_vs, cfg.lr)?;
+        let critic_opt = crate::optim::Adam::new(&critic_vs, cfg.lr)?;
+        let alpha_opt = crate::optim::Adam::new(&alpha_vs, cfg.lr)?;
         let pairs = crate::sac::sorted_vars(&target_vs)
             .into_iter()
             .zip(crate::sac::sorted_vars(&critic_vs))
@@ -89,12 +89,10 @@ impl SacEnsemble {
         let stack = |f: fn(&Batch) -> &Tensor| Tensor::stack(&batches.iter().map(f).collect::<Vec<_>>(), 0);
         let (obs, act, rew, next, term) =
             (stack(|b| &b.obs), stack(|b| &b.act), stack(|b| &b.rew), stack(|b| &b.next), stack(|b| &b.term));
-        let n = obs.size()[1];
         let alpha = self.log_alpha.exp().detach();
-        let out = self.actor.forward(&Tensor::cat(&[&obs, &next], 1));
-        let (a_both, logp_both) = crate::sac::squash(&out, self.act_dim);
-        let (a_new, a2) = (a_both.narrow(1, 0, n), a_both.narrow(1, n, n).detach());
-        let (logp, logp2) = (logp_both.narrow(1, 0, n), logp_both.narrow(1, n, n).detach());
+        // As in `Sac::update`: the sample at s' under no_grad, apart from the one at s.
+        let (a_new, logp) = crate::sac::squash(&self.actor.forward(&obs), self.act_dim);
+        let (a2, logp2) = tch::no_grad(|| crate::sac::squash(&self.actor.forward(&next), self.act_dim));
         let v = self.vehicles as f64;
         let y: Tensor = tch::no_grad(|| {
             let qt =

@@ -13,6 +13,7 @@ pub mod dt;
 pub mod ensemble;
 pub mod maisac;
 pub mod offline;
+pub mod optim;
 pub mod ppo;
 pub mod replay;
 pub mod sac;

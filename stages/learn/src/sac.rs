@@ -3,7 +3,7 @@
 //! log-probability correction, and automatic entropy temperature (target entropy -|A|).
 //! MAISAC is one of these per vehicle, each with its own replay buffer.
 
-use tch::nn::{self, Module, OptimizerConfig};
+use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
 use crate::mlp;
@@ -101,9 +101,9 @@ pub struct Sac {
     target: TwinCritic,
     log_alpha: Tensor,
     alpha_vs: nn::VarStore,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
-    alpha_opt: nn::Optimizer,
+    actor_opt: crate::optim::Adam,
+    critic_opt: crate::optim::Adam,
+    alpha_opt: crate::optim::Adam,
     /// (target, critic) tensors in name order, for the soft update.
     pairs: Vec<(Tensor, Tensor)>,
 }
@@ -160,7 +160,7 @@ impl Stack {
         for (k, (w, b)) in self.layers.iter().enumerate() {
             h = b.baddbmm(&h, w, 1.0, 1.0);
             if k + 1 < n {
-                h = h.relu();
+                h = h.relu_();
             }
         }
         h
@@ -232,9 +232,9 @@ impl Sac {
         target_vs.freeze();
         let alpha_vs = nn::VarStore::new(dev);
         let log_alpha = alpha_vs.root().var("log_alpha", &[1], nn::Init::Const(cfg.alpha.ln()));
-        let actor_opt = nn::Adam::default().build(&actor_vs, cfg.lr)?;
-        let critic_opt = nn::Adam::default().build(&critic_vs, cfg.lr)?;
-        let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.lr)?;
+        let actor_opt = crate::optim::Adam::new(&actor_vs, cfg.lr)?;
+        let critic_opt = crate::optim::Adam::new(&critic_vs, cfg.lr)?;
+        let alpha_opt = crate::optim::Adam::new(&alpha_vs, cfg.lr)?;
         let pairs =
             sorted_vars(&target_vs).into_iter().zip(sorted_vars(&critic_vs)).map(|((_, t), (_, s))| (t, s)).collect();
         Ok(Self {
@@ -288,13 +288,12 @@ impl Sac {
     /// One gradient step on every network from a batch, then the soft target update.
     pub fn update(&mut self, b: &Batch) -> SacLosses {
         let alpha = self.log_alpha.exp().detach();
-        // One actor pass over (s, s'): the critic step below does not touch the actor, so the
-        // sample at s' for the target and the sample at s for eq 30 come from the same
-        // weights as two passes would give, in one call.
-        let n = b.obs.size()[0];
-        let (a_both, logp_both) = self.sample(&Tensor::cat(&[&b.obs, &b.next], 0));
-        let (a_new, a2) = (a_both.narrow(0, 0, n), a_both.narrow(0, n, n).detach());
-        let (logp, logp2) = (logp_both.narrow(0, 0, n), logp_both.narrow(0, n, n).detach());
+        // The sample at s' for the target needs no gradient: a pass of its own under no_grad
+        // keeps the actor's backward to the batch at s (one pass over (s, s') would carry the
+        // zero gradients of s' through every layer's backward, half of its work). The critic
+        // step below does not touch the actor, so the sample at s for eq 30 can be drawn first.
+        let (a_new, logp) = self.sample(&b.obs);
+        let (a2, logp2) = tch::no_grad(|| self.sample(&b.next));
         // eqs 25-28: targets through the target critics, no bootstrap after a termination.
         let y: Tensor = tch::no_grad(|| {
             let qt = Self::q_min(&self.target, &b.next, &a2) - &alpha * logp2;
