@@ -151,7 +151,7 @@ stages:
     inputs: {scenario: scenario, selection: scenario}
     params:
       {episodes: 5, max_steps: 60, hidden: 16, batch: 16, warmup: 40, replay: 1000, learn_evaders: false,
-       select: {every: 2, episodes: 2, max_steps: 50}}
+       select: {every: 2, episodes: 2, pursuers: [1, 3], max_steps: 50}}
 "#;
 
 /// The path in the store of one output file of a spec's last run.
@@ -193,6 +193,7 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
     assert_eq!(card["expert"][0].as_u64(), Some(best.0 as u64), "{card}\n{csv}");
     assert_eq!(card["selection"]["candidates"].as_u64(), Some(rows.len() as u64));
     assert!((card["selection"]["expert_reward"].as_f64().unwrap() - best.2).abs() < 1e-3, "{card}");
+    assert_eq!(card["selection"]["pursuers"], serde_json::json!([1, 3]), "{card}");
     // Without the scenario it plays in, the spec is refused before anything runs.
     let bad = SELECT.replace("inputs: {scenario: scenario, selection: scenario}", "inputs: {scenario: scenario}");
     std::fs::write(ws.path().join("bad.yaml"), bad).unwrap();
@@ -200,4 +201,10 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
         Command::new(env!("CARGO_BIN_EXE_mmots")).current_dir(ws.path()).args(["run", "bad.yaml"]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("bad.yaml") && err.contains("selection"), "{err}");
+    // An empty list of pursuers is refused with its key path.
+    std::fs::write(ws.path().join("empty.yaml"), SELECT.replace("pursuers: [1, 3]", "pursuers: []")).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_mmots")).current_dir(ws.path()).args(["run", "empty.yaml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("empty.yaml") && err.contains("select.pursuers"), "{err}");
 }

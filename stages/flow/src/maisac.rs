@@ -7,9 +7,9 @@
 //!
 //! With `select`, the expert is instead the candidate checkpoint (every `every`-th episode,
 //! and every episode that sets a new training record) with the highest mean pursuer reward
-//! over `episodes` games of the data-collection game (the `selection` input's scenario with
-//! `pursuers` pursuers and the scripted evader), played on seeds of their own;
-//! `selection.csv` lists the candidates.
+//! over `episodes` games of the data-collection game for each number of pursuers in
+//! `pursuers` (the `selection` input's scenario against the scripted evader), played on seeds
+//! of their own; `selection.csv` lists the candidates.
 
 use std::fmt::Write;
 
@@ -85,9 +85,10 @@ pub struct Selection {
     pub every: u32,
     /// Games each candidate plays.
     pub episodes: u32,
-    /// Pursuers in those games (default 2, the data sets' number).
-    #[serde(default = "d_pursuers")]
-    pub pursuers: usize,
+    /// Numbers of pursuers: each candidate plays `episodes` games with each (default [2], the
+    /// data sets' number); the score is the mean pursuer reward over all of them.
+    #[serde(default = "d_select_pursuers")]
+    pub pursuers: Vec<usize>,
     /// Step limit of those games (default: the scenario's).
     #[serde(default)]
     pub max_steps: Option<u32>,
@@ -117,6 +118,9 @@ fn d_scale() -> f64 {
 }
 fn d_pursuers() -> usize {
     2
+}
+fn d_select_pursuers() -> Vec<usize> {
+    vec![2]
 }
 fn d_stage() -> u8 {
     1
@@ -186,7 +190,11 @@ fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
                 (1..=10_000).contains(&sel.episodes),
                 format!("expected 1..=10000, found {}", sel.episodes),
             ),
-            ("select.pursuers", (1..=16).contains(&sel.pursuers), format!("expected 1..=16, found {}", sel.pursuers)),
+            (
+                "select.pursuers",
+                !sel.pursuers.is_empty() && sel.pursuers.iter().all(|n| (1..=16).contains(n)),
+                format!("expected a list of numbers in 1..=16, found {:?}", sel.pursuers),
+            ),
             ("select.max_steps", sel.max_steps != Some(0), "expected at least 1".to_string()),
         ])?;
     }
@@ -204,7 +212,8 @@ impl StageKind for MaisacKind {
         // 2: one actor pass over (s, s') per update and the soft update as a lerp.
         // 3: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
         // 4: the vehicles of a role as one batched ensemble, every one updated every step.
-        4
+        // 5: the fused Adam (`mmots_learn::optim`); `select.pursuers` a list.
+        5
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
@@ -255,10 +264,12 @@ impl StageKind for MaisacKind {
             }
             Ok(())
         };
+        let mut rate = UpdateRate::new(p.warmup, learners);
         train(&mut env, &mc, run_seed(ctx.seed, p.replicate), |rec, agents| {
             if ctx.cancelled() {
                 return Err("cancelled".into());
             }
+            let ups = rate.episode(rec.steps);
             let pr = history_row(&mut csv, rec, np);
             let record = best.is_none_or(|(_, b)| pr > b);
             if record {
@@ -278,7 +289,8 @@ impl StageKind for MaisacKind {
                 sub = Some((rec.episode, pr));
                 save("suboptimal", agents)?;
             }
-            ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
+            ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}, {ups:.0} updates/s", rec.episode));
+            rate.restart();
             Ok(())
         })?;
         let (expert, selection) = match picker {
@@ -304,11 +316,39 @@ impl StageKind for MaisacKind {
     }
 }
 
+/// SAC updates per second of an episode's training, for the progress line: one update per
+/// learning vehicle per step once the warm-up is over. Wall-clock time; it reaches no artifact.
+struct UpdateRate {
+    warmup: usize,
+    learners: usize,
+    steps: usize,
+    since: std::time::Instant,
+}
+
+impl UpdateRate {
+    fn new(warmup: usize, learners: usize) -> Self {
+        Self { warmup, learners, steps: 0, since: std::time::Instant::now() }
+    }
+
+    /// The rate over an episode of `steps` steps that ended now.
+    fn episode(&mut self, steps: u32) -> f64 {
+        let before = self.steps;
+        self.steps += steps as usize;
+        let updates = (self.steps.saturating_sub(self.warmup.max(before))) * self.learners;
+        updates as f64 / self.since.elapsed().as_secs_f64().max(1e-9)
+    }
+
+    /// The next episode starts now (after the checkpoint work of this one).
+    fn restart(&mut self) {
+        self.since = std::time::Instant::now();
+    }
+}
+
 /// Plays candidate checkpoints in the data-collection game and keeps the best (`select`).
 struct Picker<'s> {
     sel: &'s Selection,
-    env: Env,
-    evader: Vec<Box<dyn mmots_sim::Policy + Send>>,
+    /// One game per number of pursuers, with its scripted evaders.
+    games: Vec<(Env, Vec<Box<dyn mmots_sim::Policy + Send>>)>,
     seed: u64,
     /// (episode, training reward, selection score) per candidate, in training order.
     tried: Vec<(u32, f64, f64)>,
@@ -317,20 +357,29 @@ struct Picker<'s> {
 
 impl<'s> Picker<'s> {
     fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, String> {
-        let mut cfg = crate::scenario::read_scenario_from(ctx, "selection")?;
-        cfg.pursuers = sel.pursuers;
-        if let Some(m) = sel.max_steps {
-            cfg.max_steps = m;
-        }
-        cfg.validate().map_err(|e| format!("select: {e}"))?;
-        let env = Env::new(cfg).map_err(|e| e.to_string())?;
-        let evader =
-            (sel.pursuers..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
-        Ok(Self { sel, env, evader, seed: ctx.seed.wrapping_add(SELECTION_SEED_OFFSET), tried: vec![], best: None })
+        let base = crate::scenario::read_scenario_from(ctx, "selection")?;
+        let games = sel
+            .pursuers
+            .iter()
+            .map(|&np| {
+                let mut cfg = base.clone();
+                cfg.pursuers = np;
+                if let Some(m) = sel.max_steps {
+                    cfg.max_steps = m;
+                }
+                cfg.validate().map_err(|e| format!("select: {e}"))?;
+                let env = Env::new(cfg).map_err(|e| e.to_string())?;
+                let evader =
+                    (np..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
+                Ok((env, evader))
+            })
+            .collect::<Result<_, String>>()?;
+        Ok(Self { sel, games, seed: ctx.seed.wrapping_add(SELECTION_SEED_OFFSET), tried: vec![], best: None })
     }
 
     /// Play the pursuers' actors (pursuer k drives with actor k mod their number, by its mean
-    /// action) against the scripted evader; true when they are the best so far.
+    /// action) against the scripted evader; true when they are the best so far. Game g of
+    /// every number of pursuers starts from the same seed.
     fn try_candidate(
         &mut self,
         episode: u32,
@@ -340,35 +389,36 @@ impl<'s> Picker<'s> {
     ) -> Result<bool, String> {
         let actors: Vec<mmots_learn::sac::Actor> =
             (0..trained_pursuers).map(|i| learners.actor(i)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
-        let env = &mut self.env;
-        let np = self.sel.pursuers;
-        let n = env.n_agents();
-        let mut acts = vec![mmots_sim::Action::default(); n];
         let mut total = 0.0;
-        for g in 0..self.sel.episodes {
-            let seed = self.seed.wrapping_add(g as u64);
-            env.reset_in_place(seed).map_err(|e| format!("select: game {g} (seed {seed}): {e}"))?;
-            for e in self.evader.iter_mut() {
-                e.reset(seed);
-            }
-            while env.running() {
-                for (i, act) in acts.iter_mut().enumerate() {
-                    if !env.active(i) {
-                        continue;
-                    }
-                    *act = if i < np {
-                        // The stand-alone actor, as the rollouts and evaluations load it.
-                        let a = actors[i % trained_pursuers].act(env.obs(i));
-                        mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
-                    } else {
-                        self.evader[i - np].act(env, i)
-                    };
+        for (env, evader) in self.games.iter_mut() {
+            let np = env.config().pursuers;
+            let mut acts = vec![mmots_sim::Action::default(); env.n_agents()];
+            for g in 0..self.sel.episodes {
+                let seed = self.seed.wrapping_add(g as u64);
+                let fail = |e: mmots_sim::Error| format!("select: game {g} with {np} pursuers (seed {seed}): {e}");
+                env.reset_in_place(seed).map_err(fail)?;
+                for e in evader.iter_mut() {
+                    e.reset(seed);
                 }
-                env.step_in_place(&acts).map_err(|e| format!("select: game {g} (seed {seed}): {e}"))?;
-                total += env.rewards()[..np].iter().sum::<f64>();
+                while env.running() {
+                    for (i, act) in acts.iter_mut().enumerate() {
+                        if !env.active(i) {
+                            continue;
+                        }
+                        *act = if i < np {
+                            // The stand-alone actor, as the rollouts and evaluations load it.
+                            let a = actors[i % trained_pursuers].act(env.obs(i));
+                            mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
+                        } else {
+                            evader[i - np].act(env, i)
+                        };
+                    }
+                    env.step_in_place(&acts).map_err(fail)?;
+                    total += env.rewards()[..np].iter().sum::<f64>();
+                }
             }
         }
-        let score = total / self.sel.episodes as f64;
+        let score = total / (self.sel.episodes as usize * self.games.len()) as f64;
         self.tried.push((episode, training_reward, score));
         let better = self.best.is_none_or(|b| score > self.tried[b].2);
         if better {
@@ -391,7 +441,7 @@ impl<'s> Picker<'s> {
         let (e, t, r) = self.tried[b];
         let card = crate::policy::SelectionCard {
             episodes: self.sel.episodes,
-            pursuers: self.sel.pursuers,
+            pursuers: self.sel.pursuers.clone(),
             seed_offset: SELECTION_SEED_OFFSET,
             candidates: self.tried.len(),
             expert_reward: r,
@@ -501,13 +551,18 @@ impl StageKind for IppoKind {
         };
         let mut csv = history_header(&names);
         let np = cfg.pursuers;
+        let mut since = std::time::Instant::now();
         let (agents, _) =
             mmots_learn::ppo::train(&mut env, &pc, p.episodes, run_seed(ctx.seed, p.replicate), |rec, _| {
                 if ctx.cancelled() {
                     return Err("cancelled".into());
                 }
                 let pr = history_row(&mut csv, rec, np);
-                ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}", rec.episode));
+                // PPO updates once a rollout is full, so the rate is of environment steps
+                // (learning included); wall-clock time, for the progress line only.
+                let sps = rec.steps as f64 / since.elapsed().as_secs_f64().max(1e-9);
+                ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}, {sps:.0} steps/s", rec.episode));
+                since = std::time::Instant::now();
                 Ok(())
             })?;
         for (a, n) in agents.iter().zip(&names) {

@@ -380,7 +380,8 @@ impl StageKind for OfflineKind {
     }
     fn version(&self) -> u32 {
         // 2: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
-        2
+        // 3: the Decision Transformer on the fused AdamW (`mmots_learn::optim`).
+        3
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "data", all: false, optional: false }]

@@ -102,8 +102,8 @@ pub struct ModelCard {
 pub struct SelectionCard {
     /// Games per candidate.
     pub episodes: u32,
-    /// Pursuers in those games.
-    pub pursuers: usize,
+    /// Numbers of pursuers in those games (`episodes` games with each).
+    pub pursuers: Vec<usize>,
     /// Game i used the stage seed + this + i.
     pub seed_offset: u64,
     /// Candidates played.
