@@ -1,9 +1,10 @@
-# The whole MMOTS chain at a scale for a 2-core machine (about 10 minutes cold):
+# The whole MMOTS chain at a scale for a 2-core machine (about 11 minutes cold):
 #   stage 1: MAISAC trains one SAC per pursuer (2 pursuers, each chasing its own slow scripted
 #   evader; the `paper` profile trains the evaders too, as the paper does); the expert is the
-#   candidate checkpoint that scores best in 20 stage-2 games with 2 pursuers (`select`; the
-#   `paper` profile keeps the paper's rule, the best training episode), the suboptimal one the
-#   checkpoint 20 % into training; each rolls out a data set with 2 pursuers and 1 evader;
+#   candidate checkpoint that scores best in stage-2 games, 10 with each of 1 to 4 pursuers
+#   (`select`; the `paper` profile keeps the paper's rule, the best training episode), the
+#   suboptimal one the checkpoint 20 % into training; each rolls out a data set with 2
+#   pursuers and 1 evader;
 #   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from each data set;
 #   everything is evaluated with 1 to 4 pursuers (pursuer k uses the model of trained pursuer
 #   k mod 2) against the scripted evader, in the simple and the complex scenario, beside the
@@ -30,14 +31,14 @@ stages:
     kind: maisac
     inputs: {scenario: training-scenario, selection: scenario}
     params:
-      episodes: 120
+      episodes: 200
       max_steps: 500
       hidden: 64
       batch: 64
       warmup: 2000
       replay: 100000
       learn_evaders: false
-      select: {every: 10, episodes: 20, max_steps: 1000}
+      select: {every: 10, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
