@@ -1,9 +1,11 @@
-# MAISAC of the quick profile (experiments/quick.yaml: the same training scenario, settings and
-# selection) trained from three seeds, each expert, suboptimal checkpoint and random pursuers
+# The quick profile's MAISAC and MAIDT (experiments/quick.yaml: the same scenarios, settings,
+# selection and data sets) from three seeds: each seed's MAISAC expert, suboptimal checkpoint
+# and random pursuers, and MAIDT trained on each seed's expert and suboptimal data sets, are
 # evaluated with 1 to 4 pursuers against the scripted evader. Seed 0's instances have the keys
 # of quick.yaml's, so they come from the cache after a run of it. One summary per seed
-# (`mmots outputs experiments/quick-seeds.yaml` lists them). About 3 minutes on a 2-core
-# machine after quick.yaml (176 s here).
+# (`mmots outputs experiments/quick-seeds.yaml` lists them). About 14 minutes on a 2-core
+# machine after quick.yaml (measured in parts: 176 s for the trainings and their evaluations,
+# 946 s for the MAIDT part of all three seeds).
 name: quick-seeds
 seed: 0
 scenario: {base: simple}
@@ -24,6 +26,30 @@ stages:
       replay: 100000
       learn_evaders: false
       select: {every: 10, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  expert-data:
+    kind: rollout
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
+  suboptimal-data:
+    kind: rollout
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 40, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
+  maidt-expert:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: maidt, steps: 600, batch: 32, lr: 0.001, roles: [pursuer]}
+  maidt-suboptimal:
+    kind: offline
+    inputs: {data: suboptimal-data}
+    params: {algo: maidt, steps: 600, batch: 32, lr: 0.001, roles: [pursuer]}
+  eval-maidt-expert:
+    kind: evaluate
+    inputs: {scenario: scenario, model: maidt-expert}
+    params: {episodes: 20, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000}
+  eval-maidt-suboptimal:
+    kind: evaluate
+    inputs: {scenario: scenario, model: maidt-suboptimal}
+    params: {episodes: 20, policy: maidt, label: maidt (suboptimal data), evader_policy: scripted, max_steps: 1000}
   eval-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: train}
@@ -39,9 +65,11 @@ stages:
   summary:
     kind: summary
     inputs:
-      evals: [eval-expert, eval-suboptimal, eval-random]
+      evals: [eval-expert, eval-suboptimal, eval-random, eval-maidt-expert, eval-maidt-suboptimal]
 sweeps:
   seed: [0, 1, 2]
+  stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
+  stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-random.params.pursuers: [1, 2, 3, 4]

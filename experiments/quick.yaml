@@ -3,8 +3,8 @@
 #   evader; the `paper` profile trains the evaders too, as the paper does); the expert is the
 #   candidate checkpoint that scores best in stage-2 games, 10 with each of 1 to 4 pursuers
 #   (`select`; the `paper` profile keeps the paper's rule, the best training episode), the
-#   suboptimal one the checkpoint 20 % into training; each rolls out a data set with 2
-#   pursuers and 1 evader;
+#   suboptimal one the checkpoint 20 % into training; each rolls out a data set of 40 games
+#   with 2 pursuers and 1 evader;
 #   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from each data set;
 #   everything is evaluated with 1 to 4 pursuers (pursuer k uses the model of trained pursuer
 #   k mod 2) against the scripted evader, in the simple and the complex scenario, beside the
@@ -42,11 +42,11 @@ stages:
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
-    params: {episodes: 10, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
+    params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
   suboptimal-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
-    params: {episodes: 10, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
+    params: {episodes: 40, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
