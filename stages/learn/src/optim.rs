@@ -1,11 +1,13 @@
-//! Adam (Kingma and Ba 2015; Table I's optimiser for MAISAC) and AdamW (Loshchilov and Hutter
-//! 2019; MAIDT's, section V-C) as one fused pass over each parameter tensor. libtorch's Adam, which `tch::nn::Adam` wraps, makes eight passes per
+//! Adam (Kingma and Ba 2015), for SAC (section V-B), and AdamW (Loshchilov and Hutter 2019),
+//! for MAIDT (Algorithm 1 line 22 names Adam; see docs/model.md), as one fused pass over each
+//! parameter tensor. libtorch's Adam, which `tch::nn::Adam` wraps, makes eight passes per
 //! tensor (two for each moment, square root, division, epsilon, the step) with temporaries;
 //! tch exposes neither PyTorch's fused nor its multi-tensor kernel. Here each element's
 //! moments and step are computed together, with PyTorch's formula and defaults (betas 0.9 and
 //! 0.999, eps 1e-8, bias-corrected, per-tensor step count; AdamW's decay decoupled, applied
-//! before the step), and gradient-norm clipping scales the gradient inside the same pass.
-//! `scripts/bench-learn` measures it against libtorch's.
+//! before the step), gradient-norm clipping scales the gradient inside the same pass, and the
+//! moments are kept out of the subnormal range (see `fused`). `scripts/bench-learn` measures it
+//! against libtorch's.
 
 use tch::nn::{self, OptimizerConfig};
 use tch::{Device, Kind, Tensor};
