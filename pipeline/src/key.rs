@@ -1,6 +1,7 @@
 //! Stage keys: sha256 over a versioned canonical encoding of everything that determines a
 //! stage's output (its kind and the kind's version, the code identity, its resolved
-//! parameters, its seed, the scenario if it reads it, and the content digests of its inputs).
+//! parameters, its seed, the scenario if it reads it, the numeric environment if its floats
+//! depend on it, and the content digests of its inputs).
 //!
 //! The encoding is JSON with object keys sorted (serde_json's map is ordered) behind a format
 //! tag; raise [`KEY_FORMAT`] if the encoding itself ever changes. Because inputs enter by
@@ -45,6 +46,11 @@ pub struct KeyMaterial {
     /// they were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input_ids: Option<BTreeMap<String, Vec<String>>>,
+    /// The numeric environment (see [`crate::Kinds::with_numeric`]), for kinds whose float
+    /// results depend on the kernels they run on; absent for every other kind, whose keys it
+    /// leaves as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub numeric: Option<Value>,
 }
 
 impl KeyMaterial {
@@ -82,6 +88,12 @@ impl KeyMaterial {
         }
         if self.seed != old.seed {
             why.push(format!("seed {} -> {}", old.seed, self.seed));
+        }
+        if self.numeric != old.numeric {
+            let mut d = Vec::new();
+            let (o, n) = (old.numeric.clone().unwrap_or(Value::Null), self.numeric.clone().unwrap_or(Value::Null));
+            diff_values("numeric", &o, &n, &mut d);
+            why.push(format!("numeric environment changed: {}", d.join(", ")));
         }
         if self.scenario != old.scenario {
             let mut d = Vec::new();
@@ -164,6 +176,7 @@ mod tests {
             scenario: Value::Null,
             inputs: BTreeMap::from([("scenario".to_string(), vec!["ab".to_string()])]),
             input_ids: None,
+            numeric: None,
         }
     }
 
@@ -184,13 +197,26 @@ mod tests {
         b.kind_version = 2;
         let why = b.diff(&base());
         assert_eq!(why, ["code changed (0.1.0 v1 -> 0.1.0 v2)", "params changed: episodes 4 -> 6"]);
+        let mut c = base();
+        c.numeric = Some(json!({"mode": "fast"}));
+        let mut d = base();
+        d.numeric = Some(json!({"mode": "reproducible"}));
+        assert_eq!(c.diff(&d), ["numeric environment changed: numeric.mode \"reproducible\" -> \"fast\""]);
+    }
+
+    #[test]
+    fn a_key_without_a_numeric_environment_is_what_it_was() {
+        // The encoding of kinds that do not depend on the kernels is unchanged: old stores
+        // and lockfiles stay valid for them.
+        let text = String::from_utf8(base().canonical()).unwrap();
+        assert!(!text.contains("numeric"), "{text}");
     }
 
     proptest! {
         /// A key changes exactly when one of its inputs changes.
         #[test]
         fn key_changes_exactly_when_an_input_changes(
-            field in 0usize..7, episodes in 0u64..1000, seed in 0u64..1000, digest in "[0-9a-f]{8}", v in 1u32..5,
+            field in 0usize..8, episodes in 0u64..1000, seed in 0u64..1000, digest in "[0-9a-f]{8}", v in 1u32..5,
         ) {
             let a = base();
             let mut b = base();
@@ -201,6 +227,7 @@ mod tests {
                 3 => b.kind_version = v,
                 4 => b.code = format!("0.{v}.0"),
                 5 => b.scenario = json!({"base": "simple", "max_steps": episodes}),
+                6 => b.numeric = Some(json!({"mode": "fast", "cpu": digest})),
                 _ => {}
             }
             prop_assert_eq!(a == b, a.key() == b.key());

@@ -39,6 +39,11 @@ pub struct Lockfile {
     pub profile: Option<String>,
     /// Instances in plan order.
     pub instances: Vec<LockedInstance>,
+    /// Where its artifacts were computed: the environment (see
+    /// [`crate::Kinds::with_numeric`]) of the last run that computed any of them. A run that
+    /// only finds them cached keeps it, so a warm run elsewhere rewrites the same bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub made_on: Option<serde_json::Value>,
 }
 
 impl Lockfile {

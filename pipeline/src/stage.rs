@@ -162,6 +162,12 @@ pub trait StageKind: Send + Sync {
     fn reads_input_ids(&self) -> bool {
         false
     }
+    /// Whether, with these (resolved) params, its float results depend on the numeric
+    /// environment (the kernels a numeric library picks): then the identity of that
+    /// environment ([`Kinds::with_numeric`]) joins its key. Default: no.
+    fn numeric(&self, _params: &Value) -> bool {
+        false
+    }
     /// Run: read the inputs, write the outputs into `ctx.out_dir`.
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String>;
 }
@@ -171,12 +177,34 @@ pub trait StageKind: Send + Sync {
 pub struct Kinds {
     kinds: BTreeMap<&'static str, Box<dyn StageKind>>,
     code_identity: String,
+    numeric: Option<Value>,
+    environment: Option<Value>,
 }
 
 impl Kinds {
     /// An empty set; `code_identity` (e.g. the stage crate's version) enters every key.
     pub fn new(code_identity: impl Into<String>) -> Self {
-        Self { kinds: BTreeMap::new(), code_identity: code_identity.into() }
+        Self { kinds: BTreeMap::new(), code_identity: code_identity.into(), numeric: None, environment: None }
+    }
+
+    /// The numeric environment: `identity` joins the key of every kind whose floats depend on
+    /// it ([`StageKind::numeric`]), so an artifact made under one is never served for another;
+    /// `environment`, a fuller description of where this process computes (versions, kernels
+    /// read back, processor), is recorded in every manifest it publishes and in the lockfile.
+    pub fn with_numeric(mut self, identity: Value, environment: Option<Value>) -> Self {
+        self.numeric = Some(identity);
+        self.environment = environment;
+        self
+    }
+
+    /// The identity that numeric kinds' keys carry, if set.
+    pub fn numeric_identity(&self) -> Option<&Value> {
+        self.numeric.as_ref()
+    }
+
+    /// What this process records about where it computes, if set.
+    pub fn environment(&self) -> Option<&Value> {
+        self.environment.as_ref()
     }
 
     /// Add a kind.

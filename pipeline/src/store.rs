@@ -49,6 +49,10 @@ pub struct Manifest {
     pub datasets: Vec<DatasetOut>,
     /// What the key was made of.
     pub material: KeyMaterial,
+    /// The environment the stage ran under (see [`crate::Kinds::with_numeric`]): numeric
+    /// mode, library versions, kernel path, threads, processor. Informative: not in the key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<serde_json::Value>,
 }
 
 /// Where recorded roots live: the lockfiles and registries that `gc` keeps alive.
@@ -213,6 +217,27 @@ impl Store {
         Ok(FileEntry { sha256, size })
     }
 
+    /// Make the blobs of `m`, a manifest of `other`, present here too (hard links where the
+    /// file system allows, copies otherwise), so that a stage run against this store can read
+    /// them. The manifest itself is not published here.
+    pub fn link_from(&self, other: &Store, m: &Manifest) -> Result<()> {
+        for f in m.outputs.values() {
+            let dest = self.blob_path(&f.sha256);
+            if dest.exists() {
+                continue;
+            }
+            let src = other.blob_path(&f.sha256);
+            let parent = dest.parent().expect("blob has a folder");
+            fs::create_dir_all(parent).map_err(io(parent))?;
+            if fs::hard_link(&src, &dest).is_err() {
+                let tmp = self.root.join("tmp").join(format!("link.{}", unique_stamp()));
+                fs::copy(&src, &tmp).map_err(io(&src))?;
+                fs::rename(&tmp, &dest).map_err(io(&dest))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Copy a file into the blobs (for imports); returns its entry.
     pub fn ingest_copy(&self, file: &Path) -> Result<FileEntry> {
         let tmp = self.root.join("tmp").join(format!("import.{}.{}", std::process::id(), unique()));
@@ -248,6 +273,7 @@ impl Store {
         outputs: BTreeMap<String, FileEntry>,
         datasets: Vec<DatasetOut>,
         material: KeyMaterial,
+        environment: Option<serde_json::Value>,
     ) -> Result<Manifest> {
         let digests: BTreeMap<String, String> = outputs.iter().map(|(k, v)| (k.clone(), v.sha256.clone())).collect();
         let m = Manifest {
@@ -258,6 +284,7 @@ impl Store {
             outputs,
             datasets,
             material,
+            environment,
         };
         let bytes = serde_json::to_vec_pretty(&m).expect("serialisable");
         write_atomic(&self.root.join("tmp"), &self.action_path(key), &bytes)?;
@@ -431,6 +458,7 @@ mod tests {
             scenario: serde_json::Value::Null,
             inputs: BTreeMap::new(),
             input_ids: None,
+            numeric: None,
         }
     }
 
@@ -442,7 +470,8 @@ mod tests {
         std::fs::write(scratch.join("a.txt"), b"hello").unwrap();
         let e = s.ingest(&scratch.join("a.txt")).unwrap();
         assert_eq!(e.size, 5);
-        let m = s.publish("k1", "a", BTreeMap::from([("a.txt".to_string(), e.clone())]), vec![], material()).unwrap();
+        let m =
+            s.publish("k1", "a", BTreeMap::from([("a.txt".to_string(), e.clone())]), vec![], material(), None).unwrap();
         assert_eq!(s.cached("k1"), Some(m));
         assert!(s.verify().unwrap().quarantined.is_empty());
         std::fs::write(s.blob_path(&e.sha256), b"HELLO").unwrap();

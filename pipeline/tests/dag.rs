@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use mmots_pipeline::progress::Quiet;
 use mmots_pipeline::{
     plan, InputSpec, Kinds, LocalExecutor, Outcome, ParamError, Plan, RunOptions, RunReport, Runner, SpecFile,
-    StageContext, StageKind, StageOutput, Store,
+    StageContext, StageKind, StageOutput, Store, Verdict, VerifyLine,
 };
 use serde_json::Value;
 
@@ -296,4 +296,109 @@ fn semantic_errors_name_the_path_and_line() {
         let e = plan(&SpecFile::parse("t.yaml", text).unwrap(), None, &k).unwrap_err().to_string();
         assert!(e.contains(want), "expected '{want}' in '{e}'");
     }
+}
+
+fn verify(p: &Plan, k: &Kinds, store: &Store, lock: &mmots_pipeline::Lockfile, only: Option<&str>) -> Vec<VerifyLine> {
+    let cancel = AtomicBool::new(false);
+    let scratch_dir = tempfile::tempdir().unwrap();
+    let scratch = Store::open(scratch_dir.path()).unwrap();
+    let selected: Vec<bool> = p.instances.iter().map(|i| only.is_none_or(|o| o == i.id)).collect();
+    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel }
+        .verify(lock, &selected, &scratch, &LocalExecutor { jobs: 2 })
+        .unwrap()
+}
+
+#[test]
+fn verify_recomputes_from_the_lockfile_and_names_what_diverges() {
+    let k = kinds(1, 0);
+    let p = make_plan(&spec("verify", 2), &k);
+    let dir = tempfile::tempdir().unwrap();
+    let lock_path = dir.path().join("t.lock");
+    let store = Store::open(dir.path().join("store")).unwrap();
+    let cancel = AtomicBool::new(false);
+    Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel }
+        .run(&LocalExecutor { jobs: 2 }, &RunOptions::default(), Some(&lock_path))
+        .unwrap();
+    let lock = mmots_pipeline::Lockfile::read(&lock_path).unwrap();
+    let manifests_before = std::fs::read_dir(store.root().join("actions")).unwrap().count();
+
+    // From an empty store everything is recomputed and matches.
+    let empty = Store::open(dir.path().join("empty")).unwrap();
+    let lines = verify(&p, &k, &empty, &lock, None);
+    assert_eq!(lines.len(), 7);
+    assert!(lines.iter().all(|l| l.verdict == Verdict::Same && l.selected), "{lines:?}");
+
+    // One instance, its input read from the store: only it is recomputed.
+    let lines = verify(&p, &k, &store, &lock, Some("len[text=xyz]"));
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert_eq!((lines[0].id.as_str(), &lines[0].verdict), ("len[text=xyz]", &Verdict::Same));
+    assert_eq!(std::fs::read_dir(store.root().join("actions")).unwrap().count(), manifests_before, "nothing published");
+
+    // A lockfile whose digest for one instance was changed: that one diverges, with its file
+    // named, and what reads it from the recomputation cannot be compared.
+    let mut bad = lock.clone();
+    let e = bad.instances.iter_mut().find(|i| i.id == "len[text=xyz]").unwrap();
+    e.output_digest = "0".repeat(64);
+    e.outputs.get_mut("len.txt").unwrap().sha256 = "f".repeat(64);
+    let lines = verify(&p, &k, &empty, &bad, None);
+    let by: BTreeMap<&str, &Verdict> = lines.iter().map(|l| (l.id.as_str(), &l.verdict)).collect();
+    let Verdict::Diverged(files) = by["len[text=xyz]"] else { panic!("{lines:?}") };
+    assert_eq!(files.len(), 1);
+    assert!(files[0].starts_with("len.txt: ffffffffffff -> "), "{files:?}");
+    assert_eq!(by["len[text=ab]"], &Verdict::Same);
+    assert_eq!(by["all"], &Verdict::InputDiverged("len[text=xyz]".into()));
+    // With the true inputs in the store, `all` itself is compared, and matches.
+    let lines = verify(&p, &k, &store, &bad, Some("all"));
+    assert_eq!(lines.iter().map(|l| (&l.id[..], &l.verdict)).collect::<Vec<_>>(), [("all", &Verdict::Same)]);
+}
+
+/// Writes a number that depends on the "numeric environment" it is told.
+struct Numeric;
+
+impl StageKind for Numeric {
+    fn name(&self) -> &'static str {
+        "numeric"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(p.clone())
+    }
+    fn numeric(&self, p: &Value) -> bool {
+        p["float"].as_bool().unwrap_or(false)
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        std::fs::write(ctx.out_dir.join("x.txt"), ctx.params.to_string()).map_err(|e| e.to_string())?;
+        Ok(StageOutput::default())
+    }
+}
+
+#[test]
+fn the_numeric_environment_keys_only_the_kinds_that_depend_on_it() {
+    let text = "name: n\nseed: 0\nstages:\n  a: {kind: numeric, params: {float: true}}\n  b: {kind: numeric, params: {float: false}}\n";
+    let keys = |identity: Option<Value>| {
+        let mut k = Kinds::new("test").with(Numeric);
+        if let Some(id) = identity {
+            k = k.with_numeric(id, Some(serde_json::json!({"cpu": "test"})));
+        }
+        let p = make_plan(text, &k);
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let r = run(&p, &k, &store, &RunOptions::default());
+        let m: Vec<mmots_pipeline::Manifest> =
+            r.instances.iter().map(|i| store.cached(i.key.as_ref().unwrap()).unwrap()).collect();
+        (r.instances.iter().map(|i| i.key.clone().unwrap()).collect::<Vec<_>>(), m)
+    };
+    let (none, _) = keys(None);
+    let (repro, m) = keys(Some(serde_json::json!({"mode": "reproducible"})));
+    let (fast, _) = keys(Some(serde_json::json!({"mode": "fast", "cpu": "x"})));
+    assert_eq!(none[1], repro[1], "a kind that does not depend on it keeps its key");
+    assert_eq!(repro[1], fast[1]);
+    assert_ne!(none[0], repro[0]);
+    assert_ne!(repro[0], fast[0], "a fast artifact is never served as a reproducible one");
+    assert_eq!(m[0].material.numeric, Some(serde_json::json!({"mode": "reproducible"})));
+    assert_eq!(m[1].material.numeric, None);
+    // Every instance records where it ran.
+    assert!(m.iter().all(|m| m.environment == Some(serde_json::json!({"cpu": "test"}))));
 }
