@@ -25,6 +25,12 @@ enum Command {
     Status(pipeline::StatusArgs),
     /// List the output files of a spec's last run and where they are in the store.
     Outputs(pipeline::StatusArgs),
+    /// Recompute instances from their stored inputs (into a scratch area) and compare every
+    /// output digest with the lockfile's; exits non-zero if any differs.
+    Verify(pipeline::VerifyArgs),
+    /// The numeric environment libtorch computes in, read back from inside the process, as
+    /// JSON (mode, versions, MKL's branch, ATen's kernels, threads, processor).
+    Numeric(pipeline::NumericArg),
     /// Check or clean the artifact store.
     #[command(subcommand)]
     Store(pipeline::StoreCmd),
@@ -35,12 +41,28 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    // Commands that may compute with libtorch settle the numeric mode first: before libtorch
+    // does any work and before any thread starts (this may start the binary again).
+    let numeric = match &cli.command {
+        Command::Run(a) => Some(a.numeric),
+        Command::Verify(a) => Some(a.numeric),
+        Command::Numeric(a) => Some(*a),
+        _ => None,
+    };
+    if let Some(n) = numeric {
+        if let Err(e) = n.mode().and_then(|m| mmots_learn::numeric::settle(m).map_err(anyhow::Error::from)) {
+            eprintln!("error: numeric mode: {e:#}");
+            return std::process::ExitCode::FAILURE;
+        }
+    }
     let result = match cli.command {
         Command::Sim(a) => sim::run(&a),
         Command::Scenario(a) => sim::show_scenario(&a),
         Command::Run(a) => pipeline::run(&a),
         Command::Status(a) => pipeline::status(&a, &Default::default()),
         Command::Outputs(a) => pipeline::outputs(&a),
+        Command::Verify(a) => pipeline::verify(&a),
+        Command::Numeric(a) => pipeline::numeric(&a),
         Command::Store(c) => pipeline::store_cmd(&c),
         Command::Datasets(c) => pipeline::datasets_cmd(&c),
     };

@@ -1,5 +1,5 @@
-//! `mmots run`, `mmots status`, `mmots outputs`, `mmots store ...` and `mmots datasets ...`:
-//! the pipeline's command line.
+//! `mmots run`, `mmots status`, `mmots outputs`, `mmots verify`, `mmots numeric`, `mmots
+//! store ...` and `mmots datasets ...`: the pipeline's command line.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
+use mmots_learn::numeric::{self, Mode};
 use mmots_pipeline::registry::parse_ref;
 use mmots_pipeline::{
-    plan, reporter, LocalExecutor, Lockfile, Outcome, Plan, Registry, RunOptions, Runner, SpecFile, Store,
+    plan, reporter, LocalExecutor, Lockfile, Outcome, Plan, Registry, RunOptions, Runner, SpecFile, Store, Verdict,
 };
 
 /// Environment variable naming the registry folder.
@@ -42,6 +43,24 @@ impl Places {
     }
 }
 
+/// The numeric mode of libtorch.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct NumericArg {
+    /// Numeric mode: `reproducible` (the default: MKL's COMPATIBLE branch, ATen's baseline
+    /// kernels, one thread; the same bytes on every x86-64 machine) or `fast` (the processor's
+    /// own kernels; the same bytes only on the same processor). Default: $MMOTS_NUMERIC, else
+    /// reproducible. It is part of the key of every stage that computes with libtorch.
+    #[arg(long, value_name = "MODE")]
+    pub numeric: Option<Mode>,
+}
+
+impl NumericArg {
+    /// The mode chosen by the flag or the environment.
+    pub fn mode(&self) -> Result<Mode> {
+        Mode::choose(self.numeric).map_err(anyhow::Error::msg)
+    }
+}
+
 /// Arguments of `mmots run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -69,6 +88,37 @@ pub struct RunArgs {
     #[arg(long, default_value = "reports")]
     pub reports: PathBuf,
     #[command(flatten)]
+    pub numeric: NumericArg,
+    #[command(flatten)]
+    pub places: Places,
+}
+
+/// Arguments of `mmots verify`.
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// The experiment spec (YAML); its lockfile is what is checked.
+    pub spec: PathBuf,
+    /// Profile to apply.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Recompute only this instance (its inputs from the store, or recomputed first).
+    #[arg(long, conflicts_with = "sample")]
+    pub only: Option<String>,
+    /// Recompute N instances drawn from the lockfile (the same N for the same --sample-seed).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub sample: Option<u32>,
+    /// Seed of the --sample draw.
+    #[arg(long, default_value_t = 0)]
+    pub sample_seed: u64,
+    /// Stage instances at once (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub jobs: Option<u16>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub numeric: NumericArg,
+    #[command(flatten)]
     pub places: Places,
 }
 
@@ -80,6 +130,8 @@ pub struct StatusArgs {
     /// Profile to apply.
     #[arg(long)]
     pub profile: Option<String>,
+    #[command(flatten)]
+    pub numeric: NumericArg,
     #[command(flatten)]
     pub places: Places,
 }
@@ -133,8 +185,13 @@ pub enum DatasetsCmd {
 
 static CANCEL: AtomicBool = AtomicBool::new(false);
 
-fn load(spec: &Path, profile: Option<&str>) -> Result<(Plan, mmots_pipeline::Kinds)> {
-    let kinds = all_kinds();
+fn load(
+    spec: &Path,
+    profile: Option<&str>,
+    mode: Mode,
+    environment: Option<&numeric::Environment>,
+) -> Result<(Plan, mmots_pipeline::Kinds)> {
+    let kinds = all_kinds(mode, environment);
     let file = SpecFile::read(spec)?;
     let plan = plan(&file, profile, &kinds)?;
     Ok((plan, kinds))
@@ -146,8 +203,12 @@ fn short(key: &Option<String>) -> String {
 
 /// `mmots run`.
 pub fn run(a: &RunArgs) -> Result<()> {
+    let mode = a.numeric.mode()?;
+    // `main` settled the mode; this reads it back from the libraries and refuses to compute
+    // if it is not in force.
+    let env = mode.check().map_err(anyhow::Error::msg)?;
     // The spec is checked in full before the store is touched.
-    let (plan, kinds) = load(&a.spec, a.profile.as_deref())?;
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, Some(&env))?;
     let force: BTreeSet<String> = a.force.iter().cloned().collect();
     for f in &force {
         if !plan.instances.iter().any(|i| &i.stage == f) {
@@ -160,6 +221,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             &StatusArgs {
                 spec: a.spec.clone(),
                 profile: a.profile.clone(),
+                numeric: a.numeric,
                 places: Places { store: a.places.store.clone(), registry: None },
             },
             &force,
@@ -244,10 +306,14 @@ pub fn run(a: &RunArgs) -> Result<()> {
 
 /// `mmots status` (and `run --dry-run`).
 pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
-    let (plan, kinds) = load(&a.spec, a.profile.as_deref())?;
+    let mode = a.numeric.mode()?;
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, None)?;
     // Reading the status must not create a store.
     let store = Store::at(Store::resolve_root(a.places.store.as_deref()));
     let lock = Lockfile::read_optional(&Lockfile::path_for(&a.spec, a.profile.as_deref()))?;
+    if let Some(note) = lock.as_ref().and_then(|l| other_machine(l, mode)) {
+        println!("{note}");
+    }
     let progress = reporter(true);
     let runner = Runner {
         plan: &plan,
@@ -269,6 +335,122 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
         println!("{}  {:<40} {state}", short(&l.key), l.id);
     }
     println!("{} instance(s): {} cached, {would} would run", lines.len(), lines.len() - would);
+    Ok(())
+}
+
+/// A note when the lockfile's artifacts were computed on another processor than this one.
+fn other_machine(lock: &Lockfile, mode: Mode) -> Option<String> {
+    let made: numeric::Environment = serde_json::from_value(lock.made_on.clone()?).ok()?;
+    let (cpu, isa) = (numeric::cpu_model(), numeric::isa());
+    if made.cpu == cpu && made.isa == isa {
+        return None;
+    }
+    let consequence = match mode {
+        Mode::Reproducible => {
+            "instances computed in the reproducible mode should give the locked bytes here (`mmots verify` checks)"
+        }
+        Mode::Fast => "in the fast mode this machine computes other bytes: its libtorch stages have keys of their own",
+    };
+    Some(format!(
+        "note: the lockfile was made on another machine: {} ({}, MKL auto branch {}, numeric mode {}); this one is {cpu} ({isa}); {consequence}",
+        made.cpu,
+        made.isa,
+        made.mkl_auto_branch.as_deref().unwrap_or("unknown"),
+        made.mode,
+    ))
+}
+
+/// `mmots numeric`: the environment read back from the libraries.
+pub fn numeric(a: &NumericArg) -> Result<()> {
+    let mode = a.mode()?;
+    let env = mode.check().map_err(anyhow::Error::msg)?;
+    let out = serde_json::json!({"environment": env, "key": mode.identity()});
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// `mmots verify`: recompute instances into a scratch store and compare with the lockfile.
+pub fn verify(a: &VerifyArgs) -> Result<()> {
+    let mode = a.numeric.mode()?;
+    let env = mode.check().map_err(anyhow::Error::msg)?;
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, Some(&env))?;
+    let lock_path = Lockfile::path_for(&a.spec, a.profile.as_deref());
+    let lock = Lockfile::read(&lock_path)
+        .with_context(|| format!("no lockfile to verify against: run `mmots run {}` first", a.spec.display()))?;
+    let locked: Vec<bool> = plan.instances.iter().map(|i| lock.get(&i.id).is_some()).collect();
+    let selected: Vec<bool> = if let Some(id) = &a.only {
+        if !plan.instances.iter().any(|i| &i.id == id) {
+            bail!("--only {id}: no such instance in {} (see `mmots status`)", a.spec.display());
+        }
+        plan.instances.iter().map(|i| &i.id == id).collect()
+    } else if let Some(n) = a.sample {
+        // A draw that depends only on the seed and the locked keys.
+        let mut order: Vec<(String, usize)> = plan
+            .instances
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| locked[*i])
+            .map(|(i, inst)| {
+                let key = &lock.get(&inst.id).expect("locked").key;
+                (mmots_pipeline::key::sha256_hex(format!("{}:{key}", a.sample_seed).as_bytes()), i)
+            })
+            .collect();
+        order.sort();
+        let mut s = vec![false; plan.instances.len()];
+        for (_, i) in order.into_iter().take(n as usize) {
+            s[i] = true;
+        }
+        s
+    } else {
+        locked.clone()
+    };
+    let store = a.places.store()?;
+    let scratch_dir = store.root().join("tmp").join(format!("verify.{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch_dir);
+    let scratch = Store::open(&scratch_dir)?;
+    let progress = reporter(a.quiet);
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    let jobs =
+        a.jobs.map(usize::from).unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let runner = Runner {
+        plan: &plan,
+        kinds: &kinds,
+        store: &store,
+        registry: None,
+        progress: progress.as_ref(),
+        cancel: &CANCEL,
+    };
+    let started = std::time::Instant::now();
+    let result = runner.verify(&lock, &selected, &scratch, &LocalExecutor { jobs });
+    let _ = std::fs::remove_dir_all(&scratch_dir);
+    let lines = result?;
+    let mut bad = Vec::new();
+    for l in &lines {
+        let what = match &l.verdict {
+            Verdict::Same => "same".to_string(),
+            Verdict::Diverged(files) => format!("DIVERGED: {}", files.join("; ")),
+            Verdict::KeyChanged(why) => format!("KEY CHANGED: {}", why.join("; ")),
+            Verdict::InputDiverged(u) => format!("not compared: its input {u} diverged"),
+            Verdict::Failed(e) => format!("FAILED: {e}"),
+        };
+        if l.verdict != Verdict::Same {
+            bad.push(l.id.as_str());
+        }
+        let why = if l.selected { "" } else { " (an input, recomputed)" };
+        println!("{:<40} {what}{why}", l.id);
+    }
+    println!(
+        "{} instance(s) recomputed ({} asked for) in {:.2} s (numeric mode {mode}): {} same, {} not; lockfile {}",
+        lines.len(),
+        lines.iter().filter(|l| l.selected).count(),
+        started.elapsed().as_secs_f64(),
+        lines.len() - bad.len(),
+        bad.len(),
+        lock_path.display()
+    );
+    if let Some(first) = bad.first() {
+        bail!("{} instance(s) do not reproduce the lockfile; the first: {first}", bad.len());
+    }
     Ok(())
 }
 
@@ -401,7 +583,11 @@ fn publish_reports(
     Ok(())
 }
 
-/// Every stage kind of the binary: the game's and the report.
-pub fn all_kinds() -> mmots_pipeline::Kinds {
-    mmots_flow::kinds().with(mmots_report::ReportKind)
+/// Every stage kind of the binary: the game's and the report, with the numeric mode's
+/// identity for the keys of those that compute with libtorch and, where it was read back, the
+/// environment to record.
+pub fn all_kinds(mode: Mode, environment: Option<&numeric::Environment>) -> mmots_pipeline::Kinds {
+    let identity = serde_json::to_value(mode.identity()).expect("serialisable");
+    let env = environment.map(|e| serde_json::to_value(e).expect("serialisable"));
+    mmots_flow::kinds().with(mmots_report::ReportKind).with_numeric(identity, env)
 }

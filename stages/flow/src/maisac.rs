@@ -224,6 +224,9 @@ impl StageKind for MaisacKind {
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
+    fn numeric(&self, _: &Value) -> bool {
+        true
+    }
     fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
         if params.get("select").is_some_and(|v| !v.is_null()) {
             vec!["scenario", "selection"]
@@ -532,6 +535,9 @@ impl StageKind for IppoKind {
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse_ippo(params)?).expect("serialisable"))
+    }
+    fn numeric(&self, _: &Value) -> bool {
+        true
     }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)

@@ -389,6 +389,9 @@ impl StageKind for OfflineKind {
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
+    fn numeric(&self, _: &Value) -> bool {
+        true
+    }
     fn work_units(&self, params: &Value) -> u64 {
         params["steps"].as_u64().unwrap_or(1).div_ceil(50)
     }

@@ -194,6 +194,10 @@ impl StageKind for RolloutKind {
     fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
         crate::policy::required_inputs(params)
     }
+    fn numeric(&self, params: &Value) -> bool {
+        // A trained policy acts through libtorch.
+        crate::policy::required_inputs(params).contains(&"model")
+    }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
     }

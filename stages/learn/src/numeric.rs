@@ -1,0 +1,390 @@
+//! The numeric environment libtorch computes in, and the two modes the program chooses.
+//!
+//! Float results of a training follow the kernels that MKL and ATen pick for the processor:
+//! the same seed gives other weights on an AVX-512 Intel than on an AVX2 AMD. Both libraries
+//! read their choice from the environment at first use (`MKL_CBWR` for MKL's conditional
+//! numerical reproducibility, `ATEN_CPU_CAPABILITY` for ATen's vectorised kernels; libgomp
+//! reads `OMP_NUM_THREADS` when it is loaded, before `main`), so a mode is settled by starting
+//! the process with its variables set: [`settle`] re-executes the binary when they are not.
+//!
+//! - [`Mode::Reproducible`] (the default): MKL's COMPATIBLE branch (the one fixed branch every
+//!   x86-64 processor accepts), ATen's `default` (baseline x86-64) kernels, one thread: the
+//!   same bytes on every x86-64 machine.
+//! - [`Mode::Fast`]: whatever the processor does best (MKL's and ATen's own choice), one
+//!   thread: the same bytes only on the same kind of processor, so its stage keys carry the
+//!   processor and its kernel path.
+
+use std::ffi::{c_char, c_int, c_void, CStr, CString, OsString};
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+/// Environment variable that names the mode (`reproducible` or `fast`).
+pub const MODE_ENV: &str = "MMOTS_NUMERIC";
+/// Set in the re-executed process, so that it never re-executes again.
+const SETTLED_ENV: &str = "MMOTS_NUMERIC_SETTLED";
+/// The libtorch version `tch` is built against (its build script checks it).
+pub const TORCH_VERSION: &str = "2.13.0";
+/// Threads of every libtorch and MKL pool, in both modes: the pipeline runs stages side by
+/// side instead, and a fixed count is part of reproducibility.
+pub const THREADS: i32 = 1;
+
+/// How libtorch computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// The same bytes on every x86-64 machine (MKL COMPATIBLE, ATen `default`, one thread).
+    #[default]
+    Reproducible,
+    /// The processor's best kernels: the same bytes only on the same processor.
+    Fast,
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Mode::Reproducible => "reproducible",
+            Mode::Fast => "fast",
+        })
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "reproducible" => Ok(Mode::Reproducible),
+            "fast" => Ok(Mode::Fast),
+            other => Err(format!("numeric mode '{other}': expected 'reproducible' or 'fast'")),
+        }
+    }
+}
+
+impl Mode {
+    /// The mode named by `flag`, else by [`MODE_ENV`], else [`Mode::Reproducible`].
+    pub fn choose(flag: Option<Mode>) -> Result<Mode, String> {
+        match flag {
+            Some(m) => Ok(m),
+            None => match std::env::var(MODE_ENV) {
+                Ok(s) if !s.is_empty() => s.parse().map_err(|e| format!("${MODE_ENV}: {e}")),
+                _ => Ok(Mode::Reproducible),
+            },
+        }
+    }
+
+    /// The environment variables this mode sets (`Some`) or removes (`None`) before libtorch
+    /// starts.
+    pub fn variables(self) -> Vec<(&'static str, Option<&'static str>)> {
+        let mut v =
+            vec![("OMP_NUM_THREADS", Some("1")), ("MKL_NUM_THREADS", Some("1")), ("MKL_DYNAMIC", Some("FALSE"))];
+        match self {
+            Mode::Reproducible => {
+                v.push(("MKL_CBWR", Some("COMPATIBLE")));
+                v.push(("ATEN_CPU_CAPABILITY", Some("default")));
+            }
+            Mode::Fast => {
+                v.push(("MKL_CBWR", None));
+                v.push(("ATEN_CPU_CAPABILITY", None));
+            }
+        }
+        v
+    }
+
+    /// Whether this process was started with the mode's variables.
+    pub fn in_force(self) -> bool {
+        self.variables().iter().all(|(k, want)| std::env::var(k).ok().as_deref() == *want)
+    }
+
+    /// What a stage key of a kind whose output depends on libtorch's kernels carries: the
+    /// mode's fixed settings, and in the fast mode the processor and the kernel path it gets
+    /// (MKL's branch for it, ATen's widest kernels). Does no libtorch work (`mmots status`
+    /// computes keys too): MKL's branch is a look at the processor.
+    pub fn identity(self) -> Identity {
+        let (mkl, aten, cpu) = match self {
+            Mode::Reproducible => ("COMPATIBLE".to_string(), "default".to_string(), None),
+            Mode::Fast => (
+                mkl_cbwr_auto().map_or_else(|| "unknown".to_string(), branch_name),
+                isa().to_string(),
+                Some(cpu_model()),
+            ),
+        };
+        Identity {
+            mode: self,
+            torch: TORCH_VERSION.into(),
+            mkl_cbwr: mkl,
+            aten_capability: aten,
+            threads: THREADS,
+            cpu,
+        }
+    }
+
+    /// Check that the libraries compute as this mode says, reading back from inside the
+    /// process what they allow (MKL's branch, ATen's capability): the first libtorch work of a
+    /// process that trains. Returns the environment to record, or what is wrong.
+    pub fn check(self) -> Result<Environment, String> {
+        let env = Environment::read_back(self);
+        let want = self.identity();
+        let aten_ok = env.aten_capability.as_deref().is_none_or(|a| match self {
+            Mode::Reproducible => a.eq_ignore_ascii_case(&want.aten_capability),
+            // Fast: ATen's own pick. It can be below the best the processor has (no such build).
+            Mode::Fast => true,
+        });
+        let mkl_ok = match (self, env.mkl_cbwr.as_deref()) {
+            (Mode::Reproducible, Some(b)) => b == "COMPATIBLE",
+            _ => true,
+        };
+        if !aten_ok || !mkl_ok || env.threads != THREADS {
+            return Err(format!(
+                "numeric mode {self} is not in force in this process: MKL branch {}, ATen capability {}, {} thread(s) \
+                 (expected {}, {}, {THREADS}); start it through `mmots`, which sets them",
+                env.mkl_cbwr.as_deref().unwrap_or("unknown"),
+                env.aten_capability.as_deref().unwrap_or("unknown"),
+                env.threads,
+                want.mkl_cbwr,
+                want.aten_capability
+            ));
+        }
+        Ok(env)
+    }
+}
+
+/// Start this program again with `mode`'s variables unless they are set already; returns only
+/// when they are (or with the error of a failed `exec`). Call it first, before any libtorch
+/// call and before any thread starts.
+pub fn settle(mode: Mode) -> std::io::Result<()> {
+    if mode.in_force() {
+        return Ok(());
+    }
+    if std::env::var_os(SETTLED_ENV).is_some() {
+        return Err(std::io::Error::other(format!(
+            "numeric mode {mode}: the variables are still not set after re-executing (is something \
+             in the way, a wrapper that rewrites the environment?)"
+        )));
+    }
+    use std::os::unix::process::CommandExt;
+    let exe = std::env::current_exe()?;
+    let mut cmd = std::process::Command::new(exe);
+    let args: Vec<OsString> = std::env::args_os().skip(1).collect();
+    cmd.args(args);
+    for (k, v) in mode.variables() {
+        match v {
+            Some(v) => cmd.env(k, v),
+            None => cmd.env_remove(k),
+        };
+    }
+    cmd.env(SETTLED_ENV, mode.to_string());
+    Err(cmd.exec())
+}
+
+/// What the key of a libtorch-dependent stage carries (see [`Mode::identity`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Identity {
+    /// The mode.
+    pub mode: Mode,
+    /// libtorch's version.
+    pub torch: String,
+    /// MKL's branch: `COMPATIBLE`, or in the fast mode the one MKL picks for this processor.
+    pub mkl_cbwr: String,
+    /// ATen's kernels: `default`, or in the fast mode the best the processor has.
+    pub aten_capability: String,
+    /// Thread count.
+    pub threads: i32,
+    /// The processor's model name (fast mode only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<String>,
+}
+
+/// The numeric environment a stage ran under, as recorded in its stored record.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Environment {
+    /// The mode.
+    pub mode: Mode,
+    /// libtorch's version.
+    pub torch: String,
+    /// MKL's version string, read from the library.
+    pub mkl: Option<String>,
+    /// MKL's conditional numerical reproducibility branch, read back (`COMPATIBLE`, `AUTO`,
+    /// `OFF`, an instruction set...).
+    pub mkl_cbwr: Option<String>,
+    /// The branch MKL's AUTO picks on this processor.
+    pub mkl_auto_branch: Option<String>,
+    /// ATen's kernel capability, read back (`DEFAULT`, `AVX2`, `AVX512`).
+    pub aten_capability: Option<String>,
+    /// libtorch's intra-op threads.
+    pub threads: i32,
+    /// The processor's model name.
+    pub cpu: String,
+    /// The widest vector extension the processor has, in ATen's terms (`avx512`, `avx2`,
+    /// `default`).
+    pub isa: String,
+}
+
+impl Environment {
+    /// Read the libraries' settings back (this is a first use of MKL and ATen: call it only
+    /// once the mode is settled).
+    pub fn read_back(mode: Mode) -> Environment {
+        Environment {
+            mode,
+            torch: TORCH_VERSION.into(),
+            mkl: mkl_version(),
+            mkl_cbwr: mkl_cbwr_get(1).map(branch_name),
+            mkl_auto_branch: mkl_cbwr_auto().map(branch_name),
+            aten_capability: aten_capability(),
+            threads: tch::get_num_threads(),
+            cpu: cpu_model(),
+            isa: isa().into(),
+        }
+    }
+}
+
+/// The processor's model name (`/proc/cpuinfo`), or `unknown`.
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The widest kernels ATen could pick here: `avx512` (F, BW, VL, DQ), `avx2` (with FMA), or
+/// `default`.
+pub fn isa() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512dq");
+        if avx512 {
+            return "avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            return "avx2";
+        }
+    }
+    "default"
+}
+
+fn symbol(name: &str) -> *mut c_void {
+    let c = CString::new(name).expect("no NUL");
+    // SAFETY: dlsym on the global namespace with a valid C string; libtorch is linked into
+    // the process, so its exported symbols are found there.
+    unsafe { libc::dlsym(libc::RTLD_DEFAULT, c.as_ptr()) }
+}
+
+/// `mkl_cbwr_get(what)` (exported by libtorch_cpu as `mkl_serv_cbwr_get`).
+fn mkl_cbwr_get(what: c_int) -> Option<c_int> {
+    let p = symbol("mkl_serv_cbwr_get");
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: the symbol is MKL's `int mkl_cbwr_get(int)`.
+    let f: extern "C" fn(c_int) -> c_int = unsafe { std::mem::transmute(p) };
+    Some(f(what))
+}
+
+fn mkl_cbwr_auto() -> Option<c_int> {
+    let p = symbol("mkl_serv_cbwr_get_auto_branch");
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: MKL's `int mkl_cbwr_get_auto_branch(void)`.
+    let f: extern "C" fn() -> c_int = unsafe { std::mem::transmute(p) };
+    Some(f())
+}
+
+/// MKL's branch constants (`mkl_cbwr.h`).
+fn branch_name(b: c_int) -> String {
+    match b {
+        0 => "OFF".into(),
+        1 => "BRANCH_OFF".into(),
+        2 => "AUTO".into(),
+        3 => "COMPATIBLE".into(),
+        4 => "SSE2".into(),
+        6 => "SSSE3".into(),
+        7 => "SSE4_1".into(),
+        8 => "SSE4_2".into(),
+        9 => "AVX".into(),
+        10 => "AVX2".into(),
+        11 => "AVX512_MIC".into(),
+        12 => "AVX512".into(),
+        13 => "AVX512_MIC_E1".into(),
+        14 => "AVX512_E1".into(),
+        other => format!("branch {other}"),
+    }
+}
+
+fn mkl_version() -> Option<String> {
+    let p = symbol("MKL_Get_Version_String");
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: MKL's `void MKL_Get_Version_String(char* buf, int len)`; it writes a
+    // NUL-terminated string of at most `len` bytes.
+    let f: extern "C" fn(*mut c_char, c_int) = unsafe { std::mem::transmute(p) };
+    let mut buf = [0 as c_char; 256];
+    f(buf.as_mut_ptr(), buf.len() as c_int - 1);
+    // SAFETY: zero-initialised and written with a terminator within the buffer.
+    let s = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy().trim().to_string();
+    (!s.is_empty()).then_some(s)
+}
+
+/// libstdc++'s `std::string` (the C++11 ABI): pointer, length, then 16 bytes of inline buffer
+/// or the capacity.
+#[repr(C)]
+struct CxxString {
+    ptr: *const u8,
+    len: usize,
+    buf: [u8; 16],
+}
+
+/// ATen's `at::get_cpu_capability()`, which returns a `std::string` ("DEFAULT", "AVX2",
+/// "AVX512"). Its return value is built in memory the caller passes first (the Itanium ABI's
+/// hidden pointer), so it can be called as a C function of that pointer. The short strings it
+/// returns live in the inline buffer and need no freeing.
+fn aten_capability() -> Option<String> {
+    let p = symbol("_ZN2at18get_cpu_capabilityB5cxx11Ev");
+    if p.is_null() {
+        return None;
+    }
+    let mut out = std::mem::MaybeUninit::<CxxString>::uninit();
+    // SAFETY: see above; the function writes a valid std::string into `out`.
+    let f: extern "C" fn(*mut CxxString) = unsafe { std::mem::transmute(p) };
+    f(out.as_mut_ptr());
+    // SAFETY: initialised by the call.
+    let s = unsafe { out.assume_init_ref() };
+    // SAFETY: `ptr` points at `len` initialised bytes (the inline buffer for these short
+    // strings; a heap one, never seen, would be read and leaked, not freed).
+    let bytes = unsafe { std::slice::from_raw_parts(s.ptr, s.len) };
+    Some(String::from_utf8_lossy(bytes).into_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_parse_and_print() {
+        for m in [Mode::Reproducible, Mode::Fast] {
+            assert_eq!(m.to_string().parse::<Mode>().unwrap(), m);
+        }
+        assert!("quick".parse::<Mode>().unwrap_err().contains("expected 'reproducible' or 'fast'"));
+    }
+
+    #[test]
+    fn the_fast_identity_names_the_processor_and_the_reproducible_one_does_not() {
+        let r = Mode::Reproducible.identity();
+        assert_eq!(
+            (r.mkl_cbwr.as_str(), r.aten_capability.as_str(), r.cpu.as_deref()),
+            ("COMPATIBLE", "default", None)
+        );
+        let f = Mode::Fast.identity();
+        assert_eq!(f.cpu, Some(cpu_model()));
+        assert_eq!(f.aten_capability, isa());
+        assert_ne!(r, f);
+    }
+}
