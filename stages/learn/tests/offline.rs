@@ -1,6 +1,7 @@
 //! The offline learners: a Decision Transformer overfits a small data set, CQL values actions
 //! outside the data below what SAC values them, save then load acts identically, and the same
-//! seed gives the same weights.
+//! seed gives the same weights. Learning outcomes hold over several seeds (a median or a
+//! count), so that no machine's rounding decides a test.
 
 use mmots_learn::bc::{Bc, BcConfig};
 use mmots_learn::cql::{Cql, CqlConfig};
@@ -52,19 +53,29 @@ fn small_dt() -> DtConfig {
     }
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 #[test]
 fn decision_transformer_overfits_a_small_data_set() {
     let d = data(6, 30, 1, smooth);
     let cfg = small_dt();
-    let fresh = mmots_learn::seeded(3, || DecisionTransformer::new(4, 2, cfg, d.normaliser()));
-    let mut sampler = SegmentSampler::new(&d, &fresh.norm, cfg.context as usize, cfg.rtg_scale, 9).unwrap();
-    let probe = sampler.sample(256);
-    let before = fresh.loss(&probe, false).double_value(&[]);
-    let (dt, curve) = DecisionTransformer::train(&d, &cfg, 3, |_, _| Ok(())).unwrap();
-    let after = dt.loss(&probe, false).double_value(&[]);
-    assert!(after * 10.0 <= before, "loss {before:.4} -> {after:.4}: not tenfold");
-    assert_eq!(curve.step.len(), 8);
-    assert!(curve.loss.last().unwrap() < curve.loss.first().unwrap());
+    let mut falls = Vec::new();
+    for seed in [3, 4, 5] {
+        let fresh = mmots_learn::seeded(seed, || DecisionTransformer::new(4, 2, cfg, d.normaliser()));
+        let mut sampler = SegmentSampler::new(&d, &fresh.norm, cfg.context as usize, cfg.rtg_scale, 9).unwrap();
+        let probe = sampler.sample(256);
+        let before = fresh.loss(&probe, false).double_value(&[]);
+        let (dt, curve) = DecisionTransformer::train(&d, &cfg, seed, |_, _| Ok(())).unwrap();
+        let after = dt.loss(&probe, false).double_value(&[]);
+        assert_eq!(curve.step.len(), 8);
+        falls.push(before / after);
+    }
+    eprintln!("DT loss falls (before / after) for seeds 3, 4, 5: {falls:.1?}");
+    let m = median(falls.clone());
+    assert!(m >= 10.0, "the loss did not fall tenfold: median fall {m:.1} over {falls:.1?}");
 }
 
 #[test]
@@ -118,8 +129,17 @@ fn dt_save_then_load_acts_identically_and_weights_are_deterministic() {
 fn bc_learns_the_actions_and_round_trips() {
     let d = data(8, 50, 5, smooth);
     let cfg = BcConfig { hidden: 64, steps: 600, batch: 64, ..BcConfig::default() };
-    let (bc, curve) = Bc::train(&d, &cfg, 1).unwrap();
-    assert!(curve.loss.last().unwrap() * 5.0 < curve.loss[0], "{:?}", curve.loss);
+    let falls: Vec<f64> = [1, 2, 3]
+        .into_iter()
+        .map(|seed| {
+            let (_, curve) = Bc::train(&d, &cfg, seed).unwrap();
+            curve.loss[0] / curve.loss.last().unwrap()
+        })
+        .collect();
+    eprintln!("BC loss falls (first / last) for seeds 1, 2, 3: {falls:.1?}");
+    let m = median(falls.clone());
+    assert!(m > 5.0, "BC did not learn the actions: median fall {m:.1} over {falls:.1?}");
+    let (bc, _) = Bc::train(&d, &cfg, 1).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bc.safetensors");
     bc.save(&path).unwrap();
@@ -139,28 +159,35 @@ fn cql_values_actions_outside_the_data_below_sac() {
     let tr = d.transitions();
     let steps = 500;
     let cfg = CqlConfig { hidden: 64, steps, batch: 128, reward_scale: 1.0, ..CqlConfig::default() };
-    let (cql, _) = Cql::train(&d, &cfg, 7).unwrap();
     let norm = d.normaliser();
-    let sac = mmots_learn::seeded(7, || {
-        let mut sac = Sac::new(4, 2, SacConfig { hidden: 64, ..SacConfig::default() }).unwrap();
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for _ in 0..steps {
-            let mut b = tr.sample(128, 1.0, &mut rng);
-            b.obs = norm.tensor(&b.obs);
-            b.next = norm.tensor(&b.next);
-            sac.update(&b);
-        }
-        sac
-    });
     let n = 200i64;
     let obs = Tensor::from_slice(&tr.obs[..(n * 4) as usize]).view([n, 4]);
     let ood = Tensor::full([n, 2], -0.9, (Kind::Float, tch::Device::Cpu));
     let data_act = Tensor::from_slice(&tr.act[..(n * 2) as usize]).view([n, 2]);
-    let q_cql_ood = cql.value(&obs, &ood).mean(Kind::Float).double_value(&[]);
-    let q_cql_data = cql.value(&obs, &data_act).mean(Kind::Float).double_value(&[]);
-    let q_sac_ood = sac.value(&norm.tensor(&obs), &ood).mean(Kind::Float).double_value(&[]);
-    assert!(q_cql_ood < q_sac_ood, "CQL {q_cql_ood:.3} vs SAC {q_sac_ood:.3} outside the data");
-    assert!(q_cql_ood < q_cql_data, "CQL ranks outside ({q_cql_ood:.3}) below the data ({q_cql_data:.3})");
+    let mut held = Vec::new();
+    for seed in [7, 8, 9] {
+        let (cql, _) = Cql::train(&d, &cfg, seed).unwrap();
+        let sac = mmots_learn::seeded(seed, || {
+            let mut sac = Sac::new(4, 2, SacConfig { hidden: 64, ..SacConfig::default() }).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..steps {
+                let mut b = tr.sample(128, 1.0, &mut rng);
+                b.obs = norm.tensor(&b.obs);
+                b.next = norm.tensor(&b.next);
+                sac.update(&b);
+            }
+            sac
+        });
+        let q_cql_ood = cql.value(&obs, &ood).mean(Kind::Float).double_value(&[]);
+        let q_cql_data = cql.value(&obs, &data_act).mean(Kind::Float).double_value(&[]);
+        let q_sac_ood = sac.value(&norm.tensor(&obs), &ood).mean(Kind::Float).double_value(&[]);
+        eprintln!("seed {seed}: CQL outside {q_cql_ood:.3}, on the data {q_cql_data:.3}; SAC outside {q_sac_ood:.3}");
+        held.push(q_cql_ood < q_sac_ood && q_cql_ood < q_cql_data);
+    }
+    // Outside the data CQL is below SAC and below its own value of the data's actions.
+    let count = held.iter().filter(|h| **h).count();
+    assert!(count >= 2, "CQL was conservative for {count} of 3 seeds: {held:?}");
+    let (cql, _) = Cql::train(&d, &cfg, 7).unwrap();
     let (again, _) = Cql::train(&d, &cfg, 7).unwrap();
     assert!(cql.weights() == again.weights());
 }

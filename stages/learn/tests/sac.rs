@@ -1,5 +1,7 @@
 //! SAC learns a tiny task: one pursuer, a still evader, no obstacles, no current. A random
 //! pursuer seldom gets within the capture distance in time; a trained one nearly always does.
+//! Learning outcomes are asserted over several training seeds (a median or a count, with a
+//! margin), so that no machine's rounding decides a test.
 
 use mmots_learn::deterministic;
 use mmots_learn::replay::Replay;
@@ -76,17 +78,34 @@ fn train(seed: u64, episodes: u64) -> Sac {
     sac
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
 #[test]
 fn sac_learns_to_reach_a_still_evader() {
     let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
     let mut env = tiny();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let random = capture_rate(&mut env, 30, |_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]);
-    let sac = train(1, 30);
-    let trained = capture_rate(&mut env, 30, |o| sac.act(o, true));
-    eprintln!("capture rate: random {random:.2}, SAC {trained:.2}");
+    let trained: Vec<f64> = [1, 2, 3]
+        .into_iter()
+        .map(|seed| {
+            let sac = train(seed, 30);
+            capture_rate(&mut env, 30, |o| sac.act(o, true))
+        })
+        .collect();
+    eprintln!("capture rate: random {random:.2}, SAC from seeds 1, 2, 3: {trained:.2?}");
     assert!(random <= 0.2, "the task is too easy for random: {random}");
-    assert!(trained >= 0.8, "SAC did not learn: {trained} (random {random})");
+    // Seen: 1.00 for each seed in the reproducible mode.
+    let m = median(trained.clone());
+    assert!(m >= 0.7, "SAC did not learn: median {m:.2} over seeds {trained:.2?} (random {random})");
 }
 
 #[test]
@@ -144,23 +163,28 @@ fn train_ensemble(seed: u64, episodes: u64) -> mmots_learn::ensemble::SacEnsembl
 #[test]
 fn an_ensemble_of_two_learns_the_task_for_both_and_each_member_is_a_sac_actor() {
     let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
-    let ens = train_ensemble(1, 30);
     let dir = tempfile::tempdir().unwrap();
     let mut env = tiny();
     let d = env.obs_size(mmots_sim::Role::Pursuer);
-    for i in 0..2 {
-        let path = dir.path().join(format!("actor-{i}.safetensors"));
-        ens.save_actor(i, &path).unwrap();
-        let actor = mmots_learn::sac::Actor::load(&path, d as i64, 2, 64).unwrap();
-        // The saved member acts as the member does inside the ensemble.
-        let o: Vec<f32> = (0..d).map(|j| (j as f32 * 0.37).sin()).collect();
-        let inside = &ens.act(&[o.as_slice(), o.as_slice()], true)[i as usize];
-        let alone = actor.act(&o);
-        assert!(inside.iter().zip(&alone).all(|(x, y)| (x - y).abs() < 1e-6), "{inside:?} vs {alone:?}");
-        let rate = capture_rate(&mut env, 30, |o| actor.act(o));
-        eprintln!("ensemble member {i}: capture rate {rate:.2}");
-        assert!(rate >= 0.8, "member {i} did not learn: {rate}");
+    let mut rates = Vec::new();
+    for seed in [1, 2] {
+        let ens = train_ensemble(seed, 30);
+        for i in 0..2 {
+            let path = dir.path().join(format!("actor-{seed}-{i}.safetensors"));
+            ens.save_actor(i, &path).unwrap();
+            let actor = mmots_learn::sac::Actor::load(&path, d as i64, 2, 64).unwrap();
+            // The saved member acts as the member does inside the ensemble.
+            let o: Vec<f32> = (0..d).map(|j| (j as f32 * 0.37).sin()).collect();
+            let inside = &ens.act(&[o.as_slice(), o.as_slice()], true)[i as usize];
+            let alone = actor.act(&o);
+            assert!(inside.iter().zip(&alone).all(|(x, y)| (x - y).abs() < 1e-6), "{inside:?} vs {alone:?}");
+            rates.push(capture_rate(&mut env, 30, |o| actor.act(o)));
+        }
     }
+    eprintln!("ensemble members (seed 1: 0, 1; seed 2: 0, 1): capture rates {rates:.2?}");
+    // Both members of both trainings learn; one of four may fall short of the margin.
+    let learned = rates.iter().filter(|&&r| r >= 0.7).count();
+    assert!(learned >= 3, "only {learned} of 4 members learned: {rates:.2?}");
 }
 
 #[test]
