@@ -1,74 +1,40 @@
 //! The learning chain through the pipeline, at a tiny scale: MAISAC, an expert data set, MAIDT,
 //! BC and CQL on it, evaluations with 1 and 4 pursuers, and a report. Checks that a warm run
-//! reruns nothing and republishes the same report bytes, and that a fresh store gives the same
-//! weights.
+//! reruns nothing and republishes the same report bytes, that a fresh store gives the same
+//! weights, that every instance records the numeric environment it ran under, and that `mmots
+//! verify` recomputes an instance and names one whose locked digest is not what it computes.
 
 use std::path::Path;
 use std::process::Command;
 
-const SPEC: &str = r#"
-name: tiny
-seed: 3
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
-stages:
-  scenario: {kind: scenario}
-  train:
-    kind: maisac
-    inputs: {scenario: scenario}
-    params: {episodes: 2, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000}
-  data:
-    kind: rollout
-    inputs: {scenario: scenario, model: train}
-    params: {episodes: 2, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 80, dataset: tiny-expert}
-  maidt:
-    kind: offline
-    inputs: {data: data}
-    params: {algo: maidt, steps: 6, batch: 4, context: 4, width: 16, layers: 1, roles: [pursuer]}
-  bc:
-    kind: offline
-    inputs: {data: data}
-    params: {algo: bc, steps: 20, hidden: 16, batch: 16}
-  cql:
-    kind: offline
-    inputs: {data: data}
-    params: {algo: cql, steps: 5, hidden: 16, batch: 16}
-  eval-maidt:
-    kind: evaluate
-    inputs: {scenario: scenario, model: maidt}
-    params: {episodes: 2, policy: maidt, evader_policy: scripted, max_steps: 60}
-  eval-bc:
-    kind: evaluate
-    inputs: {scenario: scenario, model: bc}
-    params: {episodes: 2, policy: bc, evader_policy: scripted, max_steps: 60, filter: true}
-  eval-cql:
-    kind: evaluate
-    inputs: {scenario: scenario, model: cql}
-    params: {episodes: 2, policy: cql, evader_policy: scripted, max_steps: 60}
-  tracks:
-    kind: rollout
-    inputs: {scenario: scenario, model: maidt}
-    params: {episodes: 1, policy: maidt, evader_policy: scripted, pursuers: 4, max_steps: 60}
-  report:
-    kind: report
-    inputs: {histories: [train], losses: [maidt, bc, cql], evals: [eval-maidt, eval-bc, eval-cql], tracks: [tracks]}
-    params: {title: Tiny, smooth: 1, bootstrap: 200}
-sweeps:
-  stages.eval-maidt.params.pursuers: [1, 4]
-  stages.eval-bc.params.pursuers: [1, 4]
-  stages.eval-cql.params.pursuers: [1, 4]
-"#;
+const SPEC: &str = include_str!("../experiments/tiny.yaml");
 
 fn mmots(dir: &Path, args: &[&str]) -> String {
+    mmots_env(dir, args, &[])
+}
+
+/// `mmots` with extra environment variables.
+fn mmots_env(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_mmots"))
         .current_dir(dir)
         .args(args)
         .env_remove("MMOTS_STORE")
         .env_remove("MMOTS_REGISTRY")
+        .env_remove("MMOTS_NUMERIC")
+        .envs(env.iter().copied())
         .output()
         .unwrap();
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success(), "mmots {args:?} failed:\n{out}\n{}", String::from_utf8_lossy(&o.stderr));
     out
+}
+
+/// Every manifest of the store in `dir`.
+fn manifests(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_dir(dir.join(".mmots/actions"))
+        .unwrap()
+        .map(|e| serde_json::from_slice(&std::fs::read(e.unwrap().path()).unwrap()).unwrap())
+        .collect()
 }
 
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -85,8 +51,25 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn the_chain_runs_reports_and_reruns_warm_with_the_same_bytes() {
     let ws = tempfile::tempdir().unwrap();
     std::fs::write(ws.path().join("tiny.yaml"), SPEC).unwrap();
-    let cold = mmots(ws.path(), &["run", "tiny.yaml"]);
+    // Started with another numeric environment than the reproducible mode's: the binary sets
+    // its own before libtorch works.
+    let cold = mmots_env(
+        ws.path(),
+        &["run", "tiny.yaml"],
+        &[("MKL_CBWR", "AUTO"), ("ATEN_CPU_CAPABILITY", "avx2"), ("OMP_NUM_THREADS", "2")],
+    );
     assert!(cold.contains("0 failed"), "{cold}");
+    // Every instance records where it ran; the libtorch ones carry the mode in their key.
+    for m in manifests(ws.path()) {
+        let env = &m["environment"];
+        assert_eq!(env["mode"], "reproducible", "{m}");
+        assert_eq!(env["mkl_cbwr"], "COMPATIBLE", "{m}");
+        assert_eq!(env["aten_capability"], "DEFAULT", "{m}");
+        assert_eq!(env["threads"], 1, "{m}");
+        let torch = matches!(m["material"]["kind"].as_str(), Some("maisac" | "offline"))
+            || m["material"]["params"]["policy"].as_str().is_some_and(|p| p != "scripted" && p != "random");
+        assert_eq!(m["material"]["numeric"]["mode"].as_str() == Some("reproducible"), torch, "{m}");
+    }
     let report = ws.path().join("reports/tiny");
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     for want in [
@@ -122,6 +105,24 @@ fn the_chain_runs_reports_and_reruns_warm_with_the_same_bytes() {
     let b = std::fs::read_to_string(other.path().join("tiny.lock")).unwrap();
     assert_eq!(a, b, "same spec and seed, same artifacts");
     assert_eq!(files(&other.path().join("reports/tiny")), before);
+
+    // `verify` recomputes an instance from its stored inputs and finds the locked bytes...
+    let v = mmots(ws.path(), &["verify", "tiny.yaml", "--only", "maidt", "--quiet"]);
+    assert!(v.lines().any(|l| l.starts_with("maidt ") && l.ends_with(" same")), "{v}");
+    assert!(v.contains("1 instance(s) recomputed"), "{v}");
+    // ... and names an instance whose locked digest is not what it computes, and fails.
+    let mut lock: serde_json::Value = serde_json::from_str(&a).unwrap();
+    let entry = lock["instances"].as_array_mut().unwrap().iter_mut().find(|i| i["id"] == "maidt").unwrap();
+    entry["output_digest"] = serde_json::json!("0".repeat(64));
+    std::fs::write(ws.path().join("tiny.lock"), serde_json::to_string_pretty(&lock).unwrap()).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mmots"))
+        .current_dir(ws.path())
+        .args(["verify", "tiny.yaml", "--only", "maidt", "--quiet"])
+        .output()
+        .unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(!o.status.success(), "{out}");
+    assert!(err.contains("the first: maidt"), "{err}");
 }
 
 #[test]
