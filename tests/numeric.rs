@@ -121,3 +121,30 @@ fn verify_names_the_instance_whose_locked_digest_was_changed() {
     let (out, _) = text(&o);
     assert!(out.contains("(2 asked for)"), "{out}");
 }
+
+#[test]
+fn status_says_when_the_lockfile_was_made_on_another_processor() {
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::copy(experiments().join("tiny.yaml"), ws.path().join("tiny.yaml")).unwrap();
+    let mut lock: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(experiments().join("tiny.lock")).unwrap()).unwrap();
+    let status = |lock: &serde_json::Value| {
+        std::fs::write(ws.path().join("tiny.lock"), serde_json::to_string_pretty(lock).unwrap()).unwrap();
+        let spec = ws.path().join("tiny.yaml");
+        let store = ws.path().join("store");
+        let o = mmots(&["status", spec.to_str().unwrap(), "--store", store.to_str().unwrap()], &[]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{out}\n{err}");
+        out
+    };
+    // Made here (the committed lockfile comes from a machine like this one, or not): the note
+    // appears exactly when the processor differs.
+    let here = numeric(&[], &[]);
+    let same =
+        lock["made_on"]["cpu"] == here["environment"]["cpu"] && lock["made_on"]["isa"] == here["environment"]["isa"];
+    assert_eq!(status(&lock).contains("made on another machine"), !same);
+    lock["made_on"]["cpu"] = serde_json::json!("Imaginary CPU 9000");
+    let out = status(&lock);
+    assert!(out.starts_with("note: the lockfile was made on another machine: Imaginary CPU 9000"), "{out}");
+    assert!(out.contains("`mmots verify` checks"), "{out}");
+}
