@@ -39,9 +39,10 @@ pub struct Lockfile {
     pub profile: Option<String>,
     /// Instances in plan order.
     pub instances: Vec<LockedInstance>,
-    /// Where its artifacts were computed: the environment (see
-    /// [`crate::Kinds::with_numeric`]) of the last run that computed any of them. A run that
-    /// only finds them cached keeps it, so a warm run elsewhere rewrites the same bytes.
+    /// Where its content was made: the environment (see [`crate::Kinds::with_numeric`]) of the
+    /// last run that computed an instance and changed what is locked. A run that finds
+    /// everything cached, or recomputes the same keys and digests, keeps it, so a warm run or a
+    /// reproduction on another machine rewrites the same bytes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub made_on: Option<serde_json::Value>,
 }

@@ -381,9 +381,12 @@ impl Runner<'_> {
                     }
                 }
             }
+            // The machine that made the lockfile's content: kept while its instances stay as
+            // they were (a warm run, or another machine recomputing the same bytes), so that
+            // reproducing a lockfile elsewhere rewrites the same file.
             let computed = report.instances.iter().any(|i| i.outcome == Outcome::Ran);
-            let made_on = match old.and_then(|o| o.made_on) {
-                Some(m) if !computed => Some(m),
+            let made_on = match old {
+                Some(o) if o.made_on.is_some() && (!computed || o.instances == instances) => o.made_on,
                 _ => self.kinds.environment().cloned(),
             };
             let lf = Lockfile {

@@ -402,3 +402,27 @@ fn the_numeric_environment_keys_only_the_kinds_that_depend_on_it() {
     // Every instance records where it ran.
     assert!(m.iter().all(|m| m.environment == Some(serde_json::json!({"cpu": "test"}))));
 }
+
+#[test]
+fn the_lockfile_keeps_the_machine_that_made_its_content() {
+    let dir = tempfile::tempdir().unwrap();
+    let lock_path = dir.path().join("t.lock");
+    let run_on = |machine: &str, store: &str, text: &str| {
+        let k = kinds(1, 0).with_numeric(Value::Null, Some(serde_json::json!({"cpu": machine})));
+        let p = make_plan(text, &k);
+        let store = Store::open(dir.path().join(store)).unwrap();
+        let cancel = AtomicBool::new(false);
+        Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel }
+            .run(&LocalExecutor { jobs: 2 }, &RunOptions::default(), Some(&lock_path))
+            .unwrap();
+        mmots_pipeline::Lockfile::read(&lock_path).unwrap().made_on
+    };
+    let spec_a = spec("machine", 1);
+    assert_eq!(run_on("a", "s1", &spec_a), Some(serde_json::json!({"cpu": "a"})));
+    // Another machine recomputing the same bytes from an empty store keeps it...
+    let bytes = std::fs::read(&lock_path).unwrap();
+    assert_eq!(run_on("b", "s2", &spec_a), Some(serde_json::json!({"cpu": "a"})));
+    assert_eq!(std::fs::read(&lock_path).unwrap(), bytes, "the same lockfile bytes");
+    // ... and one that changes what is locked is recorded.
+    assert_eq!(run_on("b", "s2", &spec("machine", 2)), Some(serde_json::json!({"cpu": "b"})));
+}
