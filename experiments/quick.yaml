@@ -1,4 +1,5 @@
-# The whole MMOTS chain at a scale for a 2-core machine (about 11 minutes cold):
+# The whole MMOTS chain at a scale for a 2-core machine (up to about 40 minutes cold in the
+# reproducible numeric mode, the default; about 11 with `--numeric fast`):
 #   stage 1: MAISAC trains one SAC per pursuer (2 pursuers, each chasing its own slow scripted
 #   evader; the `paper` profile trains the evaders too, as the paper does); the expert is the
 #   candidate checkpoint that scores best in stage-2 games, 10 with each of 1 to 4 pursuers
