@@ -197,6 +197,11 @@ fn load(
     Ok((plan, kinds))
 }
 
+/// Instances at once: `--jobs`, else the number of cores.
+fn jobs(flag: Option<u16>) -> usize {
+    flag.map(usize::from).unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+}
+
 fn short(key: &Option<String>) -> String {
     key.as_deref().map(|k| k[..12].to_string()).unwrap_or_else(|| "-".repeat(12))
 }
@@ -233,8 +238,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
     // Ctrl-C: no new stage starts, running ones stop at their next check, nothing partial is
     // published.
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    let jobs =
-        a.jobs.map(usize::from).unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let jobs = jobs(a.jobs);
     let runner = Runner {
         plan: &plan,
         kinds: &kinds,
@@ -410,8 +414,7 @@ pub fn verify(a: &VerifyArgs) -> Result<()> {
     let scratch = Store::open(&scratch_dir)?;
     let progress = reporter(a.quiet);
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
-    let jobs =
-        a.jobs.map(usize::from).unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let jobs = jobs(a.jobs);
     let runner = Runner {
         plan: &plan,
         kinds: &kinds,
