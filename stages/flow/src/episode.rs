@@ -49,6 +49,13 @@ pub struct EpisodeSummary {
     pub vortex_entries: Vec<u32>,
     /// How each vehicle's episode ended.
     pub ends: Vec<Option<EndReason>>,
+    /// Each vehicle's eq-22 reward split by term, weighted (delta x r): [r_C, r_E1, r_E2, r_T]
+    /// in that order; the four sum to the vehicle's reward.
+    pub terms: Vec<[f64; 4]>,
+    /// Steps per vehicle with the collision penalty (eq 18) in its reward.
+    pub collision_steps: Vec<u32>,
+    /// Steps per vehicle with the vortex penalty (eq 21) in its reward.
+    pub vortex_steps: Vec<u32>,
 }
 
 /// Reusable buffers for [`run_episode`].
@@ -77,8 +84,12 @@ pub fn run_episode(
         captures: vec![0; n],
         vortex_entries: vec![0; n],
         ends: vec![None; n],
+        terms: vec![[0.0; 4]; n],
+        collision_steps: vec![0; n],
+        vortex_steps: vec![0; n],
         ..EpisodeSummary::default()
     };
+    let weights = env.config().reward;
     buf.acts.resize(n, Action::default());
     while env.running() {
         buf.active.clear();
@@ -106,6 +117,11 @@ pub fn run_episode(
             s.rewards[i] += env.rewards()[i];
             s.captures[i] += info.captures;
             s.vortex_entries[i] += info.entered_vortex as u32;
+            for (acc, t) in s.terms[i].iter_mut().zip(weights.weighted(&info.terms)) {
+                *acc += t;
+            }
+            s.collision_steps[i] += u32::from(info.terms.collision != 0.0);
+            s.vortex_steps[i] += u32::from(info.terms.vortex != 0.0);
             if info.captures > 0 && s.first_capture.is_none() {
                 s.first_capture = Some(step);
             }
@@ -130,4 +146,37 @@ pub fn run_episode(
     }
     s.steps = env.t();
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mmots_sim::{BuiltinPolicy, ScenarioConfig};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+        /// Every vehicle's weighted terms add up to its reward, whatever the weights and the game.
+        #[test]
+        fn terms_sum_to_each_vehicles_reward(
+            seed in 0u64..1_000_000, pursuers in 1usize..5, wc in 0.0..3.0f64, we1 in 0.0..30.0f64, wt in 0.0..3.0f64,
+        ) {
+            let mut cfg = ScenarioConfig::preset("simple", 2, pursuers).unwrap();
+            cfg.max_steps = 300;
+            cfg.reward.w_collision = wc;
+            cfg.reward.w_approach = we1;
+            cfg.reward.w_vortex = wt;
+            let mut env = Env::new(cfg).unwrap();
+            let mut pols: Vec<Box<dyn Policy + Send>> = (0..env.n_agents())
+                .map(|i| {
+                    let p = if i < pursuers { BuiltinPolicy::Random } else { BuiltinPolicy::Scripted };
+                    p.build(env.role(i), seed + i as u64)
+                })
+                .collect();
+            let s = run_episode(&mut env, &mut pols, seed, &mut Buffers::default(), |_| Ok(())).unwrap();
+            for (r, t) in s.rewards.iter().zip(&s.terms) {
+                prop_assert!((t.iter().sum::<f64>() - r).abs() <= 1e-6 * (1.0 + r.abs()), "{t:?} vs {r}");
+            }
+        }
+    }
 }

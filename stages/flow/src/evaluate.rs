@@ -1,7 +1,8 @@
 //! The `evaluate` stage: a policy per role for E episodes with fixed evaluation seeds
 //! (episode i uses seed S + seed_offset + i, the same for every policy), one Parquet row per
 //! episode with the rewards per role and vehicle, captures, time to first capture,
-//! collisions, vortex entries and why it ended. With `filter`, the pursuers' commands pass
+//! collisions, vortex entries and why it ended, and the pursuers' eq-22 reward split by
+//! term (weighted, summing to `pursuer_reward`) with their penalty steps. With `filter`, the pursuers' commands pass
 //! through the CBF-QP safety filter and the policy reads `<policy> + filter`.
 
 use std::sync::{Arc, Mutex};
@@ -90,7 +91,8 @@ impl StageKind for EvaluateKind {
     }
     fn version(&self) -> u32 {
         // 2: the safety-filter columns.
-        2
+        // 3: the pursuers' reward by term (weighted r_C, r_E1, r_E2, r_T) and penalty steps.
+        3
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
@@ -139,6 +141,8 @@ impl StageKind for EvaluateKind {
         let mut filtered = BooleanBuilder::new();
         let (mut f_steps, mut f_solved, mut f_relaxed, mut f_failed) =
             (UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new());
+        let mut term_cols: [Float64Builder; 4] = std::array::from_fn(|_| Float64Builder::new());
+        let (mut c_steps, mut v_steps) = (UInt32Builder::new(), UInt32Builder::new());
         let mut buf = Buffers::default();
         for ep in 0..game.episodes {
             if ctx.cancelled() {
@@ -177,6 +181,11 @@ impl StageKind for EvaluateKind {
             ventries.append_value(s.vortex_entries[..np].iter().sum());
             vends.append_value(count(&|e| e == EndReason::Vortex));
             steps.append_value(s.steps);
+            for (k, col) in term_cols.iter_mut().enumerate() {
+                col.append_value(s.terms[..np].iter().map(|t| t[k]).sum());
+            }
+            c_steps.append_value(s.collision_steps[..np].iter().sum());
+            v_steps.append_value(s.vortex_steps[..np].iter().sum());
             let why = if caught > 0 {
                 "captured"
             } else if s.steps >= cfg.max_steps {
@@ -197,6 +206,7 @@ impl StageKind for EvaluateKind {
             f_failed.append_value(st.failed);
             ctx.progress.inc(1, &format!("episode {ep}: pursuer reward {pr:.1}"));
         }
+        let [mut t_c, mut t_e1, mut t_e2, mut t_t] = term_cols;
         let cols: Vec<(&str, ArrayRef)> = vec![
             ("scenario", Arc::new(scen.finish())),
             ("policy", Arc::new(pol.finish())),
@@ -221,6 +231,12 @@ impl StageKind for EvaluateKind {
             ("filter_solved", Arc::new(f_solved.finish())),
             ("filter_relaxed", Arc::new(f_relaxed.finish())),
             ("filter_failed", Arc::new(f_failed.finish())),
+            ("pursuer_r_collision", Arc::new(t_c.finish())),
+            ("pursuer_r_approach", Arc::new(t_e1.finish())),
+            ("pursuer_r_capture", Arc::new(t_e2.finish())),
+            ("pursuer_r_vortex", Arc::new(t_t.finish())),
+            ("collision_penalty_steps", Arc::new(c_steps.finish())),
+            ("vortex_penalty_steps", Arc::new(v_steps.finish())),
         ];
         let batch = RecordBatch::try_from_iter(cols).map_err(|e| e.to_string())?;
         let path = ctx.out_dir.join("eval.parquet");

@@ -75,6 +75,119 @@ pub struct MaisacParams {
     /// the paper).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub select: Option<Selection>,
+    /// Games played side by side with one actor pass (default 1, the paper's).
+    #[serde(default = "d_games", skip_serializing_if = "is_one")]
+    pub games: usize,
+    /// Updates of every vehicle per environment step of one game (default 1, the paper's).
+    #[serde(default = "d_utd", skip_serializing_if = "is_one_f")]
+    pub utd: f64,
+    /// How many of the `games` are stage-2 games of the training scenario (all pursuers on one
+    /// evader of `stage2_evader_v_max`; default 0). Needs `learn_evaders: false`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub stage2_games: usize,
+    /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
+    #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
+    pub stage2_evader_v_max: f64,
+    /// Training-only reward terms (default none: eq 22 as the paper has it).
+    #[serde(default, skip_serializing_if = "ShapingParams::is_none")]
+    pub shaping: ShapingParams,
+}
+
+/// Training-only terms added to eq 22's reward before it enters the replay buffers
+/// ([`mmots_learn::maisac::Shaping`]; docs/model.md, "Training reward"). Histories, data sets
+/// and evaluations keep eq 22's reward.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShapingParams {
+    /// Scale of the potential-based pursuit term (unscaled reward units).
+    pub pursuit: f64,
+    /// Distance at which the pursuit potential is zero (m).
+    pub pursuit_range: f64,
+    /// Scale of the potential-based clearance term.
+    pub safety: f64,
+    /// Clearance at which the safety potential is full (m).
+    pub safety_range: f64,
+    /// Scale of the potential-based current term (zero at the safe current, full in still water).
+    pub current: f64,
+    /// Penalty on an episode that ends in contact (wall, obstacle, vehicle, core).
+    pub contact: f64,
+    /// Episodes over which eq 22's penalties enter the training reward, from none to all
+    /// (0: all from the start).
+    pub penalty_ramp: u32,
+}
+
+impl Default for ShapingParams {
+    fn default() -> Self {
+        Self {
+            pursuit: 0.0,
+            pursuit_range: 200.0,
+            safety: 0.0,
+            safety_range: 30.0,
+            current: 0.0,
+            contact: 0.0,
+            penalty_ramp: 0,
+        }
+    }
+}
+
+impl ShapingParams {
+    fn is_none(&self) -> bool {
+        *self == Self::default()
+    }
+
+    fn check(&self) -> Result<(), ParamError> {
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        first_failure([
+            ("shaping.pursuit", ok(self.pursuit), format!("expected a finite number >= 0, found {}", self.pursuit)),
+            (
+                "shaping.pursuit_range",
+                self.pursuit_range.is_finite() && self.pursuit_range > 0.0,
+                format!("expected a positive distance, found {}", self.pursuit_range),
+            ),
+            ("shaping.safety", ok(self.safety), format!("expected a finite number >= 0, found {}", self.safety)),
+            (
+                "shaping.safety_range",
+                self.safety_range.is_finite() && self.safety_range > 0.0,
+                format!("expected a positive distance, found {}", self.safety_range),
+            ),
+            ("shaping.current", ok(self.current), format!("expected a finite number >= 0, found {}", self.current)),
+            ("shaping.contact", ok(self.contact), format!("expected a finite number >= 0, found {}", self.contact)),
+        ])
+    }
+
+    fn to_learn(self) -> mmots_learn::maisac::Shaping {
+        mmots_learn::maisac::Shaping {
+            pursuit: self.pursuit,
+            pursuit_range: self.pursuit_range,
+            safety: self.safety,
+            safety_range: self.safety_range,
+            current: self.current,
+            contact: self.contact,
+            penalty_ramp: self.penalty_ramp,
+        }
+    }
+}
+
+fn d_games() -> usize {
+    1
+}
+fn d_utd() -> f64 {
+    1.0
+}
+fn d_evader2() -> f64 {
+    2.0
+}
+fn is_two(v: &f64) -> bool {
+    *v == 2.0
+}
+fn is_zero(v: &usize) -> bool {
+    *v == 0
+}
+fn is_one(v: &usize) -> bool {
+    *v == 1
+}
+fn is_one_f(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// How the expert is picked when it is picked by playing (the `select` parameter).
@@ -181,6 +294,21 @@ fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
         ("batch", (1..=65_536).contains(&p.batch), format!("expected 1..=65536, found {}", p.batch)),
         ("replay", p.replay >= p.batch && p.replay <= 50_000_000, format!("expected batch..=5e7, found {}", p.replay)),
         ("suboptimal_at", (0.0..=1.0).contains(&p.suboptimal_at), format!("expected 0..=1, found {}", p.suboptimal_at)),
+        ("games", (1..=256).contains(&p.games), format!("expected 1..=256, found {}", p.games)),
+        ("utd", p.utd.is_finite() && p.utd > 0.0 && p.utd <= 64.0, format!("expected 0 < utd <= 64, found {}", p.utd)),
+    ])?;
+    p.shaping.check()?;
+    first_failure([
+        (
+            "stage2_games",
+            p.stage2_games <= p.games && (p.stage2_games == 0 || !p.learn_evaders),
+            format!("expected at most `games` ({}), with learn_evaders: false; found {}", p.games, p.stage2_games),
+        ),
+        (
+            "stage2_evader_v_max",
+            p.stage2_evader_v_max.is_finite() && p.stage2_evader_v_max > 0.0 && p.stage2_evader_v_max <= 20.0,
+            format!("expected 0 < v <= 20 m/s, found {}", p.stage2_evader_v_max),
+        ),
     ])?;
     if let Some(sel) = &p.select {
         first_failure([
@@ -213,7 +341,9 @@ impl StageKind for MaisacKind {
         // 3: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
         // 4: the vehicles of a role as one batched ensemble, every one updated every step.
         // 5: the fused Adam (`mmots_learn::optim`); `select.pursuers` a list.
-        5
+        // 6: history.csv has captures, penalty steps, contact ends and the reward by term;
+        //    `games`, `utd` and `shaping`.
+        6
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
@@ -250,6 +380,11 @@ impl StageKind for MaisacKind {
             replay: p.replay,
             reward_scale: p.reward_scale,
             learn_evaders: p.learn_evaders,
+            games: p.games,
+            utd: p.utd,
+            shaping: p.shaping.to_learn(),
+            stage2_games: p.stage2_games,
+            stage2_evader_v_max: p.stage2_evader_v_max,
         };
         let learners = if p.learn_evaders { env.n_agents() } else { np };
         let sub_ep = (p.suboptimal_at * (p.episodes - 1) as f64).floor() as u32;
@@ -528,7 +663,8 @@ impl StageKind for IppoKind {
     }
     fn version(&self) -> u32 {
         // 2: torch's draws seeded per draw (`mmots_learn::draw`).
-        2
+        // 3: history.csv has captures, penalty steps, contact ends and the reward by term.
+        3
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "scenario", all: false, optional: false }]
@@ -579,13 +715,15 @@ impl StageKind for IppoKind {
     }
 }
 
-/// The header of `history.csv`.
+/// The header of `history.csv`: the episode, its steps, the pursuers' total eq-22 reward, each
+/// vehicle's, then the pursuers' captures, penalty steps (eq 18), contact ends, their reward by
+/// weighted term and what the training reward added to it.
 fn history_header(names: &[String]) -> String {
     let mut csv = String::from("episode,steps,pursuer_reward");
     for n in names {
         let _ = write!(csv, ",{n}");
     }
-    csv.push('\n');
+    csv.push_str(",captures,near_steps,contact_ends,r_collision,r_approach,r_capture,r_vortex,shaping,stage\n");
     csv
 }
 
@@ -596,7 +734,15 @@ fn history_row(csv: &mut String, rec: &mmots_learn::maisac::EpisodeRecord, pursu
     for r in &rec.rewards {
         let _ = write!(csv, ",{r:.6}");
     }
-    csv.push('\n');
+    let p = ..pursuers;
+    let captures: u32 = rec.captures[p].iter().sum();
+    let near: u32 = rec.near_steps[p].iter().sum();
+    let contact = rec.ends[p].iter().filter(|e| matches!(**e, "collision" | "boundary" | "vortex")).count();
+    let _ = write!(csv, ",{captures},{near},{contact}");
+    for k in 0..4 {
+        let _ = write!(csv, ",{:.6}", rec.terms[p].iter().map(|t| t[k]).sum::<f64>());
+    }
+    let _ = writeln!(csv, ",{:.6},{}", rec.shaping[p].iter().sum::<f64>(), rec.stage);
     pr
 }
 

@@ -27,11 +27,11 @@ pub fn metadata(
         ("mmots.scenario".to_string(), serde_json::to_string(cfg).expect("serialisable")),
         (
             "mmots.obs_names.pursuer".to_string(),
-            serde_json::to_string(&obs_names(Role::Pursuer, k)).expect("serialisable"),
+            serde_json::to_string(&obs_names(Role::Pursuer, k, cfg.observation)).expect("serialisable"),
         ),
         (
             "mmots.obs_names.evader".to_string(),
-            serde_json::to_string(&obs_names(Role::Evader, k)).expect("serialisable"),
+            serde_json::to_string(&obs_names(Role::Evader, k, cfg.observation)).expect("serialisable"),
         ),
         ("mmots.policy.pursuer".to_string(), policy_name(policies.pursuer).to_string()),
         ("mmots.policy.evader".to_string(), policy_name(policies.evader).to_string()),

@@ -21,6 +21,35 @@ struct Group {
     first_capture: Vec<f64>,
     collisions: u32,
     vortex_entries: u32,
+    contact_ends: u32,
+    terms: [f64; 4],
+    penalty_steps: [u64; 2],
+}
+
+/// The interquartile mean by rliable's rule (`scipy.stats.trim_mean(x, 0.25)`: drop
+/// floor(n/4) values from each end), as the report's table has it.
+pub fn iqm(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let cut = v.len() / 4;
+    let mid = &v[cut..v.len() - cut];
+    if mid.is_empty() {
+        return f64::NAN;
+    }
+    mid.iter().sum::<f64>() / mid.len() as f64
+}
+
+/// The 95 % Wilson score interval of `k` successes in `n` trials.
+pub fn wilson(k: u32, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let (n, p) = (n as f64, k as f64 / n as f64);
+    let den = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / den;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / den;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 impl StageKind for SummaryKind {
@@ -29,7 +58,8 @@ impl StageKind for SummaryKind {
     }
     fn version(&self) -> u32 {
         // 2: no capture writes "-" (Markdown) and an empty cell (CSV), not NaN.
-        2
+        // 3: IQM, the capture rate's Wilson interval, contact ends, the reward by term.
+        3
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "evals", all: true, optional: false }]
@@ -63,6 +93,17 @@ impl StageKind for SummaryKind {
                 let coll = col("collisions")?.as_primitive::<UInt32Type>();
                 let bound = col("boundary")?.as_primitive::<UInt32Type>();
                 let vort = col("vortex_entries")?.as_primitive::<UInt32Type>();
+                let vends = col("vortex_ends")?.as_primitive::<UInt32Type>();
+                let terms = [
+                    col("pursuer_r_collision")?.as_primitive::<Float64Type>(),
+                    col("pursuer_r_approach")?.as_primitive::<Float64Type>(),
+                    col("pursuer_r_capture")?.as_primitive::<Float64Type>(),
+                    col("pursuer_r_vortex")?.as_primitive::<Float64Type>(),
+                ];
+                let psteps = [
+                    col("collision_penalty_steps")?.as_primitive::<UInt32Type>(),
+                    col("vortex_penalty_steps")?.as_primitive::<UInt32Type>(),
+                ];
                 for r in 0..b.num_rows() {
                     let g = groups
                         .entry((scen.value(r).into(), pol.value(r).into(), epol.value(r).into(), np.value(r)))
@@ -74,11 +115,18 @@ impl StageKind for SummaryKind {
                     }
                     g.collisions += coll.value(r) + bound.value(r);
                     g.vortex_entries += vort.value(r);
+                    g.contact_ends += coll.value(r) + bound.value(r) + vends.value(r);
+                    for (acc, t) in g.terms.iter_mut().zip(&terms) {
+                        *acc += t.value(r);
+                    }
+                    for (acc, t) in g.penalty_steps.iter_mut().zip(&psteps) {
+                        *acc += t.value(r) as u64;
+                    }
                 }
             }
         }
-        let mut csv = String::from("scenario,policy,evader_policy,pursuers,episodes,mean_reward,std_reward,capture_rate,mean_time_to_capture_s,collisions_per_episode,vortex_entries_per_episode\n");
-        let mut md = String::from("| scenario | policy | evader | pursuers | episodes | mean reward | std | capture rate | time to capture (s) | collisions / ep | vortex entries / ep |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+        let mut csv = String::from("scenario,policy,evader_policy,pursuers,episodes,mean_reward,std_reward,iqm_reward,capture_rate,capture_rate_lo95,capture_rate_hi95,mean_time_to_capture_s,collisions_per_episode,vortex_entries_per_episode,contact_ends_per_episode,r_collision,r_approach,r_capture,r_vortex,collision_penalty_steps,vortex_penalty_steps\n");
+        let mut md = String::from("| scenario | policy | evader | pursuers | episodes | mean reward | std | IQM | capture rate (95 % CI) | time to capture (s) | collisions / ep | vortex entries / ep | contact ends / ep | r_C | r_E1 | r_E2 | r_T | penalty steps C / T |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for ((scen, pol, epol, np), g) in &groups {
             let n = g.rewards.len() as f64;
             let mean = g.rewards.iter().sum::<f64>() / n;
@@ -87,26 +135,43 @@ impl StageKind for SummaryKind {
             } else {
                 0.0
             };
+            let mid = iqm(&g.rewards);
+            let (lo, hi) = wilson(g.captured, g.rewards.len());
             let ttc = (!g.first_capture.is_empty())
                 .then(|| g.first_capture.iter().sum::<f64>() / g.first_capture.len() as f64);
             let (ttc_csv, ttc_md) =
                 ttc.map_or((String::new(), "-".to_string()), |t| (format!("{t:.2}"), format!("{t:.1}")));
             let row = (g.captured as f64 / n, g.collisions as f64 / n, g.vortex_entries as f64 / n);
+            let contact = g.contact_ends as f64 / n;
+            let t = g.terms.map(|x| x / n);
+            let ps = g.penalty_steps.map(|x| x as f64 / n);
             let _ = writeln!(
                 csv,
-                "{scen},{pol},{epol},{np},{},{mean:.4},{std:.4},{:.4},{ttc_csv},{:.4},{:.4}",
+                "{scen},{pol},{epol},{np},{},{mean:.4},{std:.4},{mid:.4},{:.4},{lo:.4},{hi:.4},{ttc_csv},{:.4},{:.4},{contact:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
                 g.rewards.len(),
                 row.0,
                 row.1,
-                row.2
+                row.2,
+                t[0],
+                t[1],
+                t[2],
+                t[3],
+                ps[0],
+                ps[1]
             );
             let _ = writeln!(
                 md,
-                "| {scen} | {pol} | {epol} | {np} | {} | {mean:.1} | {std:.1} | {:.2} | {ttc_md} | {:.2} | {:.2} |",
+                "| {scen} | {pol} | {epol} | {np} | {} | {mean:.1} | {std:.1} | {mid:.1} | {:.2} ({lo:.2}-{hi:.2}) | {ttc_md} | {:.2} | {:.2} | {contact:.2} | {:.0} | {:.1} | {:.0} | {:.0} | {:.1} / {:.1} |",
                 g.rewards.len(),
                 row.0,
                 row.1,
-                row.2
+                row.2,
+                t[0],
+                t[1],
+                t[2],
+                t[3],
+                ps[0],
+                ps[1]
             );
         }
         std::fs::write(ctx.out_dir.join("summary.csv"), csv).map_err(|e| e.to_string())?;

@@ -59,6 +59,7 @@ fn main() {
         replay: 100_000,
         reward_scale: 0.01,
         learn_evaders: false,
+        ..MaisacConfig::default()
     };
     let dir = std::env::temp_dir().join("mmots-ckpt");
     std::fs::create_dir_all(&dir).unwrap();

@@ -34,6 +34,7 @@ fn main() {
         replay: 200_000,
         reward_scale: num(4, 0.01),
         learn_evaders: std::env::var("EVADERS").is_ok(),
+        ..MaisacConfig::default()
     };
     let mut env = Env::new(cfg).expect("env");
     let t0 = std::time::Instant::now();

@@ -140,6 +140,21 @@ impl SacEnsemble {
         })
     }
 
+    /// Every vehicle's actions for `rows` observations each: `flat` is [vehicles, rows, obs]
+    /// row-major, the result [vehicles, rows, act] the same way; one pass for all.
+    pub fn act_rows(&self, flat: &[f32], rows: i64, deterministic: bool) -> Vec<f32> {
+        tch::no_grad(|| {
+            let o = Tensor::from_slice(flat).view([self.vehicles, rows, -1]);
+            let out = self.actor.forward(&o);
+            let a = if deterministic {
+                out.split(self.act_dim, -1)[0].tanh()
+            } else {
+                crate::sac::squash(&out, self.act_dim).0
+            };
+            Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
+        })
+    }
+
     /// Vehicle `i`'s actor as a stand-alone [`crate::sac::Actor`]: the network that a saved
     /// and loaded actor is, so it acts bit for bit as the saved file will.
     pub fn actor(&self, i: i64) -> Result<crate::sac::Actor, tch::TchError> {

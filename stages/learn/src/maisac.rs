@@ -20,7 +20,8 @@ pub struct MaisacConfig {
     pub sac: SacConfig,
     /// Training episodes (Table I: 140).
     pub episodes: u32,
-    /// Environment steps with uniform random actions before learning starts.
+    /// Environment steps with uniform random actions before learning starts (counted over
+    /// all games).
     pub warmup: usize,
     /// Batch size (Table I: 256).
     pub batch: usize,
@@ -31,6 +32,21 @@ pub struct MaisacConfig {
     /// Whether the evaders learn too (the paper: every vehicle learns). When not, they play
     /// the scripted evader and only the pursuers have networks.
     pub learn_evaders: bool,
+    /// Games played side by side (episodes `g, g + games, ...` of a round at once): one actor
+    /// pass for all of them, every vehicle's transitions in its own buffer (1: the paper's).
+    pub games: usize,
+    /// Updates of every vehicle per environment step of one game (1: the paper's). With
+    /// several games a ratio below 1 collects more steps for the same updates.
+    pub utd: f64,
+    /// Training-only terms added to eq 22's reward before it enters the buffers.
+    pub shaping: Shaping,
+    /// How many of the `games` are played as stage 2 of the same scenario (all pursuers on
+    /// one evader of `stage2_evader_v_max`, the game ends at a capture): the game that the
+    /// data sets are collected in, so that the pursuers meet each other. Needs scripted
+    /// evaders. 0: every game is `env`'s.
+    pub stage2_games: usize,
+    /// Largest speed of the stage-2 games' evader (m/s).
+    pub stage2_evader_v_max: f64,
 }
 
 impl Default for MaisacConfig {
@@ -43,7 +59,98 @@ impl Default for MaisacConfig {
             replay: 500_000,
             reward_scale: 0.01,
             learn_evaders: true,
+            games: 1,
+            utd: 1.0,
+            shaping: Shaping::default(),
+            stage2_games: 0,
+            stage2_evader_v_max: 2.0,
         }
+    }
+}
+
+/// Terms that training adds to a learner's eq-22 reward (unscaled, before `reward_scale`);
+/// recorded rewards, data sets and evaluations keep eq 22's. All zero: the paper's reward.
+///
+/// `pursuit` and `safety` are potential-based (Ng, Harada and Russell 1999): the learner is
+/// paid F = gamma Phi(s') - Phi(s), with Phi(s') = 0 when s' ends its episode for real, which
+/// keeps the game's optimal policies. `contact` is not: it is a penalty on an episode that
+/// ends by touching something (a wall, an obstacle, a vehicle, a vortex core), which makes
+/// eq 17b's clearance constraint hard; it changes the optimum, towards the constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Shaping {
+    /// Phi_E = pursuit x max(0, 1 - d / pursuit_range), d the distance to the goal (m).
+    pub pursuit: f64,
+    /// Range of the pursuit potential (m).
+    pub pursuit_range: f64,
+    /// Phi_C = safety x min(1, clearance / safety_range), clearance as eq 18 measures it.
+    pub safety: f64,
+    /// Range of the safety potential (m).
+    pub safety_range: f64,
+    /// Phi_T = current x max(0, 1 - |c| / safe current), c the true current where the vehicle is.
+    pub current: f64,
+    /// Penalty on a contact end (collision, boundary, vortex core).
+    pub contact: f64,
+    /// Episodes over which eq 22's penalties (r_C, r_T) are ramped into the training reward:
+    /// episode e counts them at min(1, e / penalty_ramp) of their weight (0: from the start).
+    pub penalty_ramp: u32,
+}
+
+impl Shaping {
+    /// Whether every term is zero.
+    pub fn is_none(&self) -> bool {
+        self.pursuit == 0.0
+            && self.safety == 0.0
+            && self.current == 0.0
+            && self.contact == 0.0
+            && self.penalty_ramp == 0
+    }
+
+    /// The share of eq 22's penalties that episode `episode` trains with.
+    pub fn penalty_share(&self, episode: u32) -> f64 {
+        if self.penalty_ramp == 0 {
+            1.0
+        } else {
+            (episode as f64 / self.penalty_ramp as f64).min(1.0)
+        }
+    }
+
+    /// Phi of vehicle `i` of `env` now.
+    pub fn potential(&self, env: &Env, i: usize) -> f64 {
+        let mut phi = 0.0;
+        if self.pursuit != 0.0 {
+            let d = (env.goal_position(i) - env.state(i).position()).norm();
+            phi += self.pursuit * (1.0 - d / self.pursuit_range).max(0.0);
+        }
+        if self.safety != 0.0 {
+            phi += self.safety * (env.clearance(i) / self.safety_range).clamp(0.0, 1.0);
+        }
+        if self.current != 0.0 {
+            let safe = env.config().reward.safe_current;
+            phi += self.current * (1.0 - env.true_current(i).norm() / safe).max(0.0);
+        }
+        phi
+    }
+
+    /// The training reward of vehicle `i` after a step of `env` that it was in at the start:
+    /// eq 22's reward with its penalties at `share` of their weight, the shaping F from
+    /// `phi_before` and the contact penalty. Also gives Phi(s') for the next step.
+    pub fn reward(&self, env: &Env, i: usize, phi_before: f64, gamma: f64, share: f64) -> (f64, f64) {
+        let mut r = env.rewards()[i];
+        if self.is_none() {
+            return (r, 0.0);
+        }
+        if share < 1.0 {
+            let w = env.config().reward.weighted(&env.infos()[i].terms);
+            r -= (1.0 - share) * (w[0] + w[3]);
+        }
+        let terminated = env.terminated()[i];
+        let phi = if terminated { 0.0 } else { self.potential(env, i) };
+        let contact = matches!(
+            env.infos()[i].end,
+            Some(mmots_sim::EndReason::Collision | mmots_sim::EndReason::Boundary | mmots_sim::EndReason::Vortex)
+        );
+        let penalty = if contact { self.contact } else { 0.0 };
+        (r + gamma * phi - phi_before - penalty, phi)
     }
 }
 
@@ -62,6 +169,14 @@ pub struct EpisodeRecord {
     pub near_steps: Vec<u32>,
     /// How each vehicle's episode ended.
     pub ends: Vec<&'static str>,
+    /// Each vehicle's eq-22 reward by weighted term [r_C, r_E1, r_E2, r_T] (sums to its reward).
+    pub terms: Vec<[f64; 4]>,
+    /// What the training reward added to each vehicle's eq-22 reward (shaping and contact
+    /// penalty; 0 with the paper's reward).
+    pub shaping: Vec<f64>,
+    /// The stage of the game it was (1 or 2); a stage-2 game of a stage-1 training has fewer
+    /// evaders, and its record is padded with zeros for the missing ones.
+    pub stage: u8,
 }
 
 /// What a training loop counts of an episode, vehicle by vehicle.
@@ -70,12 +185,26 @@ pub(crate) struct Tally {
     near_steps: Vec<u32>,
     captures: Vec<u32>,
     ends: Vec<&'static str>,
+    terms: Vec<[f64; 4]>,
+    shaping: Vec<f64>,
 }
 
 impl Tally {
     /// Nothing counted yet for `n` vehicles.
     pub(crate) fn new(n: usize) -> Self {
-        Self { rewards: vec![0.0; n], near_steps: vec![0; n], captures: vec![0; n], ends: vec!["running"; n] }
+        Self {
+            rewards: vec![0.0; n],
+            near_steps: vec![0; n],
+            captures: vec![0; n],
+            ends: vec!["running"; n],
+            terms: vec![[0.0; 4]; n],
+            shaping: vec![0.0; n],
+        }
+    }
+
+    /// Count what training added to vehicle `i`'s reward this step.
+    pub(crate) fn shaped(&mut self, i: usize, added: f64) {
+        self.shaping[i] += added;
     }
 
     /// Count vehicle `i`'s last step.
@@ -84,20 +213,39 @@ impl Tally {
         self.rewards[i] += env.rewards()[i];
         self.near_steps[i] += u32::from(info.terms.collision != 0.0);
         self.captures[i] += info.captures;
+        for (acc, x) in self.terms[i].iter_mut().zip(env.config().reward.weighted(&info.terms)) {
+            *acc += x;
+        }
         if let Some(e) = info.end {
             self.ends[i] = e.as_str();
         }
     }
 
+    /// The record of episode `episode`, which lasted `steps`, padded to `n` vehicles.
+    pub(crate) fn finish_padded(mut self, episode: u32, steps: u32, stage: u8, n: usize) -> EpisodeRecord {
+        self.rewards.resize(n, 0.0);
+        self.near_steps.resize(n, 0);
+        self.captures.resize(n, 0);
+        self.ends.resize(n, "absent");
+        self.terms.resize(n, [0.0; 4]);
+        self.shaping.resize(n, 0.0);
+        let mut r = self.finish(episode, steps);
+        r.stage = stage;
+        r
+    }
+
     /// The record of episode `episode`, which lasted `steps`.
     pub(crate) fn finish(self, episode: u32, steps: u32) -> EpisodeRecord {
         EpisodeRecord {
+            stage: 1,
             episode,
             steps,
             rewards: self.rewards,
             captures: self.captures,
             near_steps: self.near_steps,
             ends: self.ends,
+            terms: self.terms,
+            shaping: self.shaping,
         }
     }
 }
@@ -174,6 +322,21 @@ impl Learners {
         out
     }
 
+    /// Every learner's actions in several games: `obs[i][r]` is learner i's observation in
+    /// game r (the same number of games for every learner); one ensemble pass per group.
+    pub fn act_games(&self, obs: &[Vec<&[f32]>], deterministic: bool) -> Vec<Vec<[f32; 2]>> {
+        let mut out = vec![Vec::new(); self.len()];
+        for (ens, members) in &self.groups {
+            let rows = obs[members[0]].len();
+            let flat: Vec<f32> = members.iter().flat_map(|&i| obs[i].iter().flat_map(|o| o.iter().copied())).collect();
+            let a = ens.act_rows(&flat, rows as i64, deterministic);
+            for (m, &i) in members.iter().enumerate() {
+                out[i] = (0..rows).map(|r| [a[(m * rows + r) * 2], a[(m * rows + r) * 2 + 1]]).collect();
+            }
+        }
+        out
+    }
+
     /// Learner `i`'s actor on its own, acting bit for bit as its saved file will.
     pub fn actor(&self, i: usize) -> Result<Actor, tch::TchError> {
         let (g, m) = self.slot[i];
@@ -211,80 +374,148 @@ fn train_seeded(
     mut after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
     let n = env.n_agents();
+    let ng = cfg.games.max(1);
     // Learners first (every vehicle, or the pursuers only); the others are scripted.
     let learners = if cfg.learn_evaders { n } else { env.config().pursuers };
-    let mut scripted: Vec<Box<dyn Policy + Send>> =
-        (learners..n).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
     let mut agents = Learners::new(env, learners, cfg.sac).map_err(|e| e.to_string())?;
     let mut buffers: Vec<Replay> = (0..learners)
         .map(|i| Replay::new(cfg.replay, env.obs_size(env.role(i)), 2, seed.wrapping_add(i as u64)))
         .collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut steps = 0usize;
-    let mut history = Vec::new();
-    let mut acts = vec![Action::default(); n];
-    let mut raw: Vec<[f32; 2]> = vec![[0.0; 2]; n];
-    for ep in 0..cfg.episodes {
-        let ep_seed = seed.wrapping_mul(1_000_003).wrapping_add(ep as u64);
-        env.reset_in_place(ep_seed).map_err(|e| e.to_string())?;
-        for p in scripted.iter_mut() {
-            p.reset(ep_seed);
+    if cfg.stage2_games > ng || (cfg.stage2_games > 0 && cfg.learn_evaders) {
+        return Err(format!(
+            "stage2_games: expected at most games ({ng}), with scripted evaders; found {}",
+            cfg.stage2_games
+        ));
+    }
+    let mut envs: Vec<Env> = Vec::with_capacity(ng);
+    for g in 0..ng {
+        if g < ng - cfg.stage2_games {
+            envs.push(env.clone());
+        } else {
+            let mut c = env.config().clone();
+            c.stage = 2;
+            c.on_capture = None;
+            c.evader.v_max = cfg.stage2_evader_v_max;
+            envs.push(Env::new(c).map_err(|e| format!("stage2_games: {e}"))?);
         }
-        let mut tally = Tally::new(n);
-        while env.running() {
-            let before: Vec<Vec<f32>> = (0..n).map(|i| env.obs(i).to_vec()).collect();
-            let active: Vec<bool> = (0..n).map(|i| env.active(i)).collect();
-            for i in learners..n {
-                if active[i] {
-                    acts[i] = scripted[i - learners].act(env, i);
+    }
+    let sizes: Vec<usize> = envs.iter().map(Env::n_agents).collect();
+    let mut scripted: Vec<Vec<Box<dyn Policy + Send>>> = envs
+        .iter()
+        .map(|e| (learners..e.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(e.role(i), 0)).collect())
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let gamma = cfg.sac.gamma;
+    let mut steps = 0usize;
+    let mut credit = 0.0f64;
+    let mut history = Vec::new();
+    let mut acts = vec![vec![Action::default(); n]; ng];
+    let mut raw: Vec<Vec<[f32; 2]>> = vec![vec![[0.0; 2]; n]; ng];
+    let mut phi = vec![vec![0.0f64; n]; ng];
+    let mut before: Vec<Vec<Vec<f32>>> = vec![vec![Vec::new(); n]; ng];
+    let mut active = vec![vec![false; n]; ng];
+    let mut round = 0u32;
+    while round * (ng as u32) < cfg.episodes {
+        let first = round * ng as u32;
+        let here = (cfg.episodes - first).min(ng as u32) as usize;
+        let mut tallies: Vec<Tally> = (0..here).map(|g| Tally::new(sizes[g])).collect();
+        let share = cfg.shaping.penalty_share(first);
+        for g in 0..here {
+            let ep_seed = seed.wrapping_mul(1_000_003).wrapping_add((first as usize + g) as u64);
+            envs[g].reset_in_place(ep_seed).map_err(|e| e.to_string())?;
+            for p in scripted[g].iter_mut() {
+                p.reset(ep_seed);
+            }
+            for (i, p) in phi[g].iter_mut().enumerate().take(learners) {
+                *p = cfg.shaping.potential(&envs[g], i);
+            }
+        }
+        while envs[..here].iter().any(Env::running) {
+            let running: Vec<usize> = (0..here).filter(|&g| envs[g].running()).collect();
+            for &g in &running {
+                let e = &envs[g];
+                let n = sizes[g];
+                for i in 0..n {
+                    before[g][i].clear();
+                    before[g][i].extend_from_slice(e.obs(i));
+                    active[g][i] = e.active(i);
+                }
+                for i in learners..n {
+                    if active[g][i] {
+                        acts[g][i] = scripted[g][i - learners].act(e, i);
+                    }
                 }
             }
-            // One pass per group for every learner; a vehicle that has left ignores its action.
+            // One pass per group for every learner of every running game; a vehicle that has
+            // left ignores its action.
             let policy_acts = if steps < cfg.warmup {
                 None
             } else {
-                let obs: Vec<&[f32]> = before[..learners].iter().map(Vec::as_slice).collect();
-                Some(agents.act_all(&obs, false))
+                let obs: Vec<Vec<&[f32]>> =
+                    (0..learners).map(|i| running.iter().map(|&g| before[g][i].as_slice()).collect()).collect();
+                Some(agents.act_games(&obs, false))
             };
-            for i in 0..learners {
-                if !active[i] {
-                    continue;
+            for (r, &g) in running.iter().enumerate() {
+                for i in 0..learners {
+                    if !active[g][i] {
+                        continue;
+                    }
+                    let a = match &policy_acts {
+                        None => [rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32)],
+                        Some(p) => p[i][r],
+                    };
+                    raw[g][i] = a;
+                    acts[g][i] = to_command(&a, envs[g].limits(envs[g].role(i)));
                 }
-                let a = match &policy_acts {
-                    None => [rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32)],
-                    Some(p) => [p[i][0], p[i][1]],
-                };
-                raw[i] = a;
-                acts[i] = to_command(&a, env.limits(env.role(i)));
             }
-            env.step_in_place(&acts).map_err(|e| e.to_string())?;
-            steps += 1;
-            for i in 0..n {
-                if !active[i] {
-                    continue;
+            for &g in &running {
+                let e = &mut envs[g];
+                let n = sizes[g];
+                e.step_in_place(&acts[g][..n]).map_err(|err| err.to_string())?;
+                steps += 1;
+                for i in 0..n {
+                    if !active[g][i] {
+                        continue;
+                    }
+                    tallies[g].see(e, i);
+                    if i >= learners {
+                        continue;
+                    }
+                    let (r, next_phi) = cfg.shaping.reward(e, i, phi[g][i], gamma, share);
+                    phi[g][i] = next_phi;
+                    tallies[g].shaped(i, r - e.rewards()[i]);
+                    // Truncation is not an end: the learner bootstraps through it.
+                    buffers[i].push(
+                        &before[g][i],
+                        &raw[g][i],
+                        (r * cfg.reward_scale) as f32,
+                        e.obs(i),
+                        e.terminated()[i],
+                    );
                 }
-                let r = env.rewards()[i];
-                tally.see(env, i);
-                if i >= learners {
-                    continue;
-                }
-                // Truncation is not an end: the learner bootstraps through it.
-                buffers[i].push(&before[i], &raw[i], (r * cfg.reward_scale) as f32, env.obs(i), env.terminated()[i]);
             }
-            // One update per vehicle per step (every vehicle of a group at once, each on its
-            // own batch), once the warm-up is over and every buffer of the group holds a batch.
+            // `utd` updates per vehicle per game step (every vehicle of a group at once, each
+            // on its own batch), once the warm-up is over and every buffer of the group holds
+            // a batch.
             if steps >= cfg.warmup {
-                for (ens, members) in agents.groups.iter_mut() {
-                    if members.iter().all(|&i| buffers[i].len() >= cfg.batch) {
-                        let batches: Vec<_> = members.iter().map(|&i| buffers[i].sample(cfg.batch)).collect();
-                        ens.update(&batches);
+                credit += cfg.utd * running.len() as f64;
+                while credit >= 1.0 - 1e-9 {
+                    credit -= 1.0;
+                    for (ens, members) in agents.groups.iter_mut() {
+                        if members.iter().all(|&i| buffers[i].len() >= cfg.batch) {
+                            let batches: Vec<_> = members.iter().map(|&i| buffers[i].sample(cfg.batch)).collect();
+                            ens.update(&batches);
+                        }
                     }
                 }
             }
         }
-        let rec = tally.finish(ep, env.t());
-        after(&rec, &agents)?;
-        history.push(rec);
+        for (g, tally) in tallies.into_iter().enumerate() {
+            let rec = tally.finish_padded(first + g as u32, envs[g].t(), envs[g].config().stage, n);
+            after(&rec, &agents)?;
+            history.push(rec);
+        }
+        round += 1;
     }
     Ok((agents, history))
 }

@@ -24,6 +24,7 @@ fn cfg() -> MaisacConfig {
         replay: 1000,
         reward_scale: 0.01,
         learn_evaders: true,
+        ..MaisacConfig::default()
     }
 }
 
@@ -105,4 +106,107 @@ fn ippo_trains_one_ppo_per_vehicle_deterministically() {
     assert!(a == b, "same seed, same weights");
     assert!(a != c);
     assert!(a[0] != fresh, "the first pursuer's networks were updated");
+}
+
+/// The training reward's shaping reaches the buffers only: with random actions throughout
+/// (a warm-up longer than training), a run with shaping plays the same games and records the
+/// same eq-22 rewards and terms as one without, and says what it added.
+#[test]
+fn shaping_leaves_the_recorded_eq22_reward_untouched() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let run = |shaping: mmots_learn::maisac::Shaping, games: usize| {
+        let mut e = env();
+        let c = MaisacConfig { warmup: 1_000_000, games, shaping, learn_evaders: false, ..cfg() };
+        train(&mut e, &c, 3, |_, _| Ok(())).unwrap().1
+    };
+    let shaping = mmots_learn::maisac::Shaping {
+        pursuit: 5000.0,
+        pursuit_range: 200.0,
+        safety: 400.0,
+        safety_range: 30.0,
+        current: 300.0,
+        contact: 10_000.0,
+        penalty_ramp: 2,
+    };
+    for games in [1, 2] {
+        let plain = run(Default::default(), games);
+        let shaped = run(shaping, games);
+        assert_eq!(plain.len(), shaped.len());
+        for (p, s) in plain.iter().zip(&shaped) {
+            assert_eq!((p.episode, p.steps, &p.captures, &p.ends), (s.episode, s.steps, &s.captures, &s.ends));
+            assert_eq!(p.rewards, s.rewards);
+            assert_eq!(p.terms, s.terms);
+            for (r, t) in s.rewards.iter().zip(&s.terms) {
+                assert!((t.iter().sum::<f64>() - r).abs() < 1e-6 * (1.0 + r.abs()));
+            }
+            assert!(p.shaping.iter().all(|x| *x == 0.0));
+        }
+        assert!(shaped.iter().any(|s| s.shaping[..2].iter().any(|x| *x != 0.0)), "shaping added nothing");
+    }
+}
+
+/// Potential-based shaping pays gamma Phi(s') - Phi(s), with Phi(s') = 0 when the vehicle's
+/// episode ended for real, and the contact penalty on a contact end only.
+#[test]
+fn shaping_is_the_difference_of_potentials() {
+    let mut e = env();
+    e.reset_in_place(5).unwrap();
+    let s = mmots_learn::maisac::Shaping {
+        pursuit: 900.0,
+        pursuit_range: 200.0,
+        safety: 400.0,
+        safety_range: 30.0,
+        current: 300.0,
+        contact: 7000.0,
+        penalty_ramp: 0,
+    };
+    let mut phi: Vec<f64> = (0..2).map(|i| s.potential(&e, i)).collect();
+    let mut pol: Vec<Box<dyn Policy + Send>> =
+        (0..e.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Random.build(e.role(i), i as u64)).collect();
+    let mut contacts = 0;
+    while e.running() {
+        let active: Vec<bool> = (0..e.n_agents()).map(|i| e.active(i)).collect();
+        let acts: Vec<_> = (0..e.n_agents()).map(|i| pol[i].act(&e, i)).collect();
+        e.step_in_place(&acts).unwrap();
+        for i in 0..2 {
+            if !active[i] {
+                continue;
+            }
+            let (r, next) = s.reward(&e, i, phi[i], 0.99, 1.0);
+            let ended = e.terminated()[i];
+            let want_next = if ended { 0.0 } else { s.potential(&e, i) };
+            let contact = matches!(e.infos()[i].end.map(|x| x.as_str()), Some("collision" | "boundary" | "vortex"));
+            contacts += contact as u32;
+            let want = e.rewards()[i] + 0.99 * want_next - phi[i] - if contact { 7000.0 } else { 0.0 };
+            assert!((r - want).abs() < 1e-9, "{r} vs {want}");
+            assert_eq!(next, want_next);
+            phi[i] = next;
+        }
+    }
+    let _ = contacts;
+}
+
+/// Games side by side: with `stage2_games`, the last games of each round are the stage-2 game
+/// of the same scenario (one evader, which ends the game at a capture), and every record says
+/// which it was; evaders that learn cannot play them.
+#[test]
+fn stage2_games_play_beside_the_training_game() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let mut e = env();
+    let c = MaisacConfig { games: 2, stage2_games: 1, learn_evaders: false, episodes: 4, ..cfg() };
+    let (_, hist) = train(&mut e, &c, 1, |_, _| Ok(())).unwrap();
+    let stages: Vec<u8> = hist.iter().map(|h| h.stage).collect();
+    assert_eq!(stages, [1, 2, 1, 2]);
+    for h in &hist {
+        assert_eq!(h.rewards.len(), 4);
+        if h.stage == 2 {
+            assert_eq!((h.rewards[3], h.ends[3]), (0.0, "absent"));
+        }
+    }
+    let mut e = env();
+    let bad = MaisacConfig { games: 2, stage2_games: 1, learn_evaders: true, ..cfg() };
+    match train(&mut e, &bad, 1, |_, _| Ok(())) {
+        Err(msg) => assert!(msg.contains("stage2_games"), "{msg}"),
+        Ok(_) => panic!("learning evaders in stage-2 games was accepted"),
+    }
 }

@@ -12,20 +12,27 @@ use mmots_sim::{Role, ScenarioConfig};
 use crate::claims::Facts;
 use crate::{both, source, split_instance, Figure};
 
-/// A `history.csv`: episode and pursuer reward per pursuer, per episode.
-fn read_history(a: &InputArtifact) -> Result<Vec<(f64, f64)>, String> {
+/// A `history.csv`: per episode, the episode, the reward per pursuer and the pursuers'
+/// captures (NaN in histories without that column).
+fn read_history(a: &InputArtifact) -> Result<Vec<(f64, f64, f64)>, String> {
     let path = a.file("history.csv")?;
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().ok_or_else(|| format!("{}: empty", path.display()))?.split(',').collect();
-    let pursuers = header.iter().filter(|h| h.starts_with("pursuer_") && **h != "pursuer_reward").count().max(1);
+    let is_pursuer = |h: &str| h.strip_prefix("pursuer_").is_some_and(|k| k.parse::<u32>().is_ok());
+    let pursuers = header.iter().filter(|h| is_pursuer(h)).count().max(1);
+    let captures = header.iter().position(|h| *h == "captures");
     let mut out = Vec::new();
     for (n, l) in lines.enumerate() {
         let f: Vec<&str> = l.split(',').collect();
         let bad = || format!("{}: line {}: expected episode,steps,pursuer_reward,...", path.display(), n + 2);
         let ep: f64 = f.first().and_then(|x| x.parse().ok()).ok_or_else(bad)?;
         let r: f64 = f.get(2).and_then(|x| x.parse().ok()).ok_or_else(bad)?;
-        out.push((ep, r / pursuers as f64));
+        let c: f64 = match captures {
+            Some(k) => f.get(k).and_then(|x| x.parse().ok()).ok_or_else(bad)?,
+            None => f64::NAN,
+        };
+        out.push((ep, r / pursuers as f64, c));
     }
     Ok(out)
 }
@@ -64,11 +71,13 @@ pub(crate) fn learning(
 ) -> Result<(), String> {
     // Group the trainings by instance without the seed.
     let mut groups: BTreeMap<String, Vec<(Vec<f64>, &InputArtifact)>> = BTreeMap::new();
+    let mut caught: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
     let mut axes_of: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
     for a in arts {
         let h = read_history(a)?;
         let (label, axes, _) = split_instance(&a.instance);
         axes_of.insert(label.clone(), axes);
+        caught.entry(label.clone()).or_default().push(h.iter().map(|p| p.2).collect());
         groups.entry(label).or_default().push((h.iter().map(|p| p.1).collect(), a));
     }
     let mut series = Vec::new();
@@ -78,8 +87,12 @@ pub(crate) fn learning(
         "Total reward per pursuer per training episode, smoothed over {w} episodes; the line is the mean \
          over seeds and the band one standard deviation.\n"
     );
-    let _ = writeln!(md, "| training | seeds | first {w} episodes | last quarter | best episode |");
-    let _ = writeln!(md, "|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| training | seeds | first {w} episodes | last quarter | best episode | captures / episode, first {w} | last quarter |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let mut capture_series = Vec::new();
     let mut finals: BTreeMap<String, (f64, f64)> = BTreeMap::new();
     for (label, runs) in &groups {
         let len = runs.iter().map(|r| r.0.len()).min().unwrap_or(0);
@@ -101,8 +114,31 @@ pub(crate) fn learning(
         let best = runs.iter().flat_map(|r| r.0.iter().copied()).fold(f64::NEG_INFINITY, f64::max);
         let (lm, ls) = mean_std(&last);
         finals.insert(label.clone(), (lm, ls));
-        let _ =
-            writeln!(md, "| {label} | {} | {:.0} | {lm:.0} ± {ls:.0} | {best:.0} |", runs.len(), mean_std(&first).0);
+        let caps = &caught[label];
+        let cap_first =
+            caps.iter().map(|c| c[..w.min(len)].iter().sum::<f64>() / w.min(len) as f64).collect::<Vec<_>>();
+        let cap_last = caps.iter().map(|c| c[q..len].iter().sum::<f64>() / (len - q) as f64).collect::<Vec<_>>();
+        let cell = |v: &[f64]| {
+            let m = mean_std(v).0;
+            if m.is_nan() {
+                "-".to_string()
+            } else {
+                format!("{m:.2}")
+            }
+        };
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {:.0} | {lm:.0} ± {ls:.0} | {best:.0} | {} | {} |",
+            runs.len(),
+            mean_std(&first).0,
+            cell(&cap_first),
+            cell(&cap_last)
+        );
+        if caps.iter().all(|c| c.iter().all(|x| !x.is_nan())) {
+            let sm: Vec<Vec<f64>> = caps.iter().map(|c| smooth(&c[..len], w)).collect();
+            let pts = (0..len).map(|i| (i as f64, sm.iter().map(|s| s[i]).sum::<f64>() / sm.len() as f64)).collect();
+            capture_series.push(Series { label: label.clone(), points: pts, band: Vec::new(), markers: false });
+        }
         facts.learning.push((label.clone(), mean_std(&first).0, lm, pts.iter().map(|p| p.1).sum::<f64>() / len as f64));
         series.push(Series {
             label: label.clone(),
@@ -117,7 +153,26 @@ pub(crate) fn learning(
         Chart { title: "Training reward per pursuer", x: "episode", y: "total reward per pursuer", log_y: false };
     both(out, "learning", |p| draw_lines(p, &chart, &series).map_err(|e| e.to_string()))?;
     let _ = writeln!(md, "![learning curves](learning.png)\n");
-    figures.push(Figure { name: "learning".into(), caption: "learning curves (Figs 3-6)".into(), sources });
+    figures.push(Figure {
+        name: "learning".into(),
+        caption: "learning curves (Figs 3-6)".into(),
+        sources: sources.clone(),
+    });
+    if !capture_series.is_empty() {
+        let chart = Chart {
+            title: "Captures per training episode (all pursuers)",
+            x: "episode",
+            y: "captures per episode",
+            log_y: false,
+        };
+        both(out, "captures", |p| draw_lines(p, &chart, &capture_series).map_err(|e| e.to_string()))?;
+        let _ = writeln!(md, "![captures per training episode](captures.png)\n");
+        figures.push(Figure {
+            name: "captures".into(),
+            caption: format!("captures per training episode, smoothed over {w} episodes"),
+            sources,
+        });
+    }
 
     // Every swept axis: final reward against the value.
     // (training, axis) -> (value, mean, std) per swept value.

@@ -92,7 +92,8 @@ impl StageKind for ReportKind {
     fn version(&self) -> u32 {
         // 2: Fig 13 draws the offline learners only; twelve colours. 3: its title says so.
         // 4: a sweep that changes direction more than once "goes up and down".
-        4
+        // 5: the table of what the reward is made of; the training curve's captures.
+        5
     }
     fn reads_input_ids(&self) -> bool {
         true

@@ -38,6 +38,38 @@ pub struct EvalRow {
     pub capture_rate: f64,
     /// Collisions per episode.
     pub collisions: f64,
+    /// 95 % Wilson interval of the capture rate.
+    pub capture_ci: (f64, f64),
+    /// Ends by contact (collision, boundary, vortex core), all pursuers, per episode.
+    pub contact_ends: f64,
+    /// Mean per episode of the pursuers' weighted reward terms [r_C, r_E1, r_E2, r_T].
+    pub terms: [f64; 4],
+    /// Mean per episode of the pursuers' steps with the collision and the vortex penalty.
+    pub penalty_steps: [f64; 2],
+}
+
+/// Columns of an evaluation summed per cell: the weighted terms, penalty steps, contact ends.
+const SUMS: [&str; 7] = [
+    "pursuer_r_collision",
+    "pursuer_r_approach",
+    "pursuer_r_capture",
+    "pursuer_r_vortex",
+    "collision_penalty_steps",
+    "vortex_penalty_steps",
+    "contact_ends",
+];
+
+/// The 95 % Wilson score interval of `k` successes in `n` trials.
+pub fn wilson(k: f64, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let (n, p) = (n as f64, k / n as f64);
+    let den = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / den;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / den;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 /// Interquartile mean: the mean of the middle half, by the trimmed-mean rule of rliable
@@ -92,6 +124,16 @@ pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<E
                 col("pursuer_reward"),
                 col("captured").cast(DataType::Float64),
                 col("collisions").cast(DataType::Float64),
+                col("pursuer_r_collision"),
+                col("pursuer_r_approach"),
+                col("pursuer_r_capture"),
+                col("pursuer_r_vortex"),
+                col("collision_penalty_steps").cast(DataType::Float64),
+                col("vortex_penalty_steps").cast(DataType::Float64),
+                (col("collisions").cast(DataType::Float64)
+                    + col("boundary").cast(DataType::Float64)
+                    + col("vortex_ends").cast(DataType::Float64))
+                .alias("contact_ends"),
             ])
             .with_column(lit(a.instance.clone()).alias("instance"));
         frames.push(lf);
@@ -99,31 +141,41 @@ pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<E
     let df = concat(frames, UnionArgs::default())
         .map_err(pl)?
         .group_by([col("scenario"), col("policy"), col("pursuers"), col("instance")])
-        .agg([col("pursuer_reward").alias("rewards"), col("captured").sum(), col("collisions").sum()])
+        .agg(
+            [col("pursuer_reward").alias("rewards"), col("captured").sum(), col("collisions").sum()]
+                .into_iter()
+                .chain(SUMS.iter().map(|c| col(*c).sum()))
+                .collect::<Vec<_>>(),
+        )
         .sort(["scenario", "policy", "pursuers", "instance"], SortMultipleOptions::default())
         .collect()
         .map_err(pl)?;
     // Pool the instances of one cell (several seeds of a spec), keeping them as strata.
-    type Cell = (Vec<Vec<f64>>, f64, f64);
+    type Cell = (Vec<Vec<f64>>, f64, f64, [f64; 7]);
     let mut cells: BTreeMap<(String, String, u32), Cell> = BTreeMap::new();
     let s = |n: &str| df.column(n).map_err(pl);
     let (sc, po, pu) =
         (s("scenario")?.str().map_err(pl)?, s("policy")?.str().map_err(pl)?, s("pursuers")?.u32().map_err(pl)?);
     let (rw, ca, co) =
         (s("rewards")?.list().map_err(pl)?, s("captured")?.f64().map_err(pl)?, s("collisions")?.f64().map_err(pl)?);
+    let sums: Vec<_> =
+        SUMS.iter().map(|c| s(c).and_then(|x| x.f64().map_err(pl).cloned())).collect::<Result<_, _>>()?;
     for i in 0..df.height() {
         let key = (sc.get(i).unwrap_or("").to_string(), po.get(i).unwrap_or("").to_string(), pu.get(i).unwrap_or(0));
         let rewards: Vec<f64> = match rw.get_as_series(i) {
             Some(series) => series.f64().map_err(pl)?.iter().flatten().collect(),
             None => Vec::new(),
         };
-        let e = cells.entry(key).or_insert((Vec::new(), 0.0, 0.0));
+        let e = cells.entry(key).or_insert((Vec::new(), 0.0, 0.0, [0.0; 7]));
         e.0.push(rewards);
         e.1 += ca.get(i).unwrap_or(0.0);
         e.2 += co.get(i).unwrap_or(0.0);
+        for (acc, c) in e.3.iter_mut().zip(&sums) {
+            *acc += c.get(i).unwrap_or(0.0);
+        }
     }
     let mut rows = Vec::new();
-    for (k, ((scenario, policy, pursuers), (strata, caps, cols))) in cells.into_iter().enumerate() {
+    for (k, ((scenario, policy, pursuers), (strata, caps, cols, sum))) in cells.into_iter().enumerate() {
         let all: Vec<f64> = strata.iter().flatten().copied().collect();
         let n = all.len();
         if n == 0 {
@@ -143,6 +195,10 @@ pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<E
             ci,
             capture_rate: caps / n as f64,
             collisions: cols / n as f64,
+            capture_ci: wilson(caps, n),
+            contact_ends: sum[6] / n as f64,
+            terms: [sum[0], sum[1], sum[2], sum[3]].map(|x| x / n as f64),
+            penalty_steps: [sum[4], sum[5]].map(|x| x / n as f64),
         });
     }
     Ok(rows)
@@ -199,6 +255,36 @@ pub(crate) fn evaluations(
             r.ci.1,
             r.capture_rate,
             r.collisions
+        );
+    }
+    md.push('\n');
+    let _ = writeln!(md, "### What the reward is made of\n");
+    let _ = writeln!(
+        md,
+        "Per episode, all pursuers together: the capture rate with its 95 % Wilson interval, ends by contact \
+         (collision, boundary, vortex core), eq 22's weighted terms (r_C collision, r_E1 approach, r_E2 capture, \
+         r_T vortex; they sum to the mean reward) and the steps that paid the collision and the vortex penalty.\n"
+    );
+    let _ = writeln!(md, "| scenario | policy | pursuers | episodes | capture rate (95 % CI) | contact ends / ep | r_C | r_E1 | r_E2 | r_T | penalty steps C / T |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.2} ({:.2}-{:.2}) | {:.2} | {:.0} | {:.1} | {:.0} | {:.0} | {:.1} / {:.1} |",
+            r.scenario,
+            r.policy,
+            r.pursuers,
+            r.episodes,
+            r.capture_rate,
+            r.capture_ci.0,
+            r.capture_ci.1,
+            r.contact_ends,
+            r.terms[0],
+            r.terms[1],
+            r.terms[2],
+            r.terms[3],
+            r.penalty_steps[0],
+            r.penalty_steps[1]
         );
     }
     md.push('\n');

@@ -15,7 +15,7 @@ use crate::current::CurrentField;
 use crate::dynamics::{wrap_angle, Dynamics, VehicleState};
 use crate::error::{Error, Result};
 use crate::reward::{RewardInputs, RewardTerms};
-use crate::scenario::{OnCapture, RoleLimits, ScenarioConfig};
+use crate::scenario::{Observation, OnCapture, RoleLimits, ScenarioConfig};
 use crate::sonar::{circle_distance, wall_distance, Circle};
 
 /// The side a vehicle plays.
@@ -211,11 +211,12 @@ impl Env {
             });
         }
         let k = cfg.sonar.beams;
+        let kind = cfg.observation;
         let mut obs_offset = Vec::with_capacity(n + 1);
         let mut off = 0;
         for a in &agents {
             obs_offset.push(off);
-            off += obs_size(a.role, k);
+            off += obs_size(a.role, k, kind);
         }
         obs_offset.push(off);
         Ok(Self {
@@ -267,7 +268,7 @@ impl Env {
 
     /// Observation size of a role.
     pub fn obs_size(&self, role: Role) -> usize {
-        obs_size(role, self.cfg.sonar.beams)
+        obs_size(role, self.cfg.sonar.beams, self.cfg.observation)
     }
 
     /// The action box of a role.
@@ -680,6 +681,12 @@ impl Env {
         Err(Error::Spawn { what: what.into(), tries: s.max_tries })
     }
 
+    /// Agent `i`'s clearance now (m): what eq 18 tests, the smallest distance to an obstacle
+    /// surface, a wall or another active vehicle's centre.
+    pub fn clearance(&self, i: usize) -> f64 {
+        self.clearance_and_contact(i).0
+    }
+
     /// Clearance for eq 18 and what, if anything, the vehicle touched.
     fn clearance_and_contact(&self, i: usize) -> (f64, Option<EndReason>) {
         let rad = self.cfg.vehicle_radius;
@@ -778,10 +785,56 @@ impl Env {
         out[k + 4] = (psi / pi) as f32;
         out[k + 5] = (goal_b / pi) as f32;
         out[k + 6] = if done { 1.0 } else { 0.0 };
+        let mut at = k + COMMON;
         if a.role == Role::Evader {
             let (d, b) = bearing_to(a.target);
-            out[k + COMMON] = (d / self.diag) as f32;
-            out[k + COMMON + 1] = (b / pi) as f32;
+            out[at] = (d / self.diag) as f32;
+            out[at + 1] = (b / pi) as f32;
+            at += 2;
+        }
+        if self.cfg.observation == Observation::Extended {
+            let lim = match a.role {
+                Role::Pursuer => &self.cfg.pursuer,
+                Role::Evader => &self.cfg.evader,
+            };
+            let nu = a.state.nu;
+            // The current in the body frame, as the beams are.
+            let m = a.current_measured;
+            let (cb_x, cb_y) = (c * m.x + s * m.y, -s * m.x + c * m.y);
+            let goal_raw = match a.role {
+                Role::Pursuer => goal_d * self.diag,
+                Role::Evader => goal_d * rc,
+            };
+            let side = |j: usize| self.agents[j].role == a.role;
+            let mate = (0..self.agents.len())
+                .filter(|&j| j != i && side(j) && self.agents[j].active)
+                .map(|j| bearing_to(self.agents[j].state.position()))
+                .filter(|(d, _)| *d <= rc)
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            let (mate_d, mate_s, mate_c) = match mate {
+                Some((d, b)) => (d / rc, b.sin(), b.cos()),
+                None => (1.0, 0.0, 0.0),
+            };
+            let extra = [
+                nu.x / lim.v_max.max(1e-9),
+                nu.y / lim.v_max.max(1e-9),
+                nu.z / lim.w_max,
+                psi.sin(),
+                psi.cos(),
+                goal_b.sin(),
+                goal_b.cos(),
+                cb_x / safe,
+                cb_y / safe,
+                2.0 * p.x / self.area.x - 1.0,
+                2.0 * p.y / self.area.y - 1.0,
+                (goal_raw / NEAR_SCALE).min(1.0),
+                mate_d,
+                mate_s,
+                mate_c,
+            ];
+            for (slot, v) in out[at..at + EXTENDED].iter_mut().zip(extra) {
+                *slot = v as f32;
+            }
         }
     }
 }
@@ -818,16 +871,28 @@ fn danger_radii(field: &CurrentField, safe: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Observation size of a role with `k` beams: K + 7 for a pursuer, K + 9 for an evader.
-pub fn obs_size(role: Role, k: usize) -> usize {
-    match role {
+/// Entries the extended observation appends.
+const EXTENDED: usize = 15;
+
+/// The scale of the extended observation's goal distance (m): 1 at 100 m and beyond, so the
+/// capture distance (25 m) reads 0.25 rather than eq 14's 0.044 of the diagonal.
+const NEAR_SCALE: f64 = 100.0;
+
+/// Observation size of a role with `k` beams: K + 7 for a pursuer, K + 9 for an evader (eq
+/// 14), and 15 more each in the extended observation.
+pub fn obs_size(role: Role, k: usize, kind: Observation) -> usize {
+    let paper = match role {
         Role::Pursuer => k + COMMON,
         Role::Evader => k + COMMON + 2,
+    };
+    match kind {
+        Observation::Paper => paper,
+        Observation::Extended => paper + EXTENDED,
     }
 }
 
 /// Names of the observation entries of a role with `k` beams, with their scaling.
-pub fn obs_names(role: Role, k: usize) -> Vec<String> {
+pub fn obs_names(role: Role, k: usize, kind: Observation) -> Vec<String> {
     let mut v: Vec<String> = (0..k).map(|b| format!("beam_{b}/r_c")).collect();
     match role {
         Role::Pursuer => v.push("evader_distance/diagonal".into()),
@@ -845,6 +910,27 @@ pub fn obs_names(role: Role, k: usize) -> Vec<String> {
     if role == Role::Evader {
         v.push("target_distance/diagonal".into());
         v.push("target_bearing/pi".into());
+    }
+    if kind == Observation::Extended {
+        for n in [
+            "surge_velocity/v_max",
+            "sway_velocity/v_max",
+            "yaw_rate/w_max",
+            "sin_heading",
+            "cos_heading",
+            "sin_goal_bearing",
+            "cos_goal_bearing",
+            "current_surge_measured/safe_current",
+            "current_sway_measured/safe_current",
+            "x/half_width-1",
+            "y/half_height-1",
+            "goal_distance/100m",
+            "nearest_teammate_distance/r_c",
+            "sin_nearest_teammate_bearing",
+            "cos_nearest_teammate_bearing",
+        ] {
+            v.push(n.into());
+        }
     }
     v
 }

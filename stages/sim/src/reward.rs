@@ -112,6 +112,18 @@ impl RewardConfig {
             + self.w_capture * t.capture
             + self.w_vortex * t.vortex
     }
+
+    /// The weighted terms of eq 22, [delta_C r_C, delta_E1 r_E1, delta_E2 r_E2, delta_T r_T]:
+    /// what each term adds to [`Self::total`].
+    #[inline]
+    pub fn weighted(&self, t: &RewardTerms) -> [f64; 4] {
+        [
+            self.w_collision * t.collision,
+            self.w_approach * t.approach,
+            self.w_capture * t.capture,
+            self.w_vortex * t.vortex,
+        ]
+    }
 }
 
 /// What one vehicle's reward depends on.
@@ -194,6 +206,17 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn weighted_terms_sum_to_the_total(
+            cl in 0.0..500.0f64, g in 0.0..600.0f64, p in 0.0..600.0f64, cur in 0.0..5.0f64,
+            wc in 0.0..3.0f64, we1 in 0.0..30.0f64, we2 in 0.0..3.0f64, wt in 0.0..3.0f64,
+        ) {
+            let c = RewardConfig { w_collision: wc, w_approach: we1, w_capture: we2, w_vortex: wt, ..RewardConfig::default() };
+            let t = c.terms(&inputs(cl, g, p, cur));
+            let parts = c.weighted(&t);
+            prop_assert!((parts.iter().sum::<f64>() - c.total(&t)).abs() <= 1e-9 * (1.0 + c.total(&t).abs()));
+        }
+
         #[test]
         fn total_is_bounded(cl in 0.0..500.0f64, g in 0.0..600.0f64, p in 0.0..600.0f64, cur in 0.0..5.0f64) {
             let c = RewardConfig::default();

@@ -92,6 +92,27 @@ impl Default for SpawnConfig {
     }
 }
 
+/// What a vehicle observes (eq 14, or eq 14 and more).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Observation {
+    /// Eq 14 as the paper lists it (K beams and 7 entries; an evader 2 more).
+    #[default]
+    Paper,
+    /// Eq 14 followed by what the paper's vehicles know but eq 14 leaves out: body velocities,
+    /// sine and cosine of the heading and the goal bearing, the current in the body frame, the
+    /// own position, the goal distance on a 100 m scale and the nearest teammate
+    /// (docs/model.md, "Observation").
+    Extended,
+}
+
+impl Observation {
+    /// Whether it is the paper's.
+    pub fn is_paper(&self) -> bool {
+        *self == Observation::Paper
+    }
+}
+
 /// A whole scenario. Every field has a default; presets fill in the layout.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -132,6 +153,10 @@ pub struct ScenarioConfig {
     pub reward: RewardConfig,
     /// Random-start rules.
     pub spawn: SpawnConfig,
+    /// What the vehicles observe (default: eq 14 as the paper lists it). Left out of the
+    /// scenario file when it is the paper's, so scenarios that do not set it keep their bytes.
+    #[serde(skip_serializing_if = "Observation::is_paper")]
+    pub observation: Observation,
 }
 
 impl Default for ScenarioConfig {
@@ -173,6 +198,7 @@ impl ScenarioConfig {
             hadcp: HadcpConfig::default(),
             reward: RewardConfig::default(),
             spawn: SpawnConfig::default(),
+            observation: Observation::Paper,
         }
     }
 
