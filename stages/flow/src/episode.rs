@@ -78,35 +78,111 @@ pub fn run_episode(
     mut sink: impl FnMut(&StepRecord<'_>) -> Result<()>,
 ) -> Result<EpisodeSummary> {
     env.reset_in_place(seed)?;
-    let n = env.n_agents();
-    let mut s = EpisodeSummary {
-        rewards: vec![0.0; n],
-        captures: vec![0; n],
-        vortex_entries: vec![0; n],
-        ends: vec![None; n],
-        terms: vec![[0.0; 4]; n],
-        collision_steps: vec![0; n],
-        vortex_steps: vec![0; n],
-        ..EpisodeSummary::default()
-    };
-    let weights = env.config().reward;
-    buf.acts.resize(n, Action::default());
+    let mut s = EpisodeSummary::start(env);
     while env.running() {
-        buf.active.clear();
-        buf.active.extend((0..n).map(|i| env.active(i)));
-        buf.before.clear();
-        buf.before.extend((0..n).map(|i| *env.state(i)));
-        buf.currents.clear();
-        buf.currents.extend((0..n).map(|i| env.true_current(i)));
-        buf.obs.clear();
-        buf.obs.extend_from_slice(env.obs_flat());
+        buf.before(env);
         for (i, (act, pol)) in buf.acts.iter_mut().zip(policies.iter_mut()).enumerate() {
             *act = if buf.active[i] { pol.act(env, i) } else { Action::default() };
         }
         let step = env.t();
         env.step_in_place(&buf.acts)?;
+        s.after(env, buf, step, &mut sink)?;
+    }
+    s.steps = env.t();
+    Ok(s)
+}
+
+/// Run one episode in each of `envs` side by side, game g from `seeds[g]` with
+/// `policies[g]`: every step asks every vehicle of every running game for its command
+/// ([`Policy::request`]), then `flush` computes the batched requests at once (a Decision
+/// Transformer's for all its vehicles of all games) and the deferred commands are collected.
+/// Each game's summary is the one [`run_episode`] gives, up to the batched computation's
+/// rounding.
+pub fn run_episodes(
+    envs: &mut [Env],
+    policies: &mut [Vec<Box<dyn Policy + Send>>],
+    seeds: &[u64],
+    flush: &dyn Fn(),
+) -> Result<Vec<EpisodeSummary>> {
+    let mut bufs: Vec<Buffers> = envs.iter().map(|_| Buffers::default()).collect();
+    let mut sums = Vec::with_capacity(envs.len());
+    for (env, &seed) in envs.iter_mut().zip(seeds) {
+        env.reset_in_place(seed)?;
+        sums.push(EpisodeSummary::start(env));
+    }
+    let mut waiting: Vec<Vec<bool>> = envs.iter().map(|e| vec![false; e.n_agents()]).collect();
+    while envs.iter().any(Env::running) {
+        for (g, env) in envs.iter().enumerate().filter(|(_, e)| e.running()) {
+            let buf = &mut bufs[g];
+            buf.before(env);
+            for (i, pol) in policies[g].iter_mut().enumerate() {
+                let req = if buf.active[i] { pol.request(env, i) } else { Some(Action::default()) };
+                waiting[g][i] = req.is_none();
+                buf.acts[i] = req.unwrap_or_default();
+            }
+        }
+        flush();
+        for (g, env) in envs.iter_mut().enumerate().filter(|(_, e)| e.running()) {
+            for (i, pol) in policies[g].iter_mut().enumerate() {
+                if waiting[g][i] {
+                    bufs[g].acts[i] = pol.deferred(env, i);
+                }
+            }
+            let step = env.t();
+            env.step_in_place(&bufs[g].acts)?;
+            sums[g].after(env, &mut bufs[g], step, &mut |_| Ok(()))?;
+            if !env.running() {
+                sums[g].steps = env.t();
+            }
+        }
+    }
+    Ok(sums)
+}
+
+impl Buffers {
+    /// What the step records need from before the step.
+    fn before(&mut self, env: &Env) {
+        let n = env.n_agents();
+        self.acts.resize(n, Action::default());
+        self.active.clear();
+        self.active.extend((0..n).map(|i| env.active(i)));
+        self.before.clear();
+        self.before.extend((0..n).map(|i| *env.state(i)));
+        self.currents.clear();
+        self.currents.extend((0..n).map(|i| env.true_current(i)));
+        self.obs.clear();
+        self.obs.extend_from_slice(env.obs_flat());
+    }
+}
+
+impl EpisodeSummary {
+    /// Nothing counted yet for the vehicles of `env`.
+    fn start(env: &Env) -> Self {
+        let n = env.n_agents();
+        EpisodeSummary {
+            rewards: vec![0.0; n],
+            captures: vec![0; n],
+            vortex_entries: vec![0; n],
+            ends: vec![None; n],
+            terms: vec![[0.0; 4]; n],
+            collision_steps: vec![0; n],
+            vortex_steps: vec![0; n],
+            ..EpisodeSummary::default()
+        }
+    }
+
+    /// Count step `step` of `env` for every vehicle that was in the game, and give `sink` each
+    /// one's record.
+    fn after(
+        &mut self,
+        env: &Env,
+        buf: &mut Buffers,
+        step: u32,
+        sink: &mut dyn FnMut(&StepRecord<'_>) -> Result<()>,
+    ) -> Result<()> {
+        let weights = env.config().reward;
         let mut off = 0;
-        for i in 0..n {
+        for i in 0..env.n_agents() {
             let size = env.obs_size(env.role(i));
             let obs = &buf.obs[off..off + size];
             off += size;
@@ -114,19 +190,19 @@ pub fn run_episode(
                 continue;
             }
             let info = env.infos()[i];
-            s.rewards[i] += env.rewards()[i];
-            s.captures[i] += info.captures;
-            s.vortex_entries[i] += info.entered_vortex as u32;
-            for (acc, t) in s.terms[i].iter_mut().zip(weights.weighted(&info.terms)) {
+            self.rewards[i] += env.rewards()[i];
+            self.captures[i] += info.captures;
+            self.vortex_entries[i] += info.entered_vortex as u32;
+            for (acc, t) in self.terms[i].iter_mut().zip(weights.weighted(&info.terms)) {
                 *acc += t;
             }
-            s.collision_steps[i] += u32::from(info.terms.collision != 0.0);
-            s.vortex_steps[i] += u32::from(info.terms.vortex != 0.0);
-            if info.captures > 0 && s.first_capture.is_none() {
-                s.first_capture = Some(step);
+            self.collision_steps[i] += u32::from(info.terms.collision != 0.0);
+            self.vortex_steps[i] += u32::from(info.terms.vortex != 0.0);
+            if info.captures > 0 && self.first_capture.is_none() {
+                self.first_capture = Some(step);
             }
             if info.end.is_some() {
-                s.ends[i] = info.end;
+                self.ends[i] = info.end;
             }
             sink(&StepRecord {
                 agent: i,
@@ -143,9 +219,8 @@ pub fn run_episode(
                 position_after: env.state(i).position(),
             })?;
         }
+        Ok(())
     }
-    s.steps = env.t();
-    Ok(s)
 }
 
 #[cfg(test)]
@@ -153,6 +228,37 @@ mod tests {
     use super::*;
     use mmots_sim::{BuiltinPolicy, ScenarioConfig};
     use proptest::prelude::*;
+
+    /// Games side by side give each game the summary it has alone (policies that do not batch).
+    #[test]
+    fn side_by_side_games_are_the_games_alone() {
+        let mut cfg = ScenarioConfig::preset("simple", 2, 3).unwrap();
+        cfg.max_steps = 400;
+        let template = Env::new(cfg).unwrap();
+        let build = |seed: u64| -> Vec<Box<dyn Policy + Send>> {
+            (0..template.n_agents())
+                .map(|i| {
+                    let p = if i == 1 { BuiltinPolicy::Random } else { BuiltinPolicy::Scripted };
+                    let mut b = p.build(template.role(i), seed + i as u64);
+                    b.reset(seed);
+                    b
+                })
+                .collect()
+        };
+        let seeds = [3u64, 4, 5, 6];
+        let alone: Vec<EpisodeSummary> = seeds
+            .iter()
+            .map(|&s| {
+                let mut env = template.clone();
+                run_episode(&mut env, &mut build(s), s, &mut Buffers::default(), |_| Ok(())).unwrap()
+            })
+            .collect();
+        let mut envs = vec![template.clone(); seeds.len()];
+        let mut pols: Vec<_> = seeds.iter().map(|&s| build(s)).collect();
+        let together = run_episodes(&mut envs, &mut pols, &seeds, &|| ()).unwrap();
+        assert_eq!(alone, together);
+        assert!(alone.iter().any(|a| a.steps != alone[0].steps), "the games should end at different steps");
+    }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(12))]

@@ -18,7 +18,7 @@ use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use serde_json::{json, Value};
 
-use crate::episode::{run_episode, Buffers};
+use crate::episode::run_episodes;
 use crate::game::{policy_name, Game};
 use crate::rollout::{policy_set, take};
 use crate::scenario::read_scenario;
@@ -29,6 +29,9 @@ pub const SEED_OFFSET: u64 = 1_000_000;
 
 /// The `evaluate` kind.
 pub struct EvaluateKind;
+
+/// Games an evaluation plays side by side.
+const BATCH: usize = 64;
 
 /// A placeholder while a policy is moved into its wrapper.
 struct Idle;
@@ -92,7 +95,8 @@ impl StageKind for EvaluateKind {
     fn version(&self) -> u32 {
         // 2: the safety-filter columns.
         // 3: the pursuers' reward by term (weighted r_C, r_E1, r_E2, r_T) and penalty steps.
-        3
+        // 4: up to 64 games side by side, a Decision Transformer's vehicles in one batch.
+        4
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
@@ -124,7 +128,7 @@ impl StageKind for EvaluateKind {
         let (game, off, filter, name) = parse(ctx.params).map_err(|e| e.message)?;
         let policy_label = label(&game, &filter, &name);
         let cfg = game.apply(read_scenario(ctx)?)?;
-        let mut env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
+        let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
         let set = policy_set(ctx, &game)?;
         let np = cfg.pursuers;
         let (mut scen, mut pol, mut epol) = (StringBuilder::new(), StringBuilder::new(), StringBuilder::new());
@@ -143,23 +147,38 @@ impl StageKind for EvaluateKind {
             (UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new());
         let mut term_cols: [Float64Builder; 4] = std::array::from_fn(|_| Float64Builder::new());
         let (mut c_steps, mut v_steps) = (UInt32Builder::new(), UInt32Builder::new());
-        let mut buf = Buffers::default();
-        for ep in 0..game.episodes {
+        // Games side by side, BATCH at a time: a Decision Transformer computes all its
+        // vehicles of all of them in one pass (other policies act one vehicle at a time).
+        let mut done = Vec::with_capacity(game.episodes as usize);
+        let mut envs: Vec<Env> = (0..BATCH.min(game.episodes as usize)).map(|_| env.clone()).collect();
+        for first in (0..game.episodes).step_by(BATCH) {
             if ctx.cancelled() {
                 return Err("cancelled".into());
             }
-            let seed = ctx.seed.wrapping_add(off).wrapping_add(ep as u64);
-            let mut pols = set.build(&env, seed)?;
-            // The filter wraps the pursuers' policy; the evader's is left as it is.
-            let stats = Arc::new(Mutex::new(FilterStats::default()));
-            if let Some(f) = filter {
-                for p in pols.iter_mut().take(np) {
-                    let inner = std::mem::replace(p, Box::new(Idle));
-                    *p = Box::new(Filtered::new(inner, f, stats.clone()));
+            let here = (game.episodes - first).min(BATCH as u32) as usize;
+            let seeds: Vec<u64> =
+                (0..here).map(|g| ctx.seed.wrapping_add(off).wrapping_add((first as usize + g) as u64)).collect();
+            let mut pols = Vec::with_capacity(here);
+            let mut all_stats = Vec::with_capacity(here);
+            for &seed in &seeds {
+                let mut p = set.build(&env, seed)?;
+                // The filter wraps the pursuers' policy; the evader's is left as it is.
+                let stats = Arc::new(Mutex::new(FilterStats::default()));
+                if let Some(f) = filter {
+                    for q in p.iter_mut().take(np) {
+                        let inner = std::mem::replace(q, Box::new(Idle));
+                        *q = Box::new(Filtered::new(inner, f, stats.clone()));
+                    }
                 }
+                pols.push(p);
+                all_stats.push(stats);
             }
-            let s = run_episode(&mut env, &mut pols, seed, &mut buf, |_| Ok(()))
-                .map_err(|e| format!("episode {ep} (seed {seed}): {e}"))?;
+            let sums = run_episodes(&mut envs[..here], &mut pols, &seeds, &|| set.flush())
+                .map_err(|e| format!("episodes {first}..{} (seeds from {}): {e}", first as usize + here, seeds[0]))?;
+            done.extend(sums.into_iter().zip(all_stats).zip(seeds));
+        }
+        for (ep, ((s, stats), seed)) in done.into_iter().enumerate() {
+            let ep = ep as u32;
             let pr: f64 = s.rewards[..np].iter().sum();
             let count = |f: &dyn Fn(EndReason) -> bool| s.ends[..np].iter().flatten().filter(|e| f(**e)).count() as u32;
             let caught: u32 = s.captures[..np].iter().sum();

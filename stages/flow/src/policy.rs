@@ -7,9 +7,10 @@
 //! (the paper's scalability claim): pursuers 0 and 2 share one actor, 1 and 3 the other.
 
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 
 use mmots_learn::bc::Bc;
-use mmots_learn::dt::{DecisionTransformer, DtActor};
+use mmots_learn::dt::{DecisionTransformer, DtRow, DtState};
 use mmots_learn::maisac::{to_command, SacPolicy};
 use mmots_learn::offline::Normaliser;
 use mmots_learn::sac::Actor;
@@ -122,11 +123,43 @@ pub enum Card {
 }
 
 /// A trained model as an input of a stage.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Model {
     card: Card,
     instance: String,
     files: std::collections::BTreeMap<String, PathBuf>,
+    /// Each Decision Transformer loaded once, shared by every vehicle that acts with it.
+    dts: Arc<Mutex<std::collections::BTreeMap<String, SharedDt>>>,
+}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model").field("card", &self.card).field("instance", &self.instance).finish()
+    }
+}
+
+/// A Decision Transformer that vehicles of several games act with, one forward pass for all
+/// their queued requests ([`Policy::request`], then [`Model::flush`]).
+pub type SharedDt = Arc<Mutex<DtBatch>>;
+
+/// A Decision Transformer and its queue of requests.
+pub struct DtBatch {
+    dt: DecisionTransformer,
+    queue: Vec<DtRow>,
+    out: Vec<Vec<f32>>,
+}
+
+impl DtBatch {
+    fn flush(&mut self) {
+        if !self.queue.is_empty() {
+            self.out = self.dt.act_rows(&self.queue);
+            self.queue.clear();
+        }
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Model {
@@ -140,7 +173,14 @@ impl Model {
         } else {
             Card::Maisac(serde_json::from_value(v).map_err(|e| format!("{}: {e}", p.display()))?)
         };
-        Ok(Self { card, instance: art.instance.clone(), files: art.files.clone() })
+        Ok(Self { card, instance: art.instance.clone(), files: art.files.clone(), dts: Default::default() })
+    }
+
+    /// Compute every queued request of every Decision Transformer of this model.
+    pub fn flush(&self) {
+        for dt in lock(&self.dts).values() {
+            lock(dt).flush();
+        }
     }
 
     /// The card.
@@ -204,8 +244,18 @@ impl Model {
                 Ok(match algo {
                     Algo::Maidt => {
                         let cfg = c.dt.ok_or("the MAIDT card has no settings")?;
-                        let dt = DecisionTransformer::load(path, obs_dim, 2, cfg, norm).map_err(e)?;
-                        Box::new(DtPolicy { actor: DtActor::new(dt, c.target_returns[t]) })
+                        let mut dts = lock(&self.dts);
+                        let shared = match dts.get(&file) {
+                            Some(d) => d.clone(),
+                            None => {
+                                let dt = DecisionTransformer::load(path, obs_dim, 2, cfg, norm).map_err(e)?;
+                                let d = Arc::new(Mutex::new(DtBatch { dt, queue: Vec::new(), out: Vec::new() }));
+                                dts.insert(file.clone(), d.clone());
+                                d
+                            }
+                        };
+                        let state = DtState::new(&lock(&shared).dt, c.target_returns[t]);
+                        Box::new(DtPolicy { shared, state, slot: None })
                     }
                     Algo::Bc => {
                         let cfg = c.bc.ok_or("the BC card has no settings")?;
@@ -233,19 +283,40 @@ impl Model {
     }
 }
 
-/// A vehicle driven by its Decision Transformer, conditioned on a falling target return.
+/// A vehicle driven by its Decision Transformer, conditioned on a falling target return. It
+/// acts alone (`act`), or queues its context with the other vehicles' of the same network
+/// (`request`) for one batched pass.
 struct DtPolicy {
-    actor: DtActor,
+    shared: SharedDt,
+    state: DtState,
+    slot: Option<usize>,
 }
 
 impl Policy for DtPolicy {
     fn act(&mut self, env: &Env, agent: usize) -> Action {
         // The reward of the previous step (0 after a reset) lowers the return still to come.
-        let a = self.actor.act(env.obs(agent), env.rewards()[agent]);
+        let batch = lock(&self.shared);
+        let row = self.state.push(&batch.dt, env.obs(agent), env.rewards()[agent]);
+        let a = batch.dt.act_rows(std::slice::from_ref(&row)).swap_remove(0);
+        self.state.record(&a);
         to_command(&a, env.limits(env.role(agent)))
     }
     fn reset(&mut self, _seed: u64) {
-        self.actor.reset();
+        self.state.reset();
+        self.slot = None;
+    }
+    fn request(&mut self, env: &Env, agent: usize) -> Option<Action> {
+        let mut batch = lock(&self.shared);
+        let row = self.state.push(&batch.dt, env.obs(agent), env.rewards()[agent]);
+        self.slot = Some(batch.queue.len());
+        batch.queue.push(row);
+        None
+    }
+    fn deferred(&mut self, env: &Env, agent: usize) -> Action {
+        let slot = self.slot.take().expect("a request before the flush");
+        let a = lock(&self.shared).out[slot].clone();
+        self.state.record(&a);
+        to_command(&a, env.limits(env.role(agent)))
     }
 }
 
@@ -284,6 +355,13 @@ pub struct PolicySet {
 }
 
 impl PolicySet {
+    /// Compute the queued requests of the batched policies (the model's Decision Transformers).
+    pub fn flush(&self) {
+        if let Some(m) = &self.model {
+            m.flush();
+        }
+    }
+
     /// Built-in policies only.
     pub fn builtin(pursuer: BuiltinPolicy, evader: BuiltinPolicy) -> Self {
         Self { pursuer: pursuer.into(), evader: evader.into(), model: None }

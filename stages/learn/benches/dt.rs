@@ -51,6 +51,43 @@ fn bench(c: &mut Criterion) {
             black_box(mmots_learn::seeded(0, || dt.step_with(&mut opt, &seg, true)))
         })
     });
+    // Acting, at the quick profile's size (K 10, width 64, 2 blocks, 38 inputs): 64 vehicles'
+    // contexts one at a time against one batched pass (what an evaluation of 64 games side by
+    // side does each step).
+    let small = DtConfig { context: 10, width: 64, layers: 2, ..DtConfig::default() };
+    let d38 = 38usize;
+    let data38 = OfflineData {
+        obs_dim: d38,
+        act_dim: act,
+        trajectories: vec![Trajectory {
+            obs: (0..d38 * 20).map(|_| rng.random_range(-1.0..1.0f32)).collect(),
+            act: vec![0.0; act * 20],
+            rew: vec![1.0; 20],
+            rtg: (0..20).map(|i| (20 - i) as f32).collect(),
+            ..Trajectory::default()
+        }],
+    };
+    let dt_small = mmots_learn::seeded(1, || DecisionTransformer::new(d38, act, small, data38.normaliser()));
+    let rows: Vec<_> = (0..64)
+        .map(|v| {
+            let mut st = mmots_learn::dt::DtState::new(&dt_small, 900.0);
+            let mut row = None;
+            for _ in 0..=(v % 12) {
+                let o: Vec<f32> = (0..d38).map(|_| rng.random_range(-1.0..1.0f32)).collect();
+                row = Some(st.push(&dt_small, &o, 0.0));
+                st.record(&[0.0, 0.0]);
+            }
+            row.expect("one step at least")
+        })
+        .collect();
+    g.bench_function("act_k10_width64_64_contexts_one_by_one", |b| {
+        b.iter(|| {
+            for r in &rows {
+                black_box(dt_small.act_rows(std::slice::from_ref(r)));
+            }
+        })
+    });
+    g.bench_function("act_k10_width64_64_contexts_batched", |b| b.iter(|| black_box(dt_small.act_rows(&rows))));
     g.finish();
 }
 

@@ -387,16 +387,57 @@ impl SegmentSampler {
 /// conditions on a target return that falls by each reward received.
 pub struct DtActor {
     dt: DecisionTransformer,
+    state: DtState,
+}
+
+impl DtActor {
+    /// An actor conditioned on `target` (unscaled).
+    pub fn new(dt: DecisionTransformer, target: f64) -> Self {
+        let state = DtState::new(&dt, target);
+        Self { dt, state }
+    }
+
+    /// Start a new episode.
+    pub fn reset(&mut self) {
+        self.state.reset();
+    }
+
+    /// The action for the raw observation `obs`, after `reward` was received for the previous
+    /// action (0 at the first step).
+    pub fn act(&mut self, obs: &[f32], reward: f64) -> Vec<f32> {
+        let row = self.state.push(&self.dt, obs, reward);
+        let a = self.dt.act_rows(std::slice::from_ref(&row)).swap_remove(0);
+        self.state.record(&a);
+        a
+    }
+}
+
+/// One vehicle's context for acting with a shared Decision Transformer: its last K steps and
+/// the return still to come. [`DtState::push`] gives the row to compute (with any other
+/// vehicles' rows, in one [`DecisionTransformer::act_rows`]), [`DtState::record`] keeps the
+/// action computed for it.
+#[derive(Debug, Clone)]
+pub struct DtState {
     target: f64,
     rtg: f64,
     hist: std::collections::VecDeque<(f32, Vec<f32>, Vec<f32>, i64)>,
     t: i64,
 }
 
-impl DtActor {
-    /// An actor conditioned on `target` (unscaled).
-    pub fn new(dt: DecisionTransformer, target: f64) -> Self {
-        Self { dt, target, rtg: target, hist: Default::default(), t: 0 }
+/// One context as the network reads it: K steps, left-padded, with the padding masked.
+#[derive(Debug, Clone)]
+pub struct DtRow {
+    rtg: Vec<f32>,
+    obs: Vec<f32>,
+    act: Vec<f32>,
+    ts: Vec<i64>,
+    mask: Vec<f32>,
+}
+
+impl DtState {
+    /// A fresh context conditioned on `target` (unscaled).
+    pub fn new(_dt: &DecisionTransformer, target: f64) -> Self {
+        Self { target, rtg: target, hist: Default::default(), t: 0 }
     }
 
     /// Start a new episode.
@@ -406,48 +447,64 @@ impl DtActor {
         self.t = 0;
     }
 
-    /// The action for the raw observation `obs`, after `reward` was received for the previous
-    /// action (0 at the first step).
-    pub fn act(&mut self, obs: &[f32], reward: f64) -> Vec<f32> {
+    /// Take in the raw observation `obs` after `reward` was received for the previous action
+    /// (0 at the first step); the row whose last position's action is wanted.
+    pub fn push(&mut self, dt: &DecisionTransformer, obs: &[f32], reward: f64) -> DtRow {
         if self.t > 0 {
             self.rtg -= reward;
         }
         let mut o = obs.to_vec();
-        self.dt.norm.apply(&mut o);
-        let a = self.dt.act_dim as usize;
-        let k = self.dt.cfg.context as usize;
+        dt.norm.apply(&mut o);
+        let a = dt.act_dim as usize;
+        let k = dt.cfg.context as usize;
         if self.hist.len() == k {
             self.hist.pop_front();
         }
-        self.hist.push_back(((self.rtg / self.dt.cfg.rtg_scale) as f32, o, vec![0.0; a], self.t));
-        let d = self.dt.obs_dim as usize;
-        let m = self.hist.len();
-        let pad = k - m;
-        let mut rtg = vec![0f32; k];
-        let mut obs = vec![0f32; k * d];
-        let mut act = vec![0f32; k * a];
-        let mut ts = vec![0i64; k];
-        let mut mask = vec![0f32; k];
+        self.hist.push_back(((self.rtg / dt.cfg.rtg_scale) as f32, o, vec![0.0; a], self.t));
+        let d = dt.obs_dim as usize;
+        let pad = k - self.hist.len();
+        let mut row = DtRow {
+            rtg: vec![0f32; k],
+            obs: vec![0f32; k * d],
+            act: vec![0f32; k * a],
+            ts: vec![0i64; k],
+            mask: vec![0f32; k],
+        };
         for (i, (r, s, ac, t)) in self.hist.iter().enumerate() {
             let p = pad + i;
-            rtg[p] = *r;
-            obs[p * d..(p + 1) * d].copy_from_slice(s);
-            act[p * a..(p + 1) * a].copy_from_slice(ac);
-            ts[p] = *t;
-            mask[p] = 1.0;
+            row.rtg[p] = *r;
+            row.obs[p * d..(p + 1) * d].copy_from_slice(s);
+            row.act[p * a..(p + 1) * a].copy_from_slice(ac);
+            row.ts[p] = *t;
+            row.mask[p] = 1.0;
         }
-        let k = k as i64;
-        let seg = Segments {
-            rtg: Tensor::from_slice(&rtg).view([1, k, 1]),
-            obs: Tensor::from_slice(&obs).view([1, k, d as i64]),
-            act: Tensor::from_slice(&act).view([1, k, a as i64]),
-            t: Tensor::from_slice(&ts).view([1, k]),
-            mask: Tensor::from_slice(&mask).view([1, k]),
-        };
-        let out = tch::no_grad(|| self.dt.forward(&seg, false));
-        let last: Vec<f32> = Vec::try_from(out.select(1, k - 1).view([a as i64])).expect("float tensor");
-        self.hist.back_mut().expect("just pushed").2 = last.clone();
+        row
+    }
+
+    /// Keep the action computed for the last pushed step.
+    pub fn record(&mut self, action: &[f32]) {
+        self.hist.back_mut().expect("a step was pushed").2 = action.to_vec();
         self.t += 1;
-        last
+    }
+}
+
+impl DecisionTransformer {
+    /// The action at the last position of each row, all rows in one forward pass (eq 36).
+    pub fn act_rows(&self, rows: &[DtRow]) -> Vec<Vec<f32>> {
+        let (b, k) = (rows.len() as i64, self.cfg.context);
+        let (d, a) = (self.obs_dim, self.act_dim);
+        let cat_f = |f: fn(&DtRow) -> &Vec<f32>| rows.iter().flat_map(|r| f(r).iter().copied()).collect::<Vec<f32>>();
+        let ts: Vec<i64> = rows.iter().flat_map(|r| r.ts.iter().copied()).collect();
+        let seg = Segments {
+            rtg: Tensor::from_slice(&cat_f(|r| &r.rtg)).view([b, k, 1]),
+            obs: Tensor::from_slice(&cat_f(|r| &r.obs)).view([b, k, d]),
+            act: Tensor::from_slice(&cat_f(|r| &r.act)).view([b, k, a]),
+            t: Tensor::from_slice(&ts).view([b, k]),
+            mask: Tensor::from_slice(&cat_f(|r| &r.mask)).view([b, k]),
+        };
+        let out = tch::no_grad(|| self.forward(&seg, false));
+        let last = out.select(1, k - 1).contiguous();
+        let flat: Vec<f32> = Vec::try_from(last.view([-1])).expect("float tensor");
+        flat.chunks(a as usize).map(<[f32]>::to_vec).collect()
     }
 }

@@ -207,3 +207,33 @@ fn trainings_on_two_threads_at_once_give_the_weights_they_give_alone() {
     assert!(alone.iter().zip(&a).all(|(x, y)| x.to_bits() == y.to_bits()), "the training changed beside another");
     assert_ne!(a, b, "another seed, other weights");
 }
+
+/// Several vehicles' contexts in one batched pass give each the action it gets alone (to
+/// rounding), over a whole episode with contexts of different lengths.
+#[test]
+fn batched_contexts_act_as_each_alone() {
+    use mmots_learn::dt::DtState;
+    let d = data(4, 30, 3, smooth);
+    let dt = mmots_learn::seeded(9, || DecisionTransformer::new(4, 2, small_dt(), d.normaliser()));
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    // Three vehicles; the second starts 5 steps late, so the contexts differ in length.
+    let mut alone: Vec<DtState> = (0..3).map(|v| DtState::new(&dt, 10.0 + v as f64)).collect();
+    let mut batched = alone.clone();
+    let mut worst = 0f32;
+    for step in 0..20 {
+        let obs: Vec<Vec<f32>> = (0..3).map(|_| (0..4).map(|_| rng.random_range(-1.0..1.0f32)).collect()).collect();
+        let on: Vec<usize> = (0..3).filter(|&v| v != 1 || step >= 5).collect();
+        let rows: Vec<_> = on.iter().map(|&v| batched[v].push(&dt, &obs[v], 1.0)).collect();
+        let out = dt.act_rows(&rows);
+        for (&v, a) in on.iter().zip(&out) {
+            let row = alone[v].push(&dt, &obs[v], 1.0);
+            let single = dt.act_rows(std::slice::from_ref(&row)).swap_remove(0);
+            alone[v].record(&single);
+            batched[v].record(a);
+            for (x, y) in a.iter().zip(&single) {
+                worst = worst.max((x - y).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-5, "batched and single actions differ by {worst}");
+}

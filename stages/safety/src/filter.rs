@@ -218,10 +218,10 @@ impl Filtered {
     }
 }
 
-impl Policy for Filtered {
-    fn act(&mut self, env: &Env, agent: usize) -> Action {
+impl Filtered {
+    /// Filter the reference command and count what the filter did.
+    fn pass(&mut self, env: &Env, agent: usize, reference: Action) -> Action {
         let before = self.filter.stats();
-        let reference = self.inner.act(env, agent);
         let (u, _) = self.filter.filter(env, agent, reference);
         let after = self.filter.stats();
         let delta = FilterStats {
@@ -234,8 +234,25 @@ impl Policy for Filtered {
         self.stats.lock().unwrap_or_else(|e| e.into_inner()).add(&delta);
         u
     }
+}
+
+impl Policy for Filtered {
+    fn act(&mut self, env: &Env, agent: usize) -> Action {
+        let reference = self.inner.act(env, agent);
+        self.pass(env, agent, reference)
+    }
 
     fn reset(&mut self, seed: u64) {
         self.inner.reset(seed);
+    }
+
+    fn request(&mut self, env: &Env, agent: usize) -> Option<Action> {
+        let reference = self.inner.request(env, agent)?;
+        Some(self.pass(env, agent, reference))
+    }
+
+    fn deferred(&mut self, env: &Env, agent: usize) -> Action {
+        let reference = self.inner.deferred(env, agent);
+        self.pass(env, agent, reference)
     }
 }

@@ -20,6 +20,16 @@ pub trait Policy {
     fn act(&mut self, env: &Env, agent: usize) -> Action;
     /// Called at the start of each episode with that episode's seed.
     fn reset(&mut self, _seed: u64) {}
+    /// The command now, or `None` from a policy that computes with others in one batch: it
+    /// has queued its request, and after the runner has flushed the batches,
+    /// [`Policy::deferred`] gives the command. By default, the command now.
+    fn request(&mut self, env: &Env, agent: usize) -> Option<Action> {
+        Some(self.act(env, agent))
+    }
+    /// The command of a request that returned `None`, after the flush.
+    fn deferred(&mut self, env: &Env, agent: usize) -> Action {
+        self.act(env, agent)
+    }
 }
 
 /// The policies that need no training.
