@@ -343,7 +343,9 @@ impl StageKind for MaisacKind {
         // 5: the fused Adam (`mmots_learn::optim`); `select.pursuers` a list.
         // 6: history.csv has captures, penalty steps, contact ends and the reward by term;
         //    `games`, `utd` and `shaping`.
-        6
+        // 7: history.csv says the stage of each game (`stage2_games`).
+        // 8: with several games, the step runs beside the updates, which draw before it.
+        8
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
@@ -402,12 +404,12 @@ impl StageKind for MaisacKind {
             }
             Ok(())
         };
-        let mut rate = UpdateRate::new(p.warmup, learners);
+        let mut rate = UpdateRate::new(p.warmup, learners, p.utd);
         train(&mut env, &mc, run_seed(ctx.seed, p.replicate), |rec, agents| {
             if ctx.cancelled() {
                 return Err("cancelled".into());
             }
-            let ups = rate.episode(rec.steps);
+            let (sps, ups) = rate.episode(rec.steps);
             let pr = history_row(&mut csv, rec, np);
             let record = best.is_none_or(|(_, b)| pr > b);
             if record {
@@ -427,8 +429,13 @@ impl StageKind for MaisacKind {
                 sub = Some((rec.episode, pr));
                 save("suboptimal", agents)?;
             }
-            ctx.progress.inc(1, &format!("episode {}: pursuer reward {pr:.1}, {ups:.0} updates/s", rec.episode));
-            rate.restart();
+            ctx.progress.inc(
+                1,
+                &format!(
+                    "episode {}: pursuer reward {pr:.1}; so far {sps:.0} steps/s, {ups:.0} updates/s",
+                    rec.episode
+                ),
+            );
             Ok(())
         })?;
         let (expert, selection) = match picker {
@@ -454,31 +461,28 @@ impl StageKind for MaisacKind {
     }
 }
 
-/// SAC updates per second of an episode's training, for the progress line: one update per
-/// learning vehicle per step once the warm-up is over. Wall-clock time; it reaches no artifact.
+/// Environment steps and SAC updates per second of training so far, for the progress line:
+/// `utd` updates per learning vehicle per game step once the warm-up is over. Wall-clock time
+/// (the selection's games included); it reaches no artifact.
 struct UpdateRate {
     warmup: usize,
     learners: usize,
+    utd: f64,
     steps: usize,
     since: std::time::Instant,
 }
 
 impl UpdateRate {
-    fn new(warmup: usize, learners: usize) -> Self {
-        Self { warmup, learners, steps: 0, since: std::time::Instant::now() }
+    fn new(warmup: usize, learners: usize, utd: f64) -> Self {
+        Self { warmup, learners, utd, steps: 0, since: std::time::Instant::now() }
     }
 
-    /// The rate over an episode of `steps` steps that ended now.
-    fn episode(&mut self, steps: u32) -> f64 {
-        let before = self.steps;
+    /// (steps/s, updates/s) since the start, after an episode of `steps` steps.
+    fn episode(&mut self, steps: u32) -> (f64, f64) {
         self.steps += steps as usize;
-        let updates = (self.steps.saturating_sub(self.warmup.max(before))) * self.learners;
-        updates as f64 / self.since.elapsed().as_secs_f64().max(1e-9)
-    }
-
-    /// The next episode starts now (after the checkpoint work of this one).
-    fn restart(&mut self) {
-        self.since = std::time::Instant::now();
+        let updates = self.steps.saturating_sub(self.warmup) as f64 * self.utd * self.learners as f64;
+        let t = self.since.elapsed().as_secs_f64().max(1e-9);
+        (self.steps as f64 / t, updates / t)
     }
 }
 

@@ -468,39 +468,56 @@ fn train_seeded(
                     acts[g][i] = to_command(&a, envs[g].limits(envs[g].role(i)));
                 }
             }
-            for &g in &running {
-                let e = &mut envs[g];
-                let n = sizes[g];
-                e.step_in_place(&acts[g][..n]).map_err(|err| err.to_string())?;
-                steps += 1;
-                for i in 0..n {
-                    if !active[g][i] {
-                        continue;
+            // The games' step and the buffers' new transitions (a closure, so that with several
+            // games it can run on a second core while the updates run on this one).
+            let step_games = |envs: &mut [Env],
+                              buffers: &mut [Replay],
+                              tallies: &mut [Tally],
+                              phi: &mut [Vec<f64>]|
+             -> Result<(), String> {
+                for &g in &running {
+                    let e = &mut envs[g];
+                    let n = sizes[g];
+                    e.step_in_place(&acts[g][..n]).map_err(|err| err.to_string())?;
+                    for i in 0..n {
+                        if !active[g][i] {
+                            continue;
+                        }
+                        tallies[g].see(e, i);
+                        if i >= learners {
+                            continue;
+                        }
+                        let (r, next_phi) = cfg.shaping.reward(e, i, phi[g][i], gamma, share);
+                        phi[g][i] = next_phi;
+                        tallies[g].shaped(i, r - e.rewards()[i]);
+                        // Truncation is not an end: the learner bootstraps through it.
+                        buffers[i].push(
+                            &before[g][i],
+                            &raw[g][i],
+                            (r * cfg.reward_scale) as f32,
+                            e.obs(i),
+                            e.terminated()[i],
+                        );
                     }
-                    tallies[g].see(e, i);
-                    if i >= learners {
-                        continue;
-                    }
-                    let (r, next_phi) = cfg.shaping.reward(e, i, phi[g][i], gamma, share);
-                    phi[g][i] = next_phi;
-                    tallies[g].shaped(i, r - e.rewards()[i]);
-                    // Truncation is not an end: the learner bootstraps through it.
-                    buffers[i].push(
-                        &before[g][i],
-                        &raw[g][i],
-                        (r * cfg.reward_scale) as f32,
-                        e.obs(i),
-                        e.terminated()[i],
-                    );
                 }
-            }
+                Ok(())
+            };
+            steps += running.len();
             // `utd` updates per vehicle per game step (every vehicle of a group at once, each
             // on its own batch), once the warm-up is over and every buffer of the group holds
             // a batch.
+            let mut due = 0;
             if steps >= cfg.warmup {
                 credit += cfg.utd * running.len() as f64;
                 while credit >= 1.0 - 1e-9 {
                     credit -= 1.0;
+                    due += 1;
+                }
+            }
+            if ng == 1 {
+                // The paper's loop: the step, then the updates, which see its transitions.
+                step_games(&mut envs, &mut buffers, &mut tallies, &mut phi)?;
+                for _ in 0..due {
                     for (ens, members) in agents.groups.iter_mut() {
                         if members.iter().all(|&i| buffers[i].len() >= cfg.batch) {
                             let batches: Vec<_> = members.iter().map(|&i| buffers[i].sample(cfg.batch)).collect();
@@ -508,6 +525,31 @@ fn train_seeded(
                         }
                     }
                 }
+            } else {
+                // Games side by side: the updates' batches are drawn first, from the buffers
+                // as they were before this step; then the games step on a second thread while
+                // the updates run on this one (torch stays on the thread of `seeded`). The
+                // same seed gives the same bytes: every draw happens in a fixed order.
+                let mut work: Vec<Vec<(usize, Vec<crate::replay::Batch>)>> = Vec::with_capacity(due);
+                for _ in 0..due {
+                    let mut round_work = Vec::new();
+                    for (k, (_, members)) in agents.groups.iter().enumerate() {
+                        if members.iter().all(|&i| buffers[i].len() >= cfg.batch) {
+                            round_work.push((k, members.iter().map(|&i| buffers[i].sample(cfg.batch)).collect()));
+                        }
+                    }
+                    work.push(round_work);
+                }
+                let groups = &mut agents.groups;
+                std::thread::scope(|sc| {
+                    let stepper = sc.spawn(|| step_games(&mut envs, &mut buffers, &mut tallies, &mut phi));
+                    for round_work in &work {
+                        for (k, batches) in round_work {
+                            groups[*k].0.update(batches);
+                        }
+                    }
+                    stepper.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+                })?;
             }
         }
         for (g, tally) in tallies.into_iter().enumerate() {
