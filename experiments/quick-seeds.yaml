@@ -1,31 +1,38 @@
-# The quick profile's MAISAC and MAIDT (experiments/quick.yaml: the same scenarios, settings,
+# The quick profile's MAISAC, MAIDT and BC (experiments/quick.yaml: the same scenarios, settings,
 # selection and data sets) from three seeds: each seed's MAISAC expert, suboptimal checkpoint
-# and random pursuers, and MAIDT trained on each seed's expert and suboptimal data sets, are
-# evaluated with 1 to 4 pursuers against the scripted evader. Seed 0's instances have the keys
-# of quick.yaml's, so they come from the cache after a run of it. One summary per seed
-# (`mmots outputs experiments/quick-seeds.yaml` lists them). About 14 minutes on a 2-core
-# machine after quick.yaml (measured in parts: 176 s for the trainings and their evaluations,
-# 946 s for the MAIDT part of all three seeds).
+# and random pursuers, and MAIDT and BC trained on each seed's data sets, are evaluated in 50
+# stage-2 games with each of 1 to 4 pursuers against the scripted evader. Seed 0's instances
+# have the keys of quick.yaml's, so they come from the cache after a run of it. One summary
+# per seed (`mmots outputs experiments/quick-seeds.yaml` lists them).
 name: quick-seeds
 seed: 0
-scenario: {base: simple}
+scenario: {base: simple, overrides: {observation: extended}}
 stages:
   scenario: {kind: scenario}
   training-scenario:
     kind: scenario
-    params: {base: simple, overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}}
+    params:
+      base: simple
+      overrides:
+        observation: extended
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
   train:
     kind: maisac
     inputs: {scenario: training-scenario, selection: scenario}
     params:
-      episodes: 200
+      episodes: 1600
       max_steps: 500
       hidden: 64
       batch: 64
       warmup: 2000
       replay: 100000
       learn_evaders: false
-      select: {every: 10, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+      games: 8
+      utd: 0.125
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 300}
+      select: {every: 80, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
@@ -37,39 +44,48 @@ stages:
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: maidt, steps: 600, batch: 32, lr: 0.001, roles: [pursuer]}
+    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 600, batch: 32, lr: 0.001, roles: [pursuer]}
+    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+  bc-expert:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: bc, steps: 1000, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
-    params: {episodes: 20, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000}
   eval-maidt-suboptimal:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-suboptimal}
-    params: {episodes: 20, policy: maidt, label: maidt (suboptimal data), evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: maidt, label: maidt (suboptimal data), evader_policy: scripted, max_steps: 1000}
+  eval-bc-expert:
+    kind: evaluate
+    inputs: {scenario: scenario, model: bc-expert}
+    params: {episodes: 50, policy: bc, evader_policy: scripted, max_steps: 1000}
   eval-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: train}
-    params: {episodes: 20, policy: expert, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: expert, evader_policy: scripted, max_steps: 1000}
   eval-suboptimal:
     kind: evaluate
     inputs: {scenario: scenario, model: train}
-    params: {episodes: 20, policy: suboptimal, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: suboptimal, evader_policy: scripted, max_steps: 1000}
   eval-random:
     kind: evaluate
     inputs: {scenario: scenario}
-    params: {episodes: 20, policy: random, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: random, evader_policy: scripted, max_steps: 1000}
   summary:
     kind: summary
     inputs:
-      evals: [eval-expert, eval-suboptimal, eval-random, eval-maidt-expert, eval-maidt-suboptimal]
+      evals: [eval-expert, eval-suboptimal, eval-random, eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert]
 sweeps:
   seed: [0, 1, 2]
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
+  stages.eval-bc-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-random.params.pursuers: [1, 2, 3, 4]

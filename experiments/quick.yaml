@@ -1,45 +1,61 @@
-# The whole MMOTS chain at a scale for a 2-core machine (up to about 40 minutes cold in the
-# reproducible numeric mode, the default; about 11 with `--numeric fast`):
-#   stage 1: MAISAC trains one SAC per pursuer (2 pursuers, each chasing its own slow scripted
-#   evader; the `paper` profile trains the evaders too, as the paper does); the expert is the
-#   candidate checkpoint that scores best in stage-2 games, 10 with each of 1 to 4 pursuers
-#   (`select`; the `paper` profile keeps the paper's rule, the best training episode), the
-#   suboptimal one the checkpoint 20 % into training; each rolls out a data set of 40 games
-#   with 2 pursuers and 1 evader;
-#   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from each data set;
+# The whole MMOTS chain at a scale for a 2-core machine, in the reproducible numeric mode (the
+# default; README says how long it takes cold):
+#   stage 1: MAISAC trains one SAC per pursuer (2 pursuers; 8 games side by side, 6 of them
+#   stage-1 games where each pursuer chases its own slow scripted evader and 2 the stage-2
+#   game with both on one evader; one update of each pursuer per 8 game steps, 1600 episodes
+#   of 500 steps); the expert is the candidate checkpoint that scores best in stage-2 games,
+#   10 with each of 1 to 4 pursuers (`select`), the suboptimal one the checkpoint 20 % into
+#   training; each rolls out a data set of 40 games with 2 pursuers and 1 evader;
+#   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from the data sets;
 #   everything is evaluated with 1 to 4 pursuers (pursuer k uses the model of trained pursuer
-#   k mod 2) against the scripted evader, in the simple and the complex scenario, beside the
-#   scripted and random pursuers.
-# Training scenario: `simple`, with the evader spawned 40 m (not 100 m) from the pursuers and
-# the approach weight dE1 at 0.2 (the top of the paper's range), so that stage 1 meets
-# captures within its short budget. MAIDT trains 600 steps at lr 1e-3 (the paper: 5000 at
-# 1e-4, which the `paper` profile keeps). docs/model.md says why for each.
-# The `report` stage draws Figs 8 (MAIDT losses), 9-12 (trajectories of MAIDT with 4 pursuers
-# in simple and complex, expert and suboptimal data) and 13 (1 to 4 pursuers) and the training
-# curve; `mmots run` copies it to reports/quick/. The `paper` profile has Table I's scale.
+#   k mod 2) against the scripted evader in 50 games a cell (the capture rates' Wilson
+#   intervals are in the report), in the simple and the complex scenario, with the safety
+#   filter, and in 2000-step games where the evader respawns after each capture (`long`).
+# The training levers (docs/model.md, "Training levers"; experiments/levers.yaml measures
+# them one at a time): every vehicle observes eq 14 and 15 more entries (`observation:
+# extended`); the training game pays the approach term 20x (delta_E1 20) and the penalties
+# 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
+# potential-based shaping on clearance and current (`shaping`). Evaluations, data sets and
+# returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
+# blocks, 1500 steps at lr 1e-3) and CQL 2000 steps at hidden 64. The `report` stage draws Figs 8
+# (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
+# suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
+# reports/quick/. The `paper` profile has Table I's scale and none of the levers.
 name: quick
 seed: 0
-scenario: {base: simple}
+scenario: {base: simple, overrides: {observation: extended}}
 stages:
   scenario: {kind: scenario}
   training-scenario:
     kind: scenario
-    params: {base: simple, overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}}
+    params:
+      base: simple
+      overrides:
+        observation: extended
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
   complex:
     kind: scenario
-    params: {base: complex}
+    params: {base: complex, overrides: {observation: extended}}
+  long:
+    kind: scenario
+    params: {base: simple, overrides: {name: simple-long, observation: extended, on_capture: respawn}}
   train:
     kind: maisac
     inputs: {scenario: training-scenario, selection: scenario}
     params:
-      episodes: 200
+      episodes: 1600
       max_steps: 500
       hidden: 64
       batch: 64
       warmup: 2000
       replay: 100000
       learn_evaders: false
-      select: {every: 10, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+      games: 8
+      utd: 0.125
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 300}
+      select: {every: 80, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
@@ -51,11 +67,11 @@ stages:
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: maidt, steps: 600, batch: 32, lr: 0.001, roles: [pursuer]}
+    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 600, batch: 32, lr: 0.001, roles: [pursuer]}
+    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}
@@ -63,15 +79,15 @@ stages:
   cql-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: cql, steps: 300, hidden: 128, batch: 128, roles: [pursuer]}
+    params: {algo: cql, steps: 2000, hidden: 64, batch: 64, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
-    params: {episodes: 20, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000}
   eval-maidt-suboptimal:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-suboptimal}
-    params: {episodes: 20, policy: maidt, label: maidt (suboptimal data), evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: maidt, label: maidt (suboptimal data), evader_policy: scripted, max_steps: 1000}
   eval-maidt-expert-complex:
     kind: evaluate
     inputs: {scenario: complex, model: maidt-expert}
@@ -79,39 +95,39 @@ stages:
   eval-bc-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: bc-expert}
-    params: {episodes: 10, policy: bc, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: bc, evader_policy: scripted, max_steps: 1000}
   eval-cql-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
-    params: {episodes: 10, policy: cql, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: cql, evader_policy: scripted, max_steps: 1000}
   eval-maidt-expert-filter:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
-    params: {episodes: 10, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000, filter: true}
+    params: {episodes: 50, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 1000, filter: true}
   eval-bc-expert-filter:
     kind: evaluate
     inputs: {scenario: scenario, model: bc-expert}
-    params: {episodes: 10, policy: bc, evader_policy: scripted, max_steps: 1000, filter: true}
+    params: {episodes: 50, policy: bc, evader_policy: scripted, max_steps: 1000, filter: true}
   eval-cql-expert-filter:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
-    params: {episodes: 10, policy: cql, evader_policy: scripted, max_steps: 1000, filter: true}
+    params: {episodes: 50, policy: cql, evader_policy: scripted, max_steps: 1000, filter: true}
   eval-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: train}
-    params: {episodes: 20, policy: expert, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: expert, evader_policy: scripted, max_steps: 1000}
   eval-suboptimal:
     kind: evaluate
     inputs: {scenario: scenario, model: train}
-    params: {episodes: 20, policy: suboptimal, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: suboptimal, evader_policy: scripted, max_steps: 1000}
   eval-scripted:
     kind: evaluate
     inputs: {scenario: scenario}
-    params: {episodes: 20, policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: scripted, max_steps: 1000}
   eval-random:
     kind: evaluate
     inputs: {scenario: scenario}
-    params: {episodes: 20, policy: random, evader_policy: scripted, max_steps: 1000}
+    params: {episodes: 50, policy: random, evader_policy: scripted, max_steps: 1000}
   eval-expert-training:
     kind: evaluate
     inputs: {scenario: training-scenario, model: train}
@@ -128,6 +144,26 @@ stages:
     kind: evaluate
     inputs: {scenario: complex}
     params: {episodes: 10, policy: scripted, max_steps: 1000}
+  eval-maidt-expert-long:
+    kind: evaluate
+    inputs: {scenario: long, model: maidt-expert}
+    params: {episodes: 10, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 2000}
+  eval-bc-expert-long:
+    kind: evaluate
+    inputs: {scenario: long, model: bc-expert}
+    params: {episodes: 10, policy: bc, evader_policy: scripted, max_steps: 2000}
+  eval-cql-expert-long:
+    kind: evaluate
+    inputs: {scenario: long, model: cql-expert}
+    params: {episodes: 10, policy: cql, evader_policy: scripted, max_steps: 2000}
+  eval-expert-long:
+    kind: evaluate
+    inputs: {scenario: long, model: train}
+    params: {episodes: 10, policy: expert, evader_policy: scripted, max_steps: 2000}
+  eval-scripted-long:
+    kind: evaluate
+    inputs: {scenario: long}
+    params: {episodes: 10, policy: scripted, max_steps: 2000}
   tracks-expert:
     kind: rollout
     inputs: {scenario: scenario, model: maidt-expert}
@@ -151,7 +187,7 @@ stages:
       losses: [maidt-expert, maidt-suboptimal, bc-expert, cql-expert]
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
               eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
-              eval-expert-training, eval-random-training]
+              eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long, eval-expert-long, eval-scripted-long]
       tracks: [tracks-expert, tracks-suboptimal, tracks-expert-complex, tracks-suboptimal-complex]
     params:
       title: "Quick profile: the MMOTS chain"
@@ -164,7 +200,7 @@ stages:
     inputs:
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
               eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
-              eval-expert-training, eval-random-training]
+              eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long, eval-expert-long, eval-scripted-long]
 sweeps:
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
@@ -179,10 +215,24 @@ sweeps:
   stages.eval-scripted.params.pursuers: [1, 2, 3, 4]
   stages.eval-random.params.pursuers: [1, 2, 3, 4]
   stages.eval-scripted-complex.params.pursuers: [1, 2, 3, 4]
+  stages.eval-maidt-expert-long.params.pursuers: [1, 2, 3, 4]
+  stages.eval-bc-expert-long.params.pursuers: [1, 2, 3, 4]
+  stages.eval-cql-expert-long.params.pursuers: [1, 2, 3, 4]
+  stages.eval-expert-long.params.pursuers: [1, 2, 3, 4]
+  stages.eval-scripted-long.params.pursuers: [1, 2, 3, 4]
 profiles:
   paper:
+    # The paper's game and learner: eq 14's observation, eq 22's weights, no shaping, one
+    # game at a time with one update per step, the expert by training reward.
+    scenario.overrides: {}
     stages.training-scenario.params.overrides: {}
+    stages.complex.params.overrides: {}
+    stages.long.params.overrides: {name: simple-long, on_capture: respawn}
+    stages.train.params.games: 1
+    stages.train.params.utd: 1.0
+    stages.train.params.shaping: {}
     stages.train.params.episodes: 140
+    stages.train.params.stage2_games: 0
     stages.train.params.max_steps: 6000
     stages.train.params.hidden: 256
     stages.train.params.batch: 256
@@ -238,3 +288,19 @@ profiles:
     stages.eval-expert-training.params.max_steps: 6000
     stages.eval-random-training.params.episodes: 140
     stages.eval-random-training.params.max_steps: 6000
+    stages.maidt-expert.params.context: 20
+    stages.maidt-expert.params.width: 128
+    stages.maidt-expert.params.layers: 3
+    stages.maidt-suboptimal.params.context: 20
+    stages.maidt-suboptimal.params.width: 128
+    stages.maidt-suboptimal.params.layers: 3
+    stages.eval-maidt-expert-long.params.episodes: 140
+    stages.eval-maidt-expert-long.params.max_steps: 6000
+    stages.eval-bc-expert-long.params.episodes: 140
+    stages.eval-bc-expert-long.params.max_steps: 6000
+    stages.eval-cql-expert-long.params.episodes: 140
+    stages.eval-cql-expert-long.params.max_steps: 6000
+    stages.eval-expert-long.params.episodes: 140
+    stages.eval-expert-long.params.max_steps: 6000
+    stages.eval-scripted-long.params.episodes: 140
+    stages.eval-scripted-long.params.max_steps: 6000
