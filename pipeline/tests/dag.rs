@@ -16,7 +16,7 @@ use serde_json::Value;
 static RUNS: Mutex<BTreeMap<String, u32>> = Mutex::new(BTreeMap::new());
 
 fn count(tag: &str) -> u32 {
-    RUNS.lock().unwrap().get(tag).copied().unwrap_or(0)
+    RUNS.lock().unwrap_or_else(|e| e.into_inner()).get(tag).copied().unwrap_or(0)
 }
 
 /// Writes `text` (repeated `n` times) to out.txt.
@@ -44,7 +44,7 @@ impl StageKind for Text {
         Ok(serde_json::json!({"text": text, "n": n.unwrap_or(1), "tag": p.get("tag").cloned().unwrap_or(Value::Null)}))
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
-        *RUNS.lock().unwrap().entry(format!("text:{}", ctx.params)).or_default() += 1;
+        *RUNS.lock().unwrap_or_else(|e| e.into_inner()).entry(format!("text:{}", ctx.params)).or_default() += 1;
         std::thread::sleep(std::time::Duration::from_millis(self.sleep_ms));
         if ctx.cancelled() {
             return Err("cancelled".into());
@@ -73,7 +73,7 @@ impl StageKind for Len {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
         let src = ctx.input("src")?;
-        *RUNS.lock().unwrap().entry(format!("len:{}", src.instance)).or_default() += 1;
+        *RUNS.lock().unwrap_or_else(|e| e.into_inner()).entry(format!("len:{}", src.instance)).or_default() += 1;
         let n = std::fs::read(src.file("out.txt")?).map_err(|e| e.to_string())?.len();
         std::fs::write(ctx.out_dir.join("len.txt"), n.to_string()).map_err(|e| e.to_string())?;
         Ok(StageOutput::default())
@@ -164,10 +164,16 @@ fn warm_rerun_executes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let store = Store::open(dir.path()).unwrap();
     assert_eq!(run(&p, &k, &store, &RunOptions::default()).ran(), 7);
-    let before = RUNS.lock().unwrap().clone();
+    // Only this test's spec (tag "warm"): the other tests run the same kinds at once.
+    let mine = || -> std::collections::BTreeMap<String, u32> {
+        let runs = RUNS.lock().unwrap_or_else(|e| e.into_inner());
+        runs.iter().filter(|(k, _)| k.contains("\"tag\":\"warm\"")).map(|(k, v)| (k.clone(), *v)).collect()
+    };
+    let before = mine();
+    assert_eq!(before.len(), 3, "the warm spec's three sources ran: {before:?}");
     let r = run(&p, &k, &store, &RunOptions::default());
     assert_eq!((r.ran(), r.cached()), (0, 7));
-    assert_eq!(*RUNS.lock().unwrap(), before, "no stage code ran");
+    assert_eq!(mine(), before, "no stage code ran");
 }
 
 #[test]
