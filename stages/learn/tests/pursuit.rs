@@ -3,8 +3,8 @@
 //! potential, 8 games side by side with 2 in stage 2, utd 0.125) learns to capture in the
 //! stage-2 game, and the learner as it was before them (eq 14's observation, the paper's
 //! weights with delta_E1 0.2, one game, one update per step: the same number of updates) does
-//! not. Three training seeds, two of which must pass, thresholds with a margin. About 4
-//! minutes in the reproducible mode on a 2-core machine.
+//! not. Three training seeds, two of which must pass, thresholds with a margin. About 3.5
+//! minutes in the reproducible mode on a 2-core machine (197 s alone).
 //!
 //! The small game: a 200 m square with one obstacle and no current, two pursuers; training in
 //! stage 1 (each pursuer its own 1 m/s evader, 300 steps), evaluation in stage 2 (both on one
@@ -111,7 +111,7 @@ fn the_levers_make_a_pursuer_that_captures_and_the_paper_learner_does_not() {
     let without: Vec<_> = seeds.iter().map(|&s| run(s, false)).collect();
     eprintln!("with the levers (capture rate, reward, contact ends): {with:?}");
     eprintln!("before them: {without:?}");
-    // Measured here (reproducible mode): with 0.88 / 0.54 / 0.58 captures and 0.00-0.10 contact
+    // Measured here (reproducible mode): with 1.00 / 0.74 / 0.76 captures and 0.02-0.14 contact
     // ends a game, before 0.14 / 0.00 / 0.04; the bar sits between, with room on both sides.
     let good = with.iter().filter(|(cap, _, contact)| *cap >= 0.35 && *contact <= 0.3).count();
     let bad = without.iter().filter(|(cap, _, _)| *cap < 0.35).count();
