@@ -13,7 +13,7 @@
 
 use std::fmt::Write;
 
-use mmots_learn::maisac::{train, Learners, MaisacConfig};
+use mmots_learn::maisac::{train, Learners, MaisacConfig, Shaping};
 use mmots_learn::sac::SacConfig;
 use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_sim::{Env, Role};
@@ -88,84 +88,10 @@ pub struct MaisacParams {
     /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
     #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
     pub stage2_evader_v_max: f64,
-    /// Training-only reward terms (default none: eq 22 as the paper has it).
-    #[serde(default, skip_serializing_if = "ShapingParams::is_none")]
-    pub shaping: ShapingParams,
-}
-
-/// Training-only terms added to eq 22's reward before it enters the replay buffers
-/// ([`mmots_learn::maisac::Shaping`]; docs/model.md, "Training reward"). Histories, data sets
-/// and evaluations keep eq 22's reward.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ShapingParams {
-    /// Scale of the potential-based pursuit term (unscaled reward units).
-    pub pursuit: f64,
-    /// Distance at which the pursuit potential is zero (m).
-    pub pursuit_range: f64,
-    /// Scale of the potential-based clearance term.
-    pub safety: f64,
-    /// Clearance at which the safety potential is full (m).
-    pub safety_range: f64,
-    /// Scale of the potential-based current term (zero at the safe current, full in still water).
-    pub current: f64,
-    /// Penalty on an episode that ends in contact (wall, obstacle, vehicle, core).
-    pub contact: f64,
-    /// Episodes over which eq 22's penalties enter the training reward, from none to all
-    /// (0: all from the start).
-    pub penalty_ramp: u32,
-}
-
-impl Default for ShapingParams {
-    fn default() -> Self {
-        Self {
-            pursuit: 0.0,
-            pursuit_range: 200.0,
-            safety: 0.0,
-            safety_range: 30.0,
-            current: 0.0,
-            contact: 0.0,
-            penalty_ramp: 0,
-        }
-    }
-}
-
-impl ShapingParams {
-    fn is_none(&self) -> bool {
-        *self == Self::default()
-    }
-
-    fn check(&self) -> Result<(), ParamError> {
-        let ok = |v: f64| v.is_finite() && v >= 0.0;
-        first_failure([
-            ("shaping.pursuit", ok(self.pursuit), format!("expected a finite number >= 0, found {}", self.pursuit)),
-            (
-                "shaping.pursuit_range",
-                self.pursuit_range.is_finite() && self.pursuit_range > 0.0,
-                format!("expected a positive distance, found {}", self.pursuit_range),
-            ),
-            ("shaping.safety", ok(self.safety), format!("expected a finite number >= 0, found {}", self.safety)),
-            (
-                "shaping.safety_range",
-                self.safety_range.is_finite() && self.safety_range > 0.0,
-                format!("expected a positive distance, found {}", self.safety_range),
-            ),
-            ("shaping.current", ok(self.current), format!("expected a finite number >= 0, found {}", self.current)),
-            ("shaping.contact", ok(self.contact), format!("expected a finite number >= 0, found {}", self.contact)),
-        ])
-    }
-
-    fn to_learn(self) -> mmots_learn::maisac::Shaping {
-        mmots_learn::maisac::Shaping {
-            pursuit: self.pursuit,
-            pursuit_range: self.pursuit_range,
-            safety: self.safety,
-            safety_range: self.safety_range,
-            current: self.current,
-            contact: self.contact,
-            penalty_ramp: self.penalty_ramp,
-        }
-    }
+    /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
+    /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
+    #[serde(default, skip_serializing_if = "Shaping::is_default")]
+    pub shaping: Shaping,
 }
 
 fn d_games() -> usize {
@@ -297,7 +223,7 @@ fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
         ("games", (1..=256).contains(&p.games), format!("expected 1..=256, found {}", p.games)),
         ("utd", p.utd.is_finite() && p.utd > 0.0 && p.utd <= 64.0, format!("expected 0 < utd <= 64, found {}", p.utd)),
     ])?;
-    p.shaping.check()?;
+    p.shaping.check().map_err(|(k, m)| ParamError::new(format!("shaping.{k}"), m))?;
     first_failure([
         (
             "stage2_games",
@@ -384,7 +310,7 @@ impl StageKind for MaisacKind {
             learn_evaders: p.learn_evaders,
             games: p.games,
             utd: p.utd,
-            shaping: p.shaping.to_learn(),
+            shaping: p.shaping,
             stage2_games: p.stage2_games,
             stage2_evader_v_max: p.stage2_evader_v_max,
         };

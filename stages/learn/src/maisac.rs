@@ -76,7 +76,8 @@ impl Default for MaisacConfig {
 /// keeps the game's optimal policies. `contact` is not: it is a penalty on an episode that
 /// ends by touching something (a wall, an obstacle, a vehicle, a vortex core), which makes
 /// eq 17b's clearance constraint hard; it changes the optimum, towards the constraint.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct Shaping {
     /// Phi_E = pursuit x max(0, 1 - d / pursuit_range), d the distance to the goal (m).
     pub pursuit: f64,
@@ -95,7 +96,46 @@ pub struct Shaping {
     pub penalty_ramp: u32,
 }
 
+impl Default for Shaping {
+    /// No term (the paper's reward), with ranges of 200 m (pursuit) and 30 m (safety).
+    fn default() -> Self {
+        Self {
+            pursuit: 0.0,
+            pursuit_range: 200.0,
+            safety: 0.0,
+            safety_range: 30.0,
+            current: 0.0,
+            contact: 0.0,
+            penalty_ramp: 0,
+        }
+    }
+}
+
 impl Shaping {
+    /// Whether it is the default (what a spec that does not set it gets).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Check ranges: the first bad field and what is wrong with it.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let scale = |v: f64| v.is_finite() && v >= 0.0;
+        let range = |v: f64| v.is_finite() && v > 0.0;
+        for (k, ok, v, want) in [
+            ("pursuit", scale(self.pursuit), self.pursuit, "a finite number >= 0"),
+            ("pursuit_range", range(self.pursuit_range), self.pursuit_range, "a positive distance"),
+            ("safety", scale(self.safety), self.safety, "a finite number >= 0"),
+            ("safety_range", range(self.safety_range), self.safety_range, "a positive distance"),
+            ("current", scale(self.current), self.current, "a finite number >= 0"),
+            ("contact", scale(self.contact), self.contact, "a finite number >= 0"),
+        ] {
+            if !ok {
+                return Err((k, format!("expected {want}, found {v}")));
+            }
+        }
+        Ok(())
+    }
+
     /// Whether every term is zero.
     pub fn is_none(&self) -> bool {
         self.pursuit == 0.0

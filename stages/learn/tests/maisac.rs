@@ -210,3 +210,16 @@ fn stage2_games_play_beside_the_training_game() {
         Ok(_) => panic!("learning evaders in stage-2 games was accepted"),
     }
 }
+
+/// Bad shaping settings are refused with the field's name; the default is the paper's reward.
+#[test]
+fn shaping_settings_are_checked() {
+    use mmots_learn::maisac::Shaping;
+    assert!(Shaping::default().is_none() && Shaping::default().check().is_ok());
+    let bad = Shaping { pursuit_range: 0.0, ..Shaping::default() };
+    assert_eq!(bad.check().unwrap_err().0, "pursuit_range");
+    let bad = Shaping { contact: f64::NAN, ..Shaping::default() };
+    assert_eq!(bad.check().unwrap_err().0, "contact");
+    let e = serde_json::from_str::<Shaping>(r#"{"pursuit": 1, "pursiut_range": 2}"#).unwrap_err().to_string();
+    assert!(e.contains("unknown field `pursiut_range`"), "{e}");
+}
