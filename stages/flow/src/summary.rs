@@ -26,31 +26,7 @@ struct Group {
     penalty_steps: [u64; 2],
 }
 
-/// The interquartile mean by rliable's rule (`scipy.stats.trim_mean(x, 0.25)`: drop
-/// floor(n/4) values from each end), as the report's table has it.
-pub fn iqm(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let cut = v.len() / 4;
-    let mid = &v[cut..v.len() - cut];
-    if mid.is_empty() {
-        return f64::NAN;
-    }
-    mid.iter().sum::<f64>() / mid.len() as f64
-}
-
-/// The 95 % Wilson score interval of `k` successes in `n` trials.
-pub fn wilson(k: u32, n: usize) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let z = 1.959_963_984_540_054_f64;
-    let (n, p) = (n as f64, k as f64 / n as f64);
-    let den = 1.0 + z * z / n;
-    let centre = (p + z * z / (2.0 * n)) / den;
-    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / den;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
-}
+use mmots_traj::stats::{iqm, wilson};
 
 impl StageKind for SummaryKind {
     fn name(&self) -> &'static str {
@@ -136,7 +112,7 @@ impl StageKind for SummaryKind {
                 0.0
             };
             let mid = iqm(&g.rewards);
-            let (lo, hi) = wilson(g.captured, g.rewards.len());
+            let (lo, hi) = wilson(g.captured as f64, g.rewards.len());
             let ttc = (!g.first_capture.is_empty())
                 .then(|| g.first_capture.iter().sum::<f64>() / g.first_capture.len() as f64);
             let (ttc_csv, ttc_md) =

@@ -2,6 +2,8 @@
 //! arrow-rs so that pyarrow and polars read them as they are. The file is written beside its
 //! destination and renamed into place when complete, so a reader never sees half a file.
 
+pub mod stats;
+
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
