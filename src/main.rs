@@ -23,6 +23,8 @@ enum Command {
     Run(pipeline::RunArgs),
     /// List a spec's stage instances: cached, or why they would run.
     Status(pipeline::StatusArgs),
+    /// Cancel the Slurm jobs of a spec's run (a detached one, or one whose submitter died).
+    Cancel(pipeline::StatusArgs),
     /// List the output files of a spec's last run and where they are in the store.
     Outputs(pipeline::StatusArgs),
     /// Recompute instances from their stored inputs (into a scratch area) and compare every
@@ -61,6 +63,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(a) => pipeline::run(&a),
         Command::Status(a) => pipeline::status(&a, &Default::default()),
         Command::Outputs(a) => pipeline::outputs(&a),
+        Command::Cancel(a) => pipeline::cancel(&a),
         Command::Verify(a) => pipeline::verify(&a),
         Command::Numeric(a) => pipeline::numeric(&a),
         Command::Store(c) => pipeline::store_cmd(&c),

@@ -64,8 +64,10 @@ impl NumericArg {
 /// Arguments of `mmots run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The experiment spec (YAML).
-    pub spec: PathBuf,
+    /// The experiment spec (YAML); several make one run whose shared instances are computed
+    /// once.
+    #[arg(required = true, num_args = 1..)]
+    pub specs: Vec<PathBuf>,
     /// Profile to apply (a set of overrides in the spec).
     #[arg(long)]
     pub profile: Option<String>,
@@ -78,7 +80,8 @@ pub struct RunArgs {
     /// Say what would run, run nothing.
     #[arg(long)]
     pub dry_run: bool,
-    /// Run only this instance (its inputs must be in the store): what a cluster job runs.
+    /// Run only this instance (its inputs must be in the store): what a cluster job runs. It
+    /// registers its data sets but writes no lockfile and publishes no report.
     #[arg(long)]
     pub only: Option<String>,
     /// No progress output.
@@ -87,10 +90,43 @@ pub struct RunArgs {
     /// Where the files of `report` stages are copied after the run: DIR/<spec name>/
     #[arg(long, default_value = "reports")]
     pub reports: PathBuf,
+    /// Where the instances run: `local` or `slurm` (default: the spec's `executor`, else local).
+    #[arg(long, value_name = "EXECUTOR")]
+    pub executor: Option<Executor>,
+    /// With Slurm: submit and exit; `mmots status SPEC` shows the jobs, `mmots run SPEC
+    /// --executor slurm` waits for them and writes the lockfile, `mmots cancel SPEC` cancels.
+    #[arg(long)]
+    pub detach: bool,
+    /// With Slurm: resubmit a failed instance up to N times.
+    #[arg(long, default_value_t = 0)]
+    pub retries: u32,
+    /// With Slurm: multiply time and memory by F on a resubmission after TIMEOUT or
+    /// OUT_OF_MEMORY.
+    #[arg(long, default_value_t = 1.5, value_name = "F")]
+    pub retry_grow: f64,
+    /// With Slurm: the longest pause between two polls of the queue, in seconds.
+    #[arg(long, default_value_t = 15, value_parser = clap::value_parser!(u64).range(1..=600))]
+    pub poll_max: u64,
+    /// (Set by the Slurm executor.) This is a cluster job: run `--only` if this binary plans
+    /// the instance under this key, register nothing, write no lockfile.
+    #[arg(long, hide = true, requires = "only", value_name = "PLANNED_KEY")]
+    pub job: Option<String>,
+    /// (Set by the Slurm executor.) The key the job must compute.
+    #[arg(long, hide = true, requires = "job")]
+    pub expect_key: Option<String>,
     #[command(flatten)]
     pub numeric: NumericArg,
     #[command(flatten)]
     pub places: Places,
+}
+
+/// Where `mmots run` runs the instances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+pub enum Executor {
+    /// Threads on this machine.
+    Local,
+    /// One Slurm batch job per instance.
+    Slurm,
 }
 
 /// Arguments of `mmots verify`.
@@ -206,50 +242,120 @@ fn short(key: &Option<String>) -> String {
     key.as_deref().map(|k| k[..12].to_string()).unwrap_or_else(|| "-".repeat(12))
 }
 
+/// One spec of a run, loaded and planned.
+struct Loaded {
+    path: PathBuf,
+    file: SpecFile,
+    plan: Plan,
+    kinds: mmots_pipeline::Kinds,
+}
+
 /// `mmots run`.
 pub fn run(a: &RunArgs) -> Result<()> {
     let mode = a.numeric.mode()?;
     // `main` settled the mode; this reads it back from the libraries and refuses to compute
     // if it is not in force.
     let env = mode.check().map_err(anyhow::Error::msg)?;
-    // The spec is checked in full before the store is touched.
-    let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, Some(&env))?;
+    if a.specs.len() > 1 && a.only.is_some() {
+        bail!("--only names an instance of one spec; {} specs were given", a.specs.len());
+    }
+    // Every spec is checked in full before the store is touched.
+    let mut loaded = Vec::new();
+    for spec in &a.specs {
+        let kinds = all_kinds(mode, Some(&env));
+        let file = SpecFile::read(spec)?;
+        let plan = plan(&file, a.profile.as_deref(), &kinds)?;
+        loaded.push(Loaded { path: spec.clone(), file, plan, kinds });
+    }
     let force: BTreeSet<String> = a.force.iter().cloned().collect();
     for f in &force {
-        if !plan.instances.iter().any(|i| &i.stage == f) {
-            bail!("--force {f}: no stage named '{f}' in {}", a.spec.display());
+        if !loaded.iter().any(|l| l.plan.instances.iter().any(|i| &i.stage == f)) {
+            bail!("--force {f}: no stage named '{f}' in {}", a.specs[0].display());
         }
     }
-    let lock = Lockfile::path_for(&a.spec, a.profile.as_deref());
+    if let Some(planned) = &a.job {
+        return job(a, &loaded[0], planned, &force);
+    }
+    let executor = match a.executor {
+        Some(e) => e,
+        None => {
+            let chosen: BTreeSet<Executor> = loaded
+                .iter()
+                .map(|l| match l.file.with_profile(a.profile.as_deref()).ok().and_then(|s| s.executor) {
+                    Some(mmots_pipeline::spec::ExecutorChoice::Slurm) => Executor::Slurm,
+                    _ => Executor::Local,
+                })
+                .collect();
+            if chosen.len() > 1 {
+                bail!("the specs name different executors; choose one with --executor");
+            }
+            chosen.into_iter().next().unwrap_or(Executor::Local)
+        }
+    };
+    if a.detach && executor != Executor::Slurm {
+        bail!("--detach needs the Slurm executor (--executor slurm)");
+    }
+    if executor == Executor::Slurm && a.only.is_some() {
+        bail!("--only runs one instance here; the Slurm executor submits whole plans");
+    }
     if a.dry_run {
-        return status(
-            &StatusArgs {
-                spec: a.spec.clone(),
-                profile: a.profile.clone(),
-                numeric: a.numeric,
-                places: Places { store: a.places.store.clone(), registry: None },
-            },
-            &force,
-        );
+        for l in &loaded {
+            status(
+                &StatusArgs {
+                    spec: l.path.clone(),
+                    profile: a.profile.clone(),
+                    numeric: a.numeric,
+                    places: Places { store: a.places.store.clone(), registry: None },
+                },
+                &force,
+            )?;
+        }
+        return Ok(());
     }
     let store = a.places.store()?;
+    // Absolute, so that cluster jobs find it wherever they start.
+    let store =
+        Store::open(std::fs::canonicalize(store.root()).with_context(|| format!("{}", store.root().display()))?)?;
     let registry = a.places.registry()?;
     let progress = reporter(a.quiet);
-    // Ctrl-C: no new stage starts, running ones stop at their next check, nothing partial is
-    // published.
+    // Ctrl-C or SIGTERM: no new stage starts, running ones stop at their next check (cluster
+    // jobs are cancelled), nothing partial is published.
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    if executor == Executor::Slurm {
+        return run_slurm(a, mode, &loaded, &store, &registry, progress.as_ref(), &force);
+    }
     let jobs = jobs(a.jobs);
-    let runner = Runner {
-        plan: &plan,
-        kinds: &kinds,
-        store: &store,
-        registry: Some(&registry),
-        progress: progress.as_ref(),
-        cancel: &CANCEL,
-    };
-    let opts = RunOptions { force, only: a.only.clone() };
-    let started = std::time::Instant::now();
-    let report = runner.run(&LocalExecutor { jobs }, &opts, Some(&lock))?;
+    for l in &loaded {
+        let lock = Lockfile::path_for(&l.path, a.profile.as_deref());
+        let runner = Runner {
+            plan: &l.plan,
+            kinds: &l.kinds,
+            store: &store,
+            registry: Some(&registry),
+            progress: progress.as_ref(),
+            cancel: &CANCEL,
+        };
+        let opts = RunOptions { force: force.clone(), only: a.only.clone(), no_compute: false };
+        let started = std::time::Instant::now();
+        // `--only` (a job, or a user running one instance) never writes the lockfile: jobs at
+        // once would lose each other's entries. The next whole run writes it.
+        let lock_arg = if a.only.is_some() { None } else { Some(lock.as_path()) };
+        let report = runner.run(&LocalExecutor { jobs }, &opts, lock_arg)?;
+        finish(a, &l.plan, &store, &lock, &report, started, a.only.is_none())?;
+    }
+    Ok(())
+}
+
+/// Print what a run did, publish its reports, fail if an instance failed.
+fn finish(
+    a: &RunArgs,
+    plan: &Plan,
+    store: &Store,
+    lock: &Path,
+    report: &mmots_pipeline::RunReport,
+    started: std::time::Instant,
+    publish: bool,
+) -> Result<()> {
     let mut failed = 0;
     if !a.quiet {
         for i in &report.instances {
@@ -269,31 +375,27 @@ pub fn run(a: &RunArgs) -> Result<()> {
         for (id, new) in &report.datasets {
             println!("dataset {id}{}", if *new { " (new version)" } else { "" });
         }
+        let lock_note =
+            if publish { format!("lockfile {}", lock.display()) } else { "no lockfile written (--only)".to_string() };
         println!(
-            "{} ran, {} cached, {} failed in {:.2} s; lockfile {}",
+            "{} ran, {} cached, {} failed in {:.2} s; {lock_note}",
             report.ran(),
             report.cached(),
             failed,
             started.elapsed().as_secs_f64(),
-            lock.display()
         );
         // Tables the run produced.
         for i in &report.instances {
-            if let Some(e) = Lockfile::read(&lock).ok().and_then(|l| l.get(&i.id).cloned()) {
-                if let Some(f) = e.outputs.get("summary.md") {
-                    println!(
-                        "\n{}:\n{}",
-                        i.id,
-                        std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default()
-                    );
-                }
+            let Some(m) = i.key.as_deref().and_then(|k| store.cached(k)) else { continue };
+            if let Some(f) = m.outputs.get("summary.md") {
+                println!("\n{}:\n{}", i.id, std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default());
             }
         }
     } else {
         failed = report.instances.iter().filter(|i| matches!(i.outcome, Outcome::Failed(_))).count();
     }
-    if a.only.is_none() {
-        publish_reports(&plan, &report, &store, &a.reports, a.quiet)?;
+    if publish {
+        publish_reports(plan, report, store, &a.reports, a.quiet)?;
     }
     if failed > 0 {
         let first = report.instances.iter().find_map(|i| {
@@ -305,6 +407,193 @@ pub fn run(a: &RunArgs) -> Result<()> {
         });
         bail!("{failed} stage instance(s) failed; first: {}", first.unwrap_or_default());
     }
+    Ok(())
+}
+
+/// `mmots run --job`: one cluster job. It refuses to run when this binary plans the instance
+/// under another key than the submitter did (a rebuild while the job waited), registers
+/// nothing and writes no lockfile.
+fn job(a: &RunArgs, l: &Loaded, planned: &str, force: &BTreeSet<String>) -> Result<()> {
+    let id = a.only.as_deref().expect("clap: --job requires --only");
+    let Some(idx) = l.plan.instances.iter().position(|i| i.id == id) else {
+        bail!("--only {id}: no such instance in {}", l.path.display());
+    };
+    let mine = &mmots_pipeline::run::planned_keys(&l.plan, &l.kinds)[idx];
+    if mine != planned {
+        bail!(
+            "{id}: this binary ({}) plans another key than the submitter did: submitted {planned}, here {mine}; \
+             the binary or the numeric mode changed while the job waited; nothing was run (submit the spec again)",
+            std::env::current_exe().map(|p| p.display().to_string()).unwrap_or_default()
+        );
+    }
+    let store = a.places.store()?;
+    fault(&store, &l.plan.instances[idx].stage)?;
+    let progress = reporter(a.quiet);
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
+    let runner = Runner {
+        plan: &l.plan,
+        kinds: &l.kinds,
+        store: &store,
+        registry: None,
+        progress: progress.as_ref(),
+        cancel: &CANCEL,
+    };
+    if let Some(want) = &a.expect_key {
+        let ms = runner.cached_manifests();
+        let inst = &l.plan.instances[idx];
+        let mut inputs = std::collections::BTreeMap::new();
+        for (name, ups) in &inst.inputs {
+            let v: Option<Vec<&mmots_pipeline::Manifest>> = ups.iter().map(|&u| ms[u].as_ref()).collect();
+            let Some(v) = v else { bail!("{id}: an input is not in the store") };
+            inputs.insert(name.clone(), v);
+        }
+        let key = mmots_pipeline::run::material(&l.plan, inst, &l.kinds, &inputs).key();
+        if &key != want {
+            bail!("{id}: this binary computes key {key}, the submitter expected {want}; nothing was run");
+        }
+    }
+    let opts = RunOptions { force: force.clone(), only: Some(id.to_string()), no_compute: false };
+    let started = std::time::Instant::now();
+    let report = runner.run(&LocalExecutor { jobs: 1 }, &opts, None)?;
+    let lock = Lockfile::path_for(&l.path, a.profile.as_deref());
+    finish(a, &l.plan, &store, &lock, &report, started, false)
+}
+
+/// A fault for the tests of the Slurm executor: `MMOTS_TEST_FAIL=STAGE` makes every job of
+/// that stage fail, `MMOTS_TEST_FAIL=STAGE:once` only its first attempt (a marker in the
+/// store's tmp folder remembers it).
+fn fault(store: &Store, stage: &str) -> Result<()> {
+    let Ok(v) = std::env::var("MMOTS_TEST_FAIL") else { return Ok(()) };
+    let (name, once) = match v.split_once(':') {
+        Some((n, "once")) => (n, true),
+        _ => (v.as_str(), false),
+    };
+    if name != stage {
+        return Ok(());
+    }
+    if once {
+        let marker = store.root().join("tmp").join(format!("test-fail-once.{stage}"));
+        if marker.exists() {
+            return Ok(());
+        }
+        std::fs::write(&marker, b"failed once\n").with_context(|| format!("{}", marker.display()))?;
+    }
+    eprintln!("{stage}: failing on purpose (MMOTS_TEST_FAIL={v})");
+    bail!("{stage}: failing on purpose (MMOTS_TEST_FAIL={v})")
+}
+
+/// `mmots run --executor slurm`: submit every spec's uncomputed instances, wait for them
+/// (unless `--detach`), then a pass that computes nothing registers the data sets, writes
+/// each lockfile and publishes the reports from the store.
+fn run_slurm(
+    a: &RunArgs,
+    mode: Mode,
+    loaded: &[Loaded],
+    store: &Store,
+    registry: &Registry,
+    progress: &dyn mmots_pipeline::Progress,
+    force: &BTreeSet<String>,
+) -> Result<()> {
+    use mmots_pipeline::slurm::{self, Sbatch, SlurmConfig, SlurmOutcome, SlurmRun};
+    if !force.is_empty() {
+        bail!("--force is not supported with the Slurm executor: remove the artifacts (or run --force locally)");
+    }
+    let binary =
+        std::env::current_exe().and_then(std::fs::canonicalize).context("the path of this binary, for the jobs")?;
+    let reg_dir = std::fs::canonicalize(registry.dir()).with_context(|| format!("{}", registry.dir().display()))?;
+    let configs: Vec<SlurmConfig> = loaded
+        .iter()
+        .map(|l| {
+            Ok(SlurmConfig {
+                binary: binary.clone(),
+                snapshot: slurm::snapshot_spec(store, &l.file.text)?,
+                profile: a.profile.clone(),
+                registry: reg_dir.clone(),
+                job_args: vec!["--numeric".into(), mode.to_string()],
+                run_name: slurm::run_name(&l.plan.name, a.profile.as_deref(), store.root()),
+                retries: a.retries,
+                grow: a.retry_grow,
+                poll_max: std::time::Duration::from_secs(a.poll_max),
+            })
+        })
+        .collect::<Result<_>>()?;
+    let runs: Vec<SlurmRun> = loaded
+        .iter()
+        .zip(&configs)
+        .map(|(l, cfg)| SlurmRun {
+            plan: &l.plan,
+            kinds: &l.kinds,
+            store,
+            sched: &Sbatch,
+            cfg,
+            progress,
+            cancel: &CANCEL,
+        })
+        .collect();
+    // Several specs: submit them all first (shared instances are queued once: the later specs
+    // find them by planned key), then wait for each.
+    if runs.len() > 1 || a.detach {
+        for (l, r) in loaded.iter().zip(&runs) {
+            let outcomes = r.run(true)?;
+            if a.detach {
+                for (inst, o) in l.plan.instances.iter().zip(&outcomes) {
+                    if let SlurmOutcome::Submitted(job) = o {
+                        println!("{:<40} slurm job {job}", inst.id);
+                    }
+                }
+                println!(
+                    "{}: submitted; `mmots status {}` shows the jobs, `mmots run {} --executor slurm` waits for them and \
+                     writes the lockfile, `mmots cancel {}` cancels them",
+                    l.plan.name,
+                    l.path.display(),
+                    l.path.display(),
+                    l.path.display()
+                );
+            }
+        }
+        if a.detach {
+            return Ok(());
+        }
+    }
+    for (l, r) in loaded.iter().zip(&runs) {
+        let started = std::time::Instant::now();
+        let outcomes = r.run(false)?;
+        let lock = Lockfile::path_for(&l.path, a.profile.as_deref());
+        let runner =
+            Runner { plan: &l.plan, kinds: &l.kinds, store, registry: Some(registry), progress, cancel: &CANCEL };
+        let opts = RunOptions { no_compute: true, ..Default::default() };
+        let mut report = runner.run(&LocalExecutor { jobs: 1 }, &opts, Some(&lock))?;
+        for (line, o) in report.instances.iter_mut().zip(&outcomes) {
+            match o {
+                SlurmOutcome::Ran => line.outcome = Outcome::Ran,
+                SlurmOutcome::Failed(m) => line.outcome = Outcome::Failed(m.clone()),
+                SlurmOutcome::Skipped => line.outcome = Outcome::Skipped,
+                _ => {}
+            }
+        }
+        finish(a, &l.plan, store, &lock, &report, started, true)?;
+    }
+    Ok(())
+}
+
+/// `mmots cancel`: cancel the Slurm jobs of a spec's (detached) run.
+pub fn cancel(a: &StatusArgs) -> Result<()> {
+    use mmots_pipeline::slurm::{self, Scheduler};
+    let file = SpecFile::read(&a.spec)?;
+    let name = file.with_profile(a.profile.as_deref())?.name;
+    let store = Store::at(Store::resolve_root(a.places.store.as_deref()));
+    let run = slurm::run_name(&name, a.profile.as_deref(), store.root());
+    let record = slurm::read_record(&store, &run)?;
+    let ids: Vec<String> = record.map(|r| r.jobs.into_values().map(|j| j.job).collect()).unwrap_or_default();
+    let live: Vec<String> = slurm::Sbatch
+        .states(&ids)
+        .map_err(anyhow::Error::msg)?
+        .into_iter()
+        .filter(|j| slurm::is_active(&j.state))
+        .map(|j| j.id)
+        .collect();
+    slurm::Sbatch.cancel(&live, Some(&run)).map_err(anyhow::Error::msg)?;
+    println!("cancelled {} job(s) of {run}", live.len());
     Ok(())
 }
 
@@ -328,6 +617,7 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
         cancel: &CANCEL,
     };
     let lines = runner.status(lock.as_ref(), force);
+    let jobs = slurm_states(&store, &plan);
     let mut would = 0;
     for l in &lines {
         let state = if l.cached {
@@ -336,10 +626,40 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
             would += 1;
             format!("would run: {}", l.why.join("; "))
         };
-        println!("{}  {:<40} {state}", short(&l.key), l.id);
+        let job = jobs
+            .get(&l.id)
+            .filter(|(_, active)| !l.cached || *active)
+            .map(|(j, _)| format!("  [slurm job {j}]"))
+            .unwrap_or_default();
+        println!("{}  {:<40} {state}{job}", short(&l.key), l.id);
     }
     println!("{} instance(s): {} cached, {would} would run", lines.len(), lines.len() - would);
     Ok(())
+}
+
+/// Instance id -> "ID STATE" for the spec's Slurm jobs that the queue still knows (nothing
+/// when there is no run record or no Slurm here).
+fn slurm_states(store: &Store, plan: &Plan) -> std::collections::BTreeMap<String, (String, bool)> {
+    use mmots_pipeline::slurm::{self, Scheduler};
+    let run = slurm::run_name(&plan.name, plan.profile.as_deref(), store.root());
+    let Ok(Some(record)) = slurm::read_record(store, &run) else { return Default::default() };
+    let ids: Vec<String> = record.jobs.values().map(|j| j.job.clone()).collect();
+    let Ok(states) = slurm::Sbatch.states(&ids) else { return Default::default() };
+    let by_id: std::collections::BTreeMap<String, slurm::JobInfo> =
+        states.into_iter().map(|j| (j.id.clone(), j)).collect();
+    record
+        .jobs
+        .into_iter()
+        .filter_map(|(inst, j)| {
+            let info = by_id.get(&j.job)?;
+            let why = if info.reason.is_empty() || info.reason == "None" {
+                String::new()
+            } else {
+                format!(" ({})", info.reason)
+            };
+            Some((inst, (format!("{} {}{why}", j.job, info.state), slurm::is_active(&info.state))))
+        })
+        .collect()
 }
 
 /// A note when the lockfile's artifacts were computed on another processor than this one.

@@ -12,6 +12,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use serde_json::Value;
 
 use crate::error::SpecError;
+use crate::resources::Request;
 use crate::spec::{check_override_path, set_path, Spec, SpecFile};
 use crate::stage::Kinds;
 
@@ -34,6 +35,8 @@ pub struct Instance {
     pub scenario: Value,
     /// Input name -> indices of the upstream instances in [`Plan::instances`].
     pub inputs: BTreeMap<String, Vec<usize>>,
+    /// What it asks a cluster scheduler for (not part of its key).
+    pub resources: Request,
 }
 
 /// The expanded, checked plan.
@@ -116,6 +119,23 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
             }
         }
     }
+    for k in spec.resources.kinds.keys() {
+        if kinds.get(k).is_none() {
+            return Err(file.error(
+                &format!("resources.kinds.{k}"),
+                format!("unknown kind '{k}' (known: {})", kinds.names().join(", ")),
+            ));
+        }
+    }
+    for s in spec.resources.stages.keys() {
+        if !spec.stages.contains_key(s) {
+            let known: Vec<&str> = spec.stages.keys().map(String::as_str).collect();
+            return Err(file.error(
+                &format!("resources.stages.{s}"),
+                format!("no stage named '{s}' (known: {})", known.join(", ")),
+            ));
+        }
+    }
     let order = topo_order(file, &spec)?;
     // Sweep axes.
     for (path, values) in &spec.sweeps {
@@ -142,6 +162,27 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
         let st = &spec.stages[name.as_str()];
         let kind = kinds.get(&st.kind).expect("checked above");
         let own_prefix = format!("stages.{name}.params.");
+        let request = spec.resources.for_stage(&kind.resources(), &st.kind, name).request().map_err(|(field, m)| {
+            // The most specific place that set the field.
+            let r = &spec.resources;
+            let set = |x: Option<&crate::resources::Resources>| {
+                x.is_some_and(|x| serde_json::to_value(x).ok().is_some_and(|v| v.get(field).is_some()))
+            };
+            let path = if set(r.stages.get(name.as_str())) {
+                format!("resources.stages.{name}.{field}")
+            } else if set(r.kinds.get(&st.kind)) {
+                format!("resources.kinds.{}.{field}", st.kind)
+            } else if set(Some(&r.all)) {
+                format!("resources.all.{field}")
+            } else {
+                format!("resources (the default of kind '{}').{field}", st.kind)
+            };
+            let mut e = file.error(&path, m);
+            if let Some(p) = profile {
+                e.message = format!("{} (with profile {p})", e.message);
+            }
+            e
+        })?;
         let mut axes: BTreeSet<String> = spec
             .sweeps
             .keys()
@@ -248,6 +289,7 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
                 seed,
                 scenario,
                 inputs,
+                resources: request.clone(),
             });
         }
         axes_of.insert(name.as_str(), axes);

@@ -26,6 +26,9 @@ pub struct RunOptions {
     pub force: BTreeSet<String>,
     /// Run only this instance id; its inputs must be in the store (what a cluster job does).
     pub only: Option<String>,
+    /// Compute nothing: an instance that is not in the store fails (the pass after a cluster
+    /// ran the instances, which registers data sets and writes the lockfile).
+    pub no_compute: bool,
 }
 
 /// How an instance ended in a run.
@@ -98,6 +101,25 @@ pub fn material(plan: &Plan, inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<S
         input_ids,
         numeric: kind.numeric(&inst.params).then(|| kinds.numeric_identity().cloned()).flatten(),
     }
+}
+
+/// The planned key of every instance: its key material with each input's content digest
+/// replaced by that input's planned key. It depends only on the plan and the code (not on
+/// what the store holds), so it names a computation before its inputs exist: a cluster job is
+/// submitted under it and checks it before running, and two submitters of the same plan find
+/// each other's queued jobs by it.
+pub fn planned_keys(plan: &Plan, kinds: &Kinds) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(plan.instances.len());
+    for inst in &plan.instances {
+        let mut mat = material(plan, inst, kinds, &BTreeMap::new());
+        mat.inputs = inst
+            .inputs
+            .iter()
+            .map(|(k, v)| (k.clone(), v.iter().map(|&u| format!("planned:{}", out[u])).collect()))
+            .collect();
+        out.push(mat.key());
+    }
+    out
 }
 
 /// The whole context of a run.
@@ -289,6 +311,13 @@ impl Runner<'_> {
             let inputs: BTreeMap<String, Vec<&Manifest>> =
                 owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
             let started = Instant::now();
+            if opts.no_compute {
+                let key = material(self.plan, inst, self.kinds, &inputs).key();
+                let m = self.store.cached(&key).ok_or_else(|| "not computed: not in the store".to_string())?;
+                manifests.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(m);
+                outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(Outcome::Cached);
+                return Ok(());
+            }
             let (m, outcome) = self.compute(inst, &inputs, opts.force.contains(&inst.stage)).inspect_err(|e| {
                 self.progress.done(&inst.id, &format!("failed: {e}"), started.elapsed());
             })?;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::error::SpecError;
+use crate::resources::ResourceSpec;
 
 /// A whole spec as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,6 +33,24 @@ pub struct Spec {
     /// Named sets of overrides (path -> value), applied with `--profile`.
     #[serde(default)]
     pub profiles: BTreeMap<String, BTreeMap<String, Value>>,
+    /// What each stage asks a cluster scheduler for (never part of a key); see
+    /// [`crate::resources`].
+    #[serde(default, skip_serializing_if = "ResourceSpec::is_empty")]
+    pub resources: ResourceSpec,
+    /// Where `mmots run` runs the instances unless `--executor` says: `local` (the default)
+    /// or `slurm`. Never part of a key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub executor: Option<ExecutorChoice>,
+}
+
+/// An executor a spec can name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExecutorChoice {
+    /// Threads on this machine.
+    Local,
+    /// One Slurm batch job per instance.
+    Slurm,
 }
 
 /// One stage as written.
@@ -148,7 +167,11 @@ impl SpecFile {
         };
         let mut doc = serde_json::to_value(&self.spec).expect("a spec serialises");
         for (path, value) in overrides {
-            check_override_path(path).map_err(|m| self.error(&format!("profiles.{name}.{path}"), m))?;
+            // Profiles may also set resources (sweeps may not: they would not change a key).
+            let resource = (path.starts_with("resources.") && path.split('.').count() >= 3) || path == "executor";
+            if !resource {
+                check_override_path(path).map_err(|m| self.error(&format!("profiles.{name}.{path}"), m))?;
+            }
             if !self.spec.stages.contains_key(path.split('.').nth(1).unwrap_or("")) && path.starts_with("stages.") {
                 return Err(self.error(
                     &format!("profiles.{name}.{path}"),
@@ -174,7 +197,9 @@ pub(crate) fn check_override_path(path: &str) -> Result<(), String> {
     if ok && parts.iter().all(|p| !p.is_empty()) {
         Ok(())
     } else {
-        Err(format!("expected 'seed', 'scenario.<key>...' or 'stages.<stage>.params.<key>...', found '{path}'"))
+        Err(format!(
+            "expected 'seed', 'scenario.<key>...' or 'stages.<stage>.params.<key>...' (profiles also 'resources.<...>'), found '{path}'"
+        ))
     }
 }
 

@@ -168,6 +168,11 @@ pub trait StageKind: Send + Sync {
     fn numeric(&self, _params: &Value) -> bool {
         false
     }
+    /// What one instance asks a cluster scheduler for by default (a spec's `resources:`
+    /// overrides it). Default: one cpu, 1 GiB, one hour.
+    fn resources(&self) -> crate::resources::Resources {
+        crate::resources::Resources::default()
+    }
     /// Run: read the inputs, write the outputs into `ctx.out_dir`.
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String>;
 }

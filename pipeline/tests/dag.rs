@@ -191,7 +191,12 @@ fn early_cutoff_after_a_rerun_with_the_same_bytes() {
     assert_eq!(o["len[text=ab]"], Outcome::Cached);
     assert_eq!(o["all"], Outcome::Cached);
     // --force likewise.
-    let o = outcomes(&run(&p2, &k2, &store, &RunOptions { force: BTreeSet::from(["src".to_string()]), only: None }));
+    let o = outcomes(&run(
+        &p2,
+        &k2,
+        &store,
+        &RunOptions { force: BTreeSet::from(["src".to_string()]), only: None, ..Default::default() },
+    ));
     assert_eq!(o["src[text=q]"], Outcome::Ran);
     assert_eq!(o["len[text=q]"], Outcome::Cached);
     // A change that alters the bytes goes all the way down.

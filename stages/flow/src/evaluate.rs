@@ -89,6 +89,16 @@ fn label(game: &Game, filter: &Option<FilterConfig>, name: &Option<String>) -> S
 }
 
 impl StageKind for EvaluateKind {
+    /// Evaluation games.
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        use mmots_pipeline::resources::{Resources, Scalar};
+        Resources {
+            cpus: Some(1),
+            memory: Some(Scalar::Text("2G".into())),
+            time: Some(Scalar::Text("4h".into())),
+            ..Default::default()
+        }
+    }
     fn name(&self) -> &'static str {
         "evaluate"
     }

@@ -259,6 +259,16 @@ fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
 pub struct MaisacKind;
 
 impl StageKind for MaisacKind {
+    /// A training: Table I's scale runs for hours (the `paper` profile sets its own).
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        use mmots_pipeline::resources::{Resources, Scalar};
+        Resources {
+            cpus: Some(1),
+            memory: Some(Scalar::Text("4G".into())),
+            time: Some(Scalar::Text("24h".into())),
+            ..Default::default()
+        }
+    }
     fn name(&self) -> &'static str {
         "maisac"
     }
@@ -588,6 +598,16 @@ fn parse_ippo(params: &Value) -> Result<IppoParams, ParamError> {
 pub struct IppoKind;
 
 impl StageKind for IppoKind {
+    /// A training, like MAISAC's.
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        use mmots_pipeline::resources::{Resources, Scalar};
+        Resources {
+            cpus: Some(1),
+            memory: Some(Scalar::Text("4G".into())),
+            time: Some(Scalar::Text("24h".into())),
+            ..Default::default()
+        }
+    }
     fn name(&self) -> &'static str {
         "ippo"
     }

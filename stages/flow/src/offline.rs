@@ -375,6 +375,16 @@ pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
 pub struct OfflineKind;
 
 impl StageKind for OfflineKind {
+    /// An offline training (MAIDT's Decision Transformer is the heaviest).
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        use mmots_pipeline::resources::{Resources, Scalar};
+        Resources {
+            cpus: Some(1),
+            memory: Some(Scalar::Text("4G".into())),
+            time: Some(Scalar::Text("12h".into())),
+            ..Default::default()
+        }
+    }
     fn name(&self) -> &'static str {
         "offline"
     }

@@ -51,10 +51,7 @@ fn evaluate(learners: &mmots_learn::maisac::Learners, observation: Observation, 
             }
             let active: Vec<bool> = (0..2).map(|i| env.active(i)).collect();
             env.step_in_place(&acts).unwrap();
-            for i in 0..2 {
-                if !active[i] {
-                    continue;
-                }
+            for (i, _) in active.iter().enumerate().filter(|(_, a)| **a) {
                 reward += env.rewards()[i];
                 got |= env.infos()[i].captures > 0;
                 let end = env.infos()[i].end.map(|e| e.as_str());
