@@ -209,3 +209,77 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("empty.yaml") && err.contains("select.pursuers"), "{err}");
 }
+
+/// A MAISAC training with the quick profile's kind of settings (games side by side, stage-2
+/// games, shaping, a selection) at a small scale, for the checkpoint test.
+const RESUMABLE: &str = r#"name: ck
+seed: 3
+scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
+stages:
+  scenario: {kind: scenario}
+  train:
+    kind: maisac
+    inputs: {scenario: scenario, selection: scenario}
+    params: {episodes: 48, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000, games: 3, utd: 0.5, learn_evaders: false,
+      stage2_games: 1, shaping: {safety: 400}, select: {episodes: 1, pursuers: [2], every: 12, max_steps: 60}}
+"#;
+
+#[test]
+fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
+    let whole = tempfile::tempdir().unwrap();
+    std::fs::write(whole.path().join("ck.yaml"), RESUMABLE).unwrap();
+    let out = mmots(whole.path(), &["run", "ck.yaml", "--quiet"]);
+    let _ = out;
+    let want = std::fs::read_to_string(whole.path().join("ck.lock")).unwrap();
+    assert!(!whole.path().join(".mmots/checkpoints").read_dir().is_ok_and(|mut d| d.next().is_some()));
+
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::write(ws.path().join("ck.yaml"), RESUMABLE).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_mmots"))
+        .current_dir(ws.path())
+        .args(["run", "ck.yaml", "--quiet"])
+        .env_remove("MMOTS_STORE")
+        .env_remove("MMOTS_REGISTRY")
+        .env("MMOTS_CHECKPOINT_SECS", "0")
+        .spawn()
+        .unwrap();
+    // Kill it once a checkpoint past the first selection is on disk.
+    let ck = ws.path().join(".mmots/checkpoints");
+    let started = std::time::Instant::now();
+    let episodes_done = || -> u32 {
+        let Ok(keys) = std::fs::read_dir(&ck) else { return 0 };
+        keys.flatten()
+            .filter_map(|k| std::fs::read_to_string(k.path().join("state/complete")).ok())
+            .filter_map(|t| t.split_whitespace().next()?.parse().ok())
+            .max()
+            .unwrap_or(0)
+    };
+    while episodes_done() < 15 {
+        assert!(child.try_wait().unwrap().is_none(), "the training ended before it could be killed");
+        assert!(started.elapsed() < std::time::Duration::from_secs(120), "no checkpoint after 2 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at = episodes_done();
+    assert!(at < 48, "killed mid-way");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_mmots"))
+        .current_dir(ws.path())
+        .args(["run", "ck.yaml"])
+        .env_remove("MMOTS_STORE")
+        .env_remove("MMOTS_REGISTRY")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("resuming from the checkpoint"), "it resumed (killed after {at} episodes):\n{err}");
+    assert_eq!(
+        std::fs::read_to_string(ws.path().join("ck.lock")).unwrap(),
+        want,
+        "the resumed training's artifact differs from the uninterrupted one (killed after {at} episodes)"
+    );
+    assert!(
+        !ck.read_dir().is_ok_and(|mut d| d.next().is_some()),
+        "the checkpoint is removed once the artifact is published"
+    );
+}

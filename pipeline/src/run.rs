@@ -197,6 +197,7 @@ impl Runner<'_> {
             })
             .collect();
         let sp = self.progress.start(&inst.id, kind.work_units(&inst.params));
+        let checkpoint = self.store.checkpoint_dir(&key);
         let ctx = StageContext {
             instance: &inst.id,
             params: &inst.params,
@@ -206,6 +207,7 @@ impl Runner<'_> {
             out_dir: &scratch,
             progress: sp.as_ref(),
             cancel: self.cancel,
+            checkpoint: &checkpoint,
         };
         let result = kind.run(&ctx);
         drop(sp);
@@ -233,6 +235,7 @@ impl Runner<'_> {
         let env = self.kinds.environment().cloned();
         let m = self.store.publish(&key, &inst.id, outputs, out.datasets, mat, env).map_err(|e| e.to_string())?;
         let _ = std::fs::remove_dir_all(&scratch);
+        let _ = std::fs::remove_dir_all(&checkpoint);
         self.progress.done(&inst.id, "ran", started.elapsed());
         Ok((m, Outcome::Ran))
     }

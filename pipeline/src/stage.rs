@@ -112,6 +112,11 @@ pub struct StageContext<'a> {
     pub progress: &'a dyn StageProgress,
     /// Set when the run is interrupted; long stages check it and return early.
     pub cancel: &'a AtomicBool,
+    /// A folder of this instance's key, outside the published artifacts and kept when the
+    /// stage fails or is killed, where a long stage may keep a checkpoint to go on from when
+    /// it is run again (created by the stage if it wants one; removed once the artifact is
+    /// published). A checkpoint must never change the bytes of the artifact.
+    pub checkpoint: &'a Path,
 }
 
 impl StageContext<'_> {

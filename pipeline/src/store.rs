@@ -182,6 +182,12 @@ impl Store {
         Ok(d)
     }
 
+    /// The checkpoint folder of `key` (not created here): kept across failed and killed runs,
+    /// removed when the key's artifact is published.
+    pub fn checkpoint_dir(&self, key: &str) -> PathBuf {
+        self.root.join("checkpoints").join(key)
+    }
+
     /// Remove scratch folders of `key` left by runs that died. Call with the key's lock held.
     pub fn clean_scratch(&self, key: &str) {
         if let Ok(rd) = fs::read_dir(self.root.join("tmp")) {

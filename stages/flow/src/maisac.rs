@@ -12,8 +12,9 @@
 //! of their own; `selection.csv` lists the candidates.
 
 use std::fmt::Write;
+use std::path::Path;
 
-use mmots_learn::maisac::{train, Learners, MaisacConfig, Shaping};
+use mmots_learn::maisac::{train_resumable, Learners, MaisacConfig, Shaping};
 use mmots_learn::sac::SacConfig;
 use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_sim::{Env, Role};
@@ -327,13 +328,23 @@ impl StageKind for MaisacKind {
         let learners = if p.learn_evaders { env.n_agents() } else { np };
         let sub_ep = (p.suboptimal_at * (p.episodes - 1) as f64).floor() as u32;
         let out = ctx.out_dir;
-        let mut best: Option<(u32, f64)> = None;
-        let mut sub: Option<(u32, f64)> = None;
         let mut picker = match &p.select {
             Some(sel) => Some(Picker::new(ctx, sel)?),
             None => None,
         };
-        let mut csv = history_header(&names);
+        let mut st = Kept { best: None, sub: None, csv: history_header(&names) };
+        // Go on from a checkpoint of this key, if a killed run left one.
+        let ck = Checkpoint::new(ctx.checkpoint);
+        let resume = ck.latest();
+        if let Some(dir) = &resume {
+            let tried = ck.restore(dir, out, &mut st)?;
+            if let (Some(pk), Some((tried, best))) = (picker.as_mut(), tried) {
+                pk.tried = tried;
+                pk.best = best;
+            }
+        }
+        let st = std::cell::RefCell::new(st);
+        let picker = std::cell::RefCell::new(picker);
         let save = |prefix: &str, agents: &Learners| -> Result<(), String> {
             for (i, n) in names.iter().enumerate().take(agents.len()) {
                 agents.save_actor(i, &out.join(format!("{prefix}-{n}.safetensors"))).map_err(|e| e.to_string())?;
@@ -341,39 +352,66 @@ impl StageKind for MaisacKind {
             Ok(())
         };
         let mut rate = UpdateRate::new(p.warmup, learners, p.utd);
-        train(&mut env, &mc, run_seed(ctx.seed, p.replicate), |rec, agents| {
-            if ctx.cancelled() {
-                return Err("cancelled".into());
+        let every = checkpoint_interval();
+        let mut last_checkpoint = std::time::Instant::now();
+        let round_end = |snap: &mmots_learn::maisac::TrainSnapshot<'_>| -> Result<(), String> {
+            // Interrupted (Ctrl-C, or the SIGTERM of a cluster's time limit): a checkpoint
+            // first, so that the next run loses nothing.
+            let cancelled = ctx.cancelled();
+            if snap.episodes_done() >= p.episodes || (!cancelled && last_checkpoint.elapsed() < every) {
+                return Ok(());
             }
-            let (sps, ups) = rate.episode(rec.steps);
-            let pr = history_row(&mut csv, rec, np);
-            let record = best.is_none_or(|(_, b)| pr > b);
-            if record {
-                best = Some((rec.episode, pr));
+            let pk = picker.borrow();
+            ck.write(snap, out, &st.borrow(), pk.as_ref().map(|p| (&p.tried, p.best)))?;
+            last_checkpoint = std::time::Instant::now();
+            if cancelled {
+                return Err(format!("cancelled; checkpoint after {} episodes kept", snap.episodes_done()));
             }
-            match picker.as_mut() {
-                None if record => save("expert", agents)?,
-                None => {}
-                Some(pk) => {
-                    let candidate = record || (rec.episode + 1) % pk.sel.every == 0;
-                    if candidate && pk.try_candidate(rec.episode, pr, agents, np.min(agents.len()))? {
-                        save("expert", agents)?;
+            Ok(())
+        };
+        if let Some(dir) = &resume {
+            eprintln!("[mmots] {}: resuming from the checkpoint {}", ctx.instance, dir.display());
+        }
+        train_resumable(
+            &mut env,
+            &mc,
+            run_seed(ctx.seed, p.replicate),
+            resume.as_ref().map(|d| d.join("learn")).as_deref(),
+            round_end,
+            |rec, agents| {
+                let mut st = st.borrow_mut();
+                let (sps, ups) = rate.episode(rec.steps);
+                let pr = history_row(&mut st.csv, rec, np);
+                let record = st.best.is_none_or(|(_, b)| pr > b);
+                if record {
+                    st.best = Some((rec.episode, pr));
+                }
+                match picker.borrow_mut().as_mut() {
+                    None if record => save("expert", agents)?,
+                    None => {}
+                    Some(pk) => {
+                        let candidate = record || (rec.episode + 1) % pk.sel.every == 0;
+                        if candidate && pk.try_candidate(rec.episode, pr, agents, np.min(agents.len()))? {
+                            save("expert", agents)?;
+                        }
                     }
                 }
-            }
-            if rec.episode == sub_ep {
-                sub = Some((rec.episode, pr));
-                save("suboptimal", agents)?;
-            }
-            ctx.progress.inc(
-                1,
-                &format!(
-                    "episode {}: pursuer reward {pr:.1}; so far {sps:.0} steps/s, {ups:.0} updates/s",
-                    rec.episode
-                ),
-            );
-            Ok(())
-        })?;
+                if rec.episode == sub_ep {
+                    st.sub = Some((rec.episode, pr));
+                    save("suboptimal", agents)?;
+                }
+                ctx.progress.inc(
+                    1,
+                    &format!(
+                        "episode {}: pursuer reward {pr:.1}; so far {sps:.0} steps/s, {ups:.0} updates/s",
+                        rec.episode
+                    ),
+                );
+                Ok(())
+            },
+        )?;
+        let Kept { best, sub, csv } = st.into_inner();
+        let picker = picker.into_inner();
         let (expert, selection) = match picker {
             None => (best.expect("at least one episode"), None),
             Some(pk) => {
@@ -394,6 +432,129 @@ impl StageKind for MaisacKind {
         std::fs::write(out.join("model.json"), serde_json::to_vec_pretty(&card).expect("serialisable"))
             .map_err(|e| e.to_string())?;
         Ok(StageOutput::default())
+    }
+}
+
+/// What the `maisac` kind keeps between episodes besides the training itself.
+struct Kept {
+    /// (episode, training reward) of the best episode so far.
+    best: Option<(u32, f64)>,
+    /// The suboptimal checkpoint's (episode, training reward).
+    sub: Option<(u32, f64)>,
+    /// history.csv so far.
+    csv: String,
+}
+
+/// Seconds between two checkpoints of a training: `MMOTS_CHECKPOINT_SECS` (0: after every
+/// round of games), else 300. Checkpoints never change an artifact's bytes, so this is not
+/// part of any key.
+fn checkpoint_interval() -> std::time::Duration {
+    let secs = std::env::var("MMOTS_CHECKPOINT_SECS").ok().and_then(|v| v.parse::<u64>().ok()).unwrap_or(300);
+    std::time::Duration::from_secs(secs)
+}
+
+/// A training's checkpoints in the folder the pipeline gives the key: `state/` is the last
+/// complete one (`learn/` the training's state, `kept.json` the kind's, `out/` the files
+/// written so far, `complete` last); a new one is written beside it and renamed over it.
+struct Checkpoint<'a> {
+    dir: &'a Path,
+}
+
+type Tried = Vec<(u32, f64, f64)>;
+
+impl<'a> Checkpoint<'a> {
+    fn new(dir: &'a Path) -> Self {
+        Self { dir }
+    }
+
+    /// The last complete checkpoint, if any (`state/`, or an `old.*` left by a crash between
+    /// two renames).
+    fn latest(&self) -> Option<std::path::PathBuf> {
+        let state = self.dir.join("state");
+        if state.join("complete").is_file() {
+            return Some(state);
+        }
+        std::fs::read_dir(self.dir).ok()?.flatten().map(|e| e.path()).find(|p| {
+            p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("old.")) && p.join("complete").is_file()
+        })
+    }
+
+    fn write(
+        &self,
+        snap: &mmots_learn::maisac::TrainSnapshot<'_>,
+        out: &Path,
+        kept: &Kept,
+        picker: Option<(&Tried, Option<usize>)>,
+    ) -> Result<(), String> {
+        let err = |p: &Path, e: std::io::Error| format!("checkpoint {}: {e}", p.display());
+        let tmp = self.dir.join(format!("tmp.{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir_all(tmp.join("learn")).map_err(|e| err(&tmp, e))?;
+        std::fs::create_dir_all(tmp.join("out")).map_err(|e| err(&tmp, e))?;
+        snap.write(&tmp.join("learn"))?;
+        let bits = |x: Option<(u32, f64)>| x.map(|(e, r)| (e, r.to_bits()));
+        let json = serde_json::json!({
+            "best": bits(kept.best),
+            "sub": bits(kept.sub),
+            "csv": kept.csv,
+            "picker": picker.map(|(t, b)| serde_json::json!({
+                "tried": t.iter().map(|(e, a, c)| (*e, a.to_bits(), c.to_bits())).collect::<Vec<_>>(),
+                "best": b,
+            })),
+        });
+        std::fs::write(tmp.join("kept.json"), serde_json::to_vec(&json).expect("serialisable"))
+            .map_err(|e| err(&tmp, e))?;
+        for e in std::fs::read_dir(out).map_err(|e| err(out, e))?.flatten() {
+            std::fs::copy(e.path(), tmp.join("out").join(e.file_name())).map_err(|x| err(&e.path(), x))?;
+        }
+        std::fs::write(tmp.join("complete"), format!("{} episodes\n", snap.episodes_done()))
+            .map_err(|e| err(&tmp, e))?;
+        let state = self.dir.join("state");
+        let old = self.dir.join(format!("old.{}", std::process::id()));
+        if state.exists() {
+            std::fs::rename(&state, &old).map_err(|e| err(&state, e))?;
+        }
+        std::fs::rename(&tmp, &state).map_err(|e| err(&tmp, e))?;
+        let _ = std::fs::remove_dir_all(&old);
+        Ok(())
+    }
+
+    /// Put the files and the kind's state of checkpoint `dir` back; the selection's candidates
+    /// if it had a selection.
+    #[allow(clippy::type_complexity)]
+    fn restore(&self, dir: &Path, out: &Path, kept: &mut Kept) -> Result<Option<(Tried, Option<usize>)>, String> {
+        let bad = |m: String| format!("checkpoint {}: {m}", dir.display());
+        for e in std::fs::read_dir(dir.join("out")).map_err(|e| bad(e.to_string()))?.flatten() {
+            std::fs::copy(e.path(), out.join(e.file_name())).map_err(|e| bad(e.to_string()))?;
+        }
+        let text = std::fs::read(dir.join("kept.json")).map_err(|e| bad(e.to_string()))?;
+        let v: Value = serde_json::from_slice(&text).map_err(|e| bad(format!("kept.json: {e}")))?;
+        let pair = |v: &Value| -> Option<(u32, f64)> {
+            let a = v.as_array()?;
+            Some((a.first()?.as_u64()? as u32, f64::from_bits(a.get(1)?.as_u64()?)))
+        };
+        kept.best = pair(&v["best"]);
+        kept.sub = pair(&v["sub"]);
+        kept.csv = v["csv"].as_str().ok_or_else(|| bad("kept.json: no csv".into()))?.to_string();
+        let picker = v.get("picker").filter(|p| !p.is_null()).map(|p| {
+            let tried = p["tried"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|t| {
+                            let t = t.as_array()?;
+                            Some((
+                                t.first()?.as_u64()? as u32,
+                                f64::from_bits(t.get(1)?.as_u64()?),
+                                f64::from_bits(t.get(2)?.as_u64()?),
+                            ))
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            (tried, p["best"].as_u64().map(|b| b as usize))
+        });
+        Ok(picker)
     }
 }
 

@@ -6,6 +6,8 @@
 //! differs from separate updates: one draw of shape [vehicles, ...] instead of one per vehicle.
 //! `benches/sac.rs` measures whether it pays against separate [`crate::sac::Sac`] updates.
 
+use std::path::Path;
+
 use tch::nn;
 use tch::{Kind, Tensor};
 
@@ -75,6 +77,37 @@ impl SacEnsemble {
             alpha_opt,
             pairs,
         })
+    }
+
+    /// Write the networks (`PREFIX-{actor,critic,target,alpha}.safetensors`) and the
+    /// optimisers (`PREFIX-adam.bin`) into `dir`.
+    pub(crate) fn save_state(&self, dir: &Path, prefix: &str) -> Result<(), String> {
+        use crate::checkpoint::{save_vs, write, Writer};
+        save_vs(&self.actor_vs, &dir.join(format!("{prefix}-actor.safetensors")))?;
+        save_vs(&self.critic_vs, &dir.join(format!("{prefix}-critic.safetensors")))?;
+        save_vs(&self.target_vs, &dir.join(format!("{prefix}-target.safetensors")))?;
+        save_vs(&self.alpha_vs, &dir.join(format!("{prefix}-alpha.safetensors")))?;
+        let mut w = Writer::default();
+        self.actor_opt.put_state(&mut w);
+        self.critic_opt.put_state(&mut w);
+        self.alpha_opt.put_state(&mut w);
+        write(&dir.join(format!("{prefix}-adam.bin")), &w.0)
+    }
+
+    /// Read back what [`SacEnsemble::save_state`] wrote.
+    pub(crate) fn load_state(&mut self, dir: &Path, prefix: &str) -> Result<(), String> {
+        use crate::checkpoint::{load_vs, read, Reader};
+        load_vs(&mut self.actor_vs, &dir.join(format!("{prefix}-actor.safetensors")))?;
+        load_vs(&mut self.critic_vs, &dir.join(format!("{prefix}-critic.safetensors")))?;
+        load_vs(&mut self.target_vs, &dir.join(format!("{prefix}-target.safetensors")))?;
+        load_vs(&mut self.alpha_vs, &dir.join(format!("{prefix}-alpha.safetensors")))?;
+        let path = dir.join(format!("{prefix}-adam.bin"));
+        let bytes = read(&path)?;
+        let mut r = Reader::new(&bytes, path.display().to_string());
+        self.actor_opt.get_state(&mut r)?;
+        self.critic_opt.get_state(&mut r)?;
+        self.alpha_opt.get_state(&mut r)?;
+        r.done()
     }
 
     /// Twin Q of every vehicle, [2V, B, 1] viewed as [V, 2, B, 1], from [V, B, obs + act].

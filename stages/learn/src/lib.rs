@@ -8,6 +8,7 @@
 pub use tch::TchError;
 
 pub mod bc;
+pub mod checkpoint;
 pub mod cql;
 pub mod dt;
 pub mod ensemble;
@@ -60,6 +61,22 @@ pub fn draw<T>(f: impl FnOnce() -> T) -> T {
         tch::manual_seed(splitmix(seed ^ splitmix(n)) as i64);
     }
     f()
+}
+
+/// The draws made so far by the training this thread runs inside [`seeded`] (for a
+/// checkpoint); `None` outside one.
+pub fn draws_so_far() -> Option<u64> {
+    DRAWS.with(|d| d.get()).map(|(_, n)| n)
+}
+
+/// Go on from draw `n` of the training this thread runs inside [`seeded`] (a resumed
+/// checkpoint); no effect outside one.
+pub fn resume_draws(n: u64) {
+    DRAWS.with(|d| {
+        if let Some((seed, _)) = d.get() {
+            d.set(Some((seed, n)));
+        }
+    });
 }
 
 fn splitmix(x: u64) -> u64 {

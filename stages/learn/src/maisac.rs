@@ -6,6 +6,8 @@
 
 use mmots_sim::policy::Policy;
 use mmots_sim::{Action, Env, RoleLimits};
+use std::path::Path;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -404,13 +406,170 @@ pub fn train(
     seed: u64,
     after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
-    crate::seeded(seed, || train_seeded(env, cfg, seed, after))
+    crate::seeded(seed, || train_seeded(env, cfg, seed, None, |_| Ok(()), after))
+}
+
+/// [`train`] that can go on from a checkpoint: `resume` is a folder that
+/// [`TrainSnapshot::write`] wrote for the same environment, config and seed, and `round_end`
+/// sees the training after each round of games (with its `after` calls made), where it may
+/// write a snapshot. A training resumed from any of its snapshots returns what the
+/// uninterrupted one returns, bit for bit (tested).
+pub fn train_resumable(
+    env: &mut Env,
+    cfg: &MaisacConfig,
+    seed: u64,
+    resume: Option<&Path>,
+    round_end: impl FnMut(&TrainSnapshot<'_>) -> Result<(), String>,
+    after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
+) -> Result<(Learners, Vec<EpisodeRecord>), String> {
+    crate::seeded(seed, || train_seeded(env, cfg, seed, resume, round_end, after))
+}
+
+/// A training between two rounds of games: what a checkpoint holds.
+pub struct TrainSnapshot<'a> {
+    agents: &'a Learners,
+    buffers: &'a [Replay],
+    rng: &'a ChaCha8Rng,
+    steps: usize,
+    credit: f64,
+    round: u32,
+    episodes: u32,
+    history: &'a [EpisodeRecord],
+}
+
+const STATE_MAGIC: &[u8; 8] = b"mmotsck1";
+
+fn intern_end(s: &str) -> &'static str {
+    const KNOWN: &[&str] =
+        &["running", "absent", "collision", "boundary", "vortex", "captured", "step-limit", "no-opponent"];
+    KNOWN.iter().copied().find(|k| *k == s).unwrap_or_else(|| Box::leak(s.to_string().into_boxed_str()))
+}
+
+impl TrainSnapshot<'_> {
+    /// Episodes finished.
+    pub fn episodes_done(&self) -> u32 {
+        self.episodes
+    }
+
+    /// Write the whole state into `dir` (which must exist and be empty).
+    pub fn write(&self, dir: &Path) -> Result<(), String> {
+        use crate::checkpoint::{put_rng, write, Writer};
+        for (k, (ens, _)) in self.agents.groups.iter().enumerate() {
+            ens.save_state(dir, &format!("group{k}"))?;
+        }
+        let mut w = Writer::default();
+        w.0.extend_from_slice(STATE_MAGIC);
+        w.u64(crate::checkpoint::FORMAT as u64);
+        w.u64(self.round as u64);
+        w.u64(self.steps as u64);
+        w.u64(self.credit.to_bits());
+        w.u64(crate::draws_so_far().unwrap_or(0));
+        put_rng(&mut w, self.rng);
+        w.u64(self.buffers.len() as u64);
+        for b in self.buffers {
+            b.put_state(&mut w);
+        }
+        w.u64(self.history.len() as u64);
+        for r in self.history {
+            w.u64(r.episode as u64);
+            w.u64(r.steps as u64);
+            w.u64(r.stage as u64);
+            w.u64(r.rewards.len() as u64);
+            for i in 0..r.rewards.len() {
+                w.u64(r.rewards[i].to_bits());
+                w.u64(r.captures[i] as u64);
+                w.u64(r.near_steps[i] as u64);
+                w.bytes(r.ends[i].as_bytes());
+                for t in r.terms[i] {
+                    w.u64(t.to_bits());
+                }
+                w.u64(r.shaping[i].to_bits());
+            }
+        }
+        write(&dir.join("state.bin"), &w.0)
+    }
+}
+
+/// Counters of a resumed training.
+struct Resumed {
+    round: u32,
+    steps: usize,
+    credit: f64,
+    history: Vec<EpisodeRecord>,
+}
+
+fn restore(dir: &Path, agents: &mut Learners, buffers: &mut [Replay], rng: &mut ChaCha8Rng) -> Result<Resumed, String> {
+    use crate::checkpoint::{get_rng, read, Reader};
+    let path = dir.join("state.bin");
+    let bytes = read(&path)?;
+    let what = path.display().to_string();
+    if bytes.len() < 8 || &bytes[..8] != STATE_MAGIC {
+        return Err(format!("{what}: not a MAISAC checkpoint"));
+    }
+    let mut r = Reader::new(&bytes[8..], what.clone());
+    let format = r.u64()?;
+    if format != crate::checkpoint::FORMAT as u64 {
+        return Err(format!("{what}: checkpoint format {format}, this build reads {}", crate::checkpoint::FORMAT));
+    }
+    let round = r.u64()? as u32;
+    let steps = r.u64()? as usize;
+    let credit = f64::from_bits(r.u64()?);
+    let draws = r.u64()?;
+    *rng = get_rng(&mut r)?;
+    let nb = r.u64()? as usize;
+    if nb != buffers.len() {
+        return Err(format!("{what}: {nb} replay buffers saved, {} expected", buffers.len()));
+    }
+    for b in buffers.iter_mut() {
+        b.get_state(&mut r)?;
+    }
+    let nh = r.u64()? as usize;
+    let mut history = Vec::with_capacity(nh);
+    for _ in 0..nh {
+        let episode = r.u64()? as u32;
+        let steps = r.u64()? as u32;
+        let stage = r.u64()? as u8;
+        let n = r.u64()? as usize;
+        let mut rec = EpisodeRecord {
+            episode,
+            steps,
+            rewards: Vec::with_capacity(n),
+            captures: Vec::with_capacity(n),
+            near_steps: Vec::with_capacity(n),
+            ends: Vec::with_capacity(n),
+            terms: Vec::with_capacity(n),
+            shaping: Vec::with_capacity(n),
+            stage,
+        };
+        for _ in 0..n {
+            rec.rewards.push(f64::from_bits(r.u64()?));
+            rec.captures.push(r.u64()? as u32);
+            rec.near_steps.push(r.u64()? as u32);
+            let end = std::str::from_utf8(r.bytes()?).map_err(|e| format!("{what}: {e}"))?;
+            rec.ends.push(intern_end(end));
+            let mut t = [0.0; 4];
+            for x in t.iter_mut() {
+                *x = f64::from_bits(r.u64()?);
+            }
+            rec.terms.push(t);
+            rec.shaping.push(f64::from_bits(r.u64()?));
+        }
+        history.push(rec);
+    }
+    r.done()?;
+    for (k, (ens, _)) in agents.groups.iter_mut().enumerate() {
+        ens.load_state(dir, &format!("group{k}"))?;
+    }
+    crate::resume_draws(draws);
+    Ok(Resumed { round, steps, credit, history })
 }
 
 fn train_seeded(
     env: &mut Env,
     cfg: &MaisacConfig,
     seed: u64,
+    resume: Option<&Path>,
+    mut round_end: impl FnMut(&TrainSnapshot<'_>) -> Result<(), String>,
     mut after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
     let n = env.n_agents();
@@ -455,6 +614,13 @@ fn train_seeded(
     let mut before: Vec<Vec<Vec<f32>>> = vec![vec![Vec::new(); n]; ng];
     let mut active = vec![vec![false; n]; ng];
     let mut round = 0u32;
+    if let Some(dir) = resume {
+        let r = restore(dir, &mut agents, &mut buffers, &mut rng)?;
+        round = r.round;
+        steps = r.steps;
+        credit = r.credit;
+        history = r.history;
+    }
     while round * (ng as u32) < cfg.episodes {
         let first = round * ng as u32;
         let here = (cfg.episodes - first).min(ng as u32) as usize;
@@ -598,6 +764,16 @@ fn train_seeded(
             history.push(rec);
         }
         round += 1;
+        round_end(&TrainSnapshot {
+            agents: &agents,
+            buffers: &buffers,
+            rng: &rng,
+            steps,
+            credit,
+            round,
+            episodes: (round * ng as u32).min(cfg.episodes),
+            history: &history,
+        })?;
     }
     Ok((agents, history))
 }

@@ -63,6 +63,30 @@ impl Adam {
         Ok(Self { params, lr, weight_decay, clear })
     }
 
+    /// The moments and step counts (what [`Adam::load_state`] reads back).
+    pub(crate) fn put_state(&self, w: &mut crate::checkpoint::Writer) {
+        w.u64(self.params.len() as u64);
+        for s in &self.params {
+            w.u64(s.steps as u64);
+            w.f32s(&s.m);
+            w.f32s(&s.v);
+        }
+    }
+
+    /// Restore what [`Adam::put_state`] wrote (for the same parameters).
+    pub(crate) fn get_state(&mut self, r: &mut crate::checkpoint::Reader<'_>) -> Result<(), String> {
+        let n = r.u64()? as usize;
+        if n != self.params.len() {
+            return Err(format!("Adam state of {n} tensors, expected {}", self.params.len()));
+        }
+        for s in &mut self.params {
+            s.steps = i32::try_from(r.u64()?).map_err(|_| "Adam step count out of range".to_string())?;
+            r.f32s_into(&mut s.m)?;
+            r.f32s_into(&mut s.v)?;
+        }
+        Ok(())
+    }
+
     /// Set the learning rate (a warm-up schedule).
     pub fn set_lr(&mut self, lr: f64) {
         self.lr = lr;

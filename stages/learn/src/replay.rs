@@ -55,6 +55,47 @@ impl Replay {
         }
     }
 
+    /// Everything it holds and its generator's position.
+    pub(crate) fn put_state(&self, w: &mut crate::checkpoint::Writer) {
+        w.u64(self.cap as u64);
+        w.u64(self.obs_dim as u64);
+        w.u64(self.act_dim as u64);
+        w.u64(self.len as u64);
+        w.u64(self.head as u64);
+        let (o, a, n) = (self.obs_dim, self.act_dim, self.len);
+        w.f32s(&self.obs[..n * o]);
+        w.f32s(&self.act[..n * a]);
+        w.f32s(&self.rew[..n]);
+        w.f32s(&self.next[..n * o]);
+        w.f32s(&self.term[..n]);
+        crate::checkpoint::put_rng(w, &self.rng);
+    }
+
+    /// Restore what [`Replay::put_state`] wrote into a buffer of the same shape.
+    pub(crate) fn get_state(&mut self, r: &mut crate::checkpoint::Reader<'_>) -> Result<(), String> {
+        let shape = [r.u64()?, r.u64()?, r.u64()?];
+        if shape != [self.cap as u64, self.obs_dim as u64, self.act_dim as u64] {
+            return Err(format!(
+                "replay buffer of shape {shape:?} saved, [{}, {}, {}] expected",
+                self.cap, self.obs_dim, self.act_dim
+            ));
+        }
+        let (len, head) = (r.u64()? as usize, r.u64()? as usize);
+        if len > self.cap || head >= self.cap.max(1) {
+            return Err(format!("replay buffer with {len} transitions and head {head} in {}", self.cap));
+        }
+        let (o, a) = (self.obs_dim, self.act_dim);
+        r.f32s_into(&mut self.obs[..len * o])?;
+        r.f32s_into(&mut self.act[..len * a])?;
+        r.f32s_into(&mut self.rew[..len])?;
+        r.f32s_into(&mut self.next[..len * o])?;
+        r.f32s_into(&mut self.term[..len])?;
+        self.rng = crate::checkpoint::get_rng(r)?;
+        self.len = len;
+        self.head = head;
+        Ok(())
+    }
+
     /// Transitions held.
     pub fn len(&self) -> usize {
         self.len

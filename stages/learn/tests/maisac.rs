@@ -223,3 +223,61 @@ fn shaping_settings_are_checked() {
     let e = serde_json::from_str::<Shaping>(r#"{"pursuit": 1, "pursiut_range": 2}"#).unwrap_err().to_string();
     assert!(e.contains("unknown field `pursiut_range`"), "{e}");
 }
+
+#[test]
+fn a_training_resumed_from_any_checkpoint_ends_as_the_uninterrupted_one() {
+    use mmots_learn::maisac::train_resumable;
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    // One game and several side by side (the second core's path), warm-up crossed mid-way.
+    for games in [1, 3] {
+        let c = MaisacConfig { episodes: 6, games, ..cfg() };
+        let dir = tempfile::tempdir().unwrap();
+        let mut e = env();
+        let mut snaps = Vec::new();
+        let (whole, hist) = train_resumable(
+            &mut e,
+            &c,
+            9,
+            None,
+            |s| {
+                let d = dir.path().join(format!("after-{}", s.episodes_done()));
+                std::fs::create_dir(&d).unwrap();
+                s.write(&d)?;
+                snaps.push(d);
+                Ok(())
+            },
+            |_, _| Ok(()),
+        )
+        .unwrap();
+        assert!(snaps.len() >= 2, "{games} games: {} snapshots", snaps.len());
+        let weights: Vec<Vec<f32>> = (0..whole.len()).map(|i| whole.weights(i)).collect();
+        for d in &snaps[..snaps.len() - 1] {
+            let mut e = env();
+            let mut later = 0;
+            let (resumed, h2) = train_resumable(
+                &mut e,
+                &c,
+                9,
+                Some(d),
+                |_| Ok(()),
+                |_, _| {
+                    later += 1;
+                    Ok(())
+                },
+            )
+            .unwrap();
+            assert!(later > 0 && later < 6, "it went on from the checkpoint, not from the start ({later} episodes)");
+            assert_eq!(h2, hist, "{games} games, from {}: the same episode records", d.display());
+            for (i, w) in weights.iter().enumerate() {
+                assert!(resumed.weights(i) == *w, "{games} games, from {}: vehicle {i}'s weights differ", d.display());
+            }
+        }
+        // A truncated state is refused with its path, not half-loaded.
+        let state = snaps[0].join("state.bin");
+        let b = std::fs::read(&state).unwrap();
+        std::fs::write(&state, &b[..b.len() / 2]).unwrap();
+        let mut e = env();
+        let err = train_resumable(&mut e, &c, 9, Some(&snaps[0]), |_| Ok(()), |_, _| Ok(())).err().unwrap();
+        assert!(err.contains("state.bin") && err.contains("truncated"), "{err}");
+    }
+}
