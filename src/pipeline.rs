@@ -166,6 +166,10 @@ pub struct StatusArgs {
     /// Profile to apply.
     #[arg(long)]
     pub profile: Option<String>,
+    /// (`status`) One JSON object per line per instance: id, stage, kind, resolved params,
+    /// seed, key, cached, why it would run, the resources it asks a scheduler for.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub numeric: NumericArg,
     #[command(flatten)]
@@ -304,6 +308,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 &StatusArgs {
                     spec: l.path.clone(),
                     profile: a.profile.clone(),
+                    json: false,
                     numeric: a.numeric,
                     places: Places { store: a.places.store.clone(), registry: None },
                 },
@@ -617,6 +622,22 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
         cancel: &CANCEL,
     };
     let lines = runner.status(lock.as_ref(), force);
+    if a.json {
+        for (l, inst) in lines.iter().zip(&plan.instances) {
+            let r = &inst.resources;
+            let v = serde_json::json!({
+                "id": l.id, "stage": inst.stage, "kind": inst.kind, "params": inst.params, "seed": inst.seed,
+                "key": l.key, "cached": l.cached, "why": l.why,
+                "inputs": inst.inputs.iter().map(|(k, v)| {
+                    (k.clone(), v.iter().map(|&u| plan.instances[u].id.clone()).collect::<Vec<_>>())
+                }).collect::<std::collections::BTreeMap<_, _>>(),
+                "resources": {"cpus": r.cpus, "mem_mb": r.mem_mb, "time_min": r.time_min, "partition": r.partition,
+                    "account": r.account, "gpus": r.gpus, "extra": r.extra},
+            });
+            println!("{v}");
+        }
+        return Ok(());
+    }
     let jobs = slurm_states(&store, &plan);
     let mut would = 0;
     for l in &lines {

@@ -301,3 +301,60 @@ fn a_job_refuses_to_run_under_another_planned_key() {
     assert!(err.contains("plans another key than the submitter did: submitted 00ff"), "{err}");
     assert!(!ws.path(".mmots/actions").exists(), "nothing ran");
 }
+
+/// A small MAISAC training with games side by side, stage-2 games, shaping and a selection.
+const TRAINING: &str = r#"name: ck
+seed: 3
+scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
+stages:
+  scenario: {kind: scenario}
+  train:
+    kind: maisac
+    inputs: {scenario: scenario, selection: scenario}
+    params: {episodes: 96, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000, games: 3, utd: 0.5, learn_evaders: false,
+      stage2_games: 1, shaping: {safety: 400}, select: {episodes: 1, pursuers: [2], every: 12, max_steps: 60}}
+"#;
+
+#[test]
+fn a_training_cancelled_mid_way_is_resubmitted_and_resumes_with_the_same_bytes() {
+    let Some(_g) = serial() else { return };
+    let local = Ws::new();
+    std::fs::write(local.path("ck.yaml"), TRAINING).unwrap();
+    local.ok(&["run", "ck.yaml", "--quiet"]);
+    let ws = Ws::new();
+    std::fs::write(ws.path("ck.yaml"), TRAINING).unwrap();
+    let args = ["run", "ck.yaml", "--executor", "slurm", "--poll-max", "1", "--retries", "1"];
+    let child =
+        ws.cmd(&args).env("MMOTS_CHECKPOINT_SECS", "0").stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    // Once the training has checkpointed past its first selection, cancel its job (SIGTERM,
+    // as at a time limit or a preemption).
+    let ck = ws.path(".mmots/checkpoints");
+    let episodes_done = || -> u32 {
+        let Ok(keys) = std::fs::read_dir(&ck) else { return 0 };
+        keys.flatten()
+            .filter_map(|k| std::fs::read_to_string(k.path().join("state/complete")).ok())
+            .filter_map(|t| t.split_whitespace().next()?.parse().ok())
+            .max()
+            .unwrap_or(0)
+    };
+    wait_for("a checkpoint", || episodes_done() >= 15);
+    let running = jobs_named(&run_name(&ws), "RUNNING");
+    assert_eq!(running.len(), 1, "{running:?}");
+    slurm_env(Command::new("scancel").arg(&running[0])).status().unwrap();
+    let (ok, out, err) = output_of(child);
+    assert!(ok, "{out}\n{err}");
+    assert!(err.contains("resubmitting, attempt 2 of 2"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(ws.path("ck.lock")).unwrap(),
+        std::fs::read_to_string(local.path("ck.lock")).unwrap(),
+        "the resumed training's artifact differs from the uninterrupted one"
+    );
+    let logs: String = std::fs::read_dir(ws.path(".mmots/slurm/logs"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().is_file())
+        .map(|e| std::fs::read_to_string(e.path()).unwrap_or_default())
+        .collect();
+    assert!(logs.contains("cancelled; checkpoint after"), "the cancelled job checkpointed:\n{logs}");
+    assert!(logs.contains("resuming from the checkpoint"), "the second job resumed:\n{logs}");
+}
