@@ -533,6 +533,7 @@ fn run_slurm(
             cfg,
             progress,
             cancel: &CANCEL,
+            spec: Some(&l.file),
         })
         .collect();
     // Several specs: submit them all first (shared instances are queued once: the later specs

@@ -284,6 +284,10 @@ fn requests_beyond_the_nodes_are_refused_before_submitting() {
     assert!(!o.status.success());
     assert!(err.contains("asks for 4096 cpus; the largest node of partition debug has"), "{err}");
     assert!(
+        err.contains("smoke.yaml:") && err.contains("resources.kinds.evaluate.cpus"),
+        "file, line, key path: {err}"
+    );
+    assert!(
         !ws.path(".mmots/slurm/runs").exists() || std::fs::read_dir(ws.path(".mmots/slurm/runs")).unwrap().count() == 0
     );
     std::fs::write(ws.path("smoke.yaml"), format!("{spec}resources:\n  all: {{time: forever}}\n")).unwrap();

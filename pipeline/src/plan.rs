@@ -163,21 +163,7 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
         let kind = kinds.get(&st.kind).expect("checked above");
         let own_prefix = format!("stages.{name}.params.");
         let request = spec.resources.for_stage(&kind.resources(), &st.kind, name).request().map_err(|(field, m)| {
-            // The most specific place that set the field.
-            let r = &spec.resources;
-            let set = |x: Option<&crate::resources::Resources>| {
-                x.is_some_and(|x| serde_json::to_value(x).ok().is_some_and(|v| v.get(field).is_some()))
-            };
-            let path = if set(r.stages.get(name.as_str())) {
-                format!("resources.stages.{name}.{field}")
-            } else if set(r.kinds.get(&st.kind)) {
-                format!("resources.kinds.{}.{field}", st.kind)
-            } else if set(Some(&r.all)) {
-                format!("resources.all.{field}")
-            } else {
-                format!("resources (the default of kind '{}').{field}", st.kind)
-            };
-            let mut e = file.error(&path, m);
+            let mut e = file.error(&spec.resources.origin(name, &st.kind, field), m);
             if let Some(p) = profile {
                 e.message = format!("{} (with profile {p})", e.message);
             }

@@ -131,6 +131,24 @@ impl ResourceSpec {
         *self == ResourceSpec::default()
     }
 
+    /// The key path that sets `field` for stage `stage` of kind `kind`: the most specific of
+    /// `resources.stages.<stage>`, `resources.kinds.<kind>`, `resources.all`, else the kind's
+    /// default.
+    pub fn origin(&self, stage: &str, kind: &str, field: &str) -> String {
+        let set = |x: Option<&Resources>| {
+            x.is_some_and(|x| serde_json::to_value(x).ok().is_some_and(|v| v.get(field).is_some()))
+        };
+        if set(self.stages.get(stage)) {
+            format!("resources.stages.{stage}.{field}")
+        } else if set(self.kinds.get(kind)) {
+            format!("resources.kinds.{kind}.{field}")
+        } else if set(Some(&self.all)) {
+            format!("resources.all.{field}")
+        } else {
+            format!("resources (the default of kind '{kind}').{field}")
+        }
+    }
+
     /// What stage `stage` of kind `kind` asks for, over the kind's `default`.
     pub fn for_stage(&self, default: &Resources, kind: &str, stage: &str) -> Resources {
         let mut r = default.overridden_by(&self.all);

@@ -391,6 +391,9 @@ pub struct SlurmRun<'a> {
     pub progress: &'a dyn Progress,
     /// Set on Ctrl-C or SIGTERM.
     pub cancel: &'a AtomicBool,
+    /// The spec as written (with the profile's resources applied to `spec.spec` by the plan),
+    /// for errors with file, line and key path.
+    pub spec: Option<&'a crate::spec::SpecFile>,
 }
 
 #[derive(Debug, Clone)]
@@ -436,9 +439,10 @@ impl SlurmRun<'_> {
         Some(material(self.plan, inst, self.kinds, &inputs).key())
     }
 
-    /// Refuse, before anything is submitted, requests that no node of their partition meets.
-    pub fn check_resources(&self, need: &[bool]) -> std::result::Result<(), String> {
-        let parts = self.sched.partitions()?;
+    /// Refuse, before anything is submitted, requests that no node of their partition meets:
+    /// the instance, the field (`cpus`, `memory`, `time`, `partition`) and what is wrong.
+    pub fn check_resources(&self, need: &[bool]) -> std::result::Result<(), (usize, &'static str, String)> {
+        let parts = self.sched.partitions().map_err(|e| (usize::MAX, "", e))?;
         let default = parts.iter().find(|p| p.default).or(parts.first());
         for (i, inst) in self.plan.instances.iter().enumerate() {
             if !need[i] {
@@ -448,27 +452,39 @@ impl SlurmRun<'_> {
             let part = match &r.partition {
                 Some(name) => parts.iter().find(|p| &p.name == name).ok_or_else(|| {
                     let known: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
-                    format!("{}: no partition '{name}' (sinfo lists: {})", inst.id, known.join(", "))
+                    (i, "partition", format!("{}: no partition '{name}' (sinfo lists: {})", inst.id, known.join(", ")))
                 })?,
-                None => default.ok_or_else(|| "sinfo lists no partition".to_string())?,
+                None => default.ok_or_else(|| (i, "partition", "sinfo lists no partition".to_string()))?,
             };
             if r.cpus > part.cpus {
-                return Err(format!(
-                    "{}: asks for {} cpus; the largest node of partition {} has {} (sinfo)",
-                    inst.id, r.cpus, part.name, part.cpus
+                return Err((
+                    i,
+                    "cpus",
+                    format!(
+                        "{}: asks for {} cpus; the largest node of partition {} has {} (sinfo)",
+                        inst.id, r.cpus, part.name, part.cpus
+                    ),
                 ));
             }
             if r.mem_mb > part.mem_mb {
-                return Err(format!(
-                    "{}: asks for {} MiB of memory; the largest node of partition {} has {} MiB (sinfo)",
-                    inst.id, r.mem_mb, part.name, part.mem_mb
+                return Err((
+                    i,
+                    "memory",
+                    format!(
+                        "{}: asks for {} MiB of memory; the largest node of partition {} has {} MiB (sinfo)",
+                        inst.id, r.mem_mb, part.name, part.mem_mb
+                    ),
                 ));
             }
             if let Some(max) = part.max_time_min {
                 if r.time_min > max {
-                    return Err(format!(
-                        "{}: asks for {} minutes; partition {} allows {max} (sinfo)",
-                        inst.id, r.time_min, part.name
+                    return Err((
+                        i,
+                        "time",
+                        format!(
+                            "{}: asks for {} minutes; partition {} allows {max} (sinfo)",
+                            inst.id, r.time_min, part.name
+                        ),
                     ));
                 }
             }
@@ -537,7 +553,18 @@ impl SlurmRun<'_> {
         let planned = crate::run::planned_keys(self.plan, self.kinds);
         let stored = self.stored();
         let need: Vec<bool> = stored.iter().map(Option::is_none).collect();
-        self.check_resources(&need).map_err(|m| Error::Stage { instance: self.plan.name.clone(), message: m })?;
+        if let Err((i, field, m)) = self.check_resources(&need) {
+            let message = match (self.spec, self.plan.instances.get(i)) {
+                (Some(spec), Some(inst)) => {
+                    let profiled = spec.with_profile(self.plan.profile.as_deref())?;
+                    let path = profiled.resources.origin(&inst.stage, &inst.kind, field);
+                    let with = self.plan.profile.as_ref().map(|p| format!(" (with profile {p})")).unwrap_or_default();
+                    return Err(Error::Spec(spec.error(&path, format!("{m}{with}; nothing was submitted"))));
+                }
+                _ => format!("{m}; nothing was submitted"),
+            };
+            return Err(Error::Stage { instance: self.plan.name.clone(), message });
+        }
         let stage_err = |m: String| Error::Stage { instance: self.plan.name.clone(), message: m };
         // One submitter at a time per store: a second one sees the first one's jobs queued.
         let _submitting = self.store.lock("slurm-submit")?;
