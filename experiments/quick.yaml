@@ -224,6 +224,9 @@ profiles:
   paper:
     # The paper's game and learner: eq 14's observation, eq 22's weights, no shaping, one
     # game at a time with one update per step, the expert by training reward.
+    # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
+    resources.kinds.maisac.time: 36h
+    resources.kinds.evaluate.time: 8h
     scenario.overrides: {}
     stages.training-scenario.params.overrides: {}
     stages.complex.params.overrides: {}

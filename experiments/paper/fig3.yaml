@@ -29,6 +29,8 @@ sweeps:
   stages.ippo.params.replicate: [0, 1, 2]
 profiles:
   paper:
+    # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
+    resources.kinds.maisac.time: 36h
     scenario.overrides: {}
     stages.maisac.params.episodes: 140
     stages.maisac.params.max_steps: 6000

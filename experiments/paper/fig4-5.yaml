@@ -22,6 +22,8 @@ sweeps:
   scenario.overrides.pursuer.v_max: [1.8, 2.4, 3.0, 3.6, 4.2]
 profiles:
   paper:
+    # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
+    resources.kinds.maisac.time: 36h
     scenario.overrides.spawn.min_separation: 100
     scenario.overrides.reward.w_approach: 0.1
     stages.maisac.params.episodes: 140

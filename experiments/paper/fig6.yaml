@@ -49,6 +49,8 @@ sweeps:
   stages.safe-scenario.params.overrides.reward.safe_distance: [10, 15, 20]
 profiles:
   paper:
+    # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
+    resources.kinds.maisac.time: 36h
     stages.dc.params.episodes: 140
     stages.dc.params.max_steps: 6000
     stages.de1.params.episodes: 140
