@@ -330,6 +330,29 @@ pub fn run(a: &RunArgs) -> Result<()> {
         return run_slurm(a, mode, &loaded, &store, &registry, progress.as_ref(), &force);
     }
     let jobs = jobs(a.jobs);
+    // A detached Slurm run of the same spec still queued: computing here too would do its work
+    // twice (a cluster job, `--only`, is exempt).
+    if a.only.is_none() {
+        for l in &loaded {
+            let queued: Vec<String> = slurm_states(&store, &l.plan)
+                .into_iter()
+                .filter(|(_, (_, active))| *active)
+                .map(|(id, (job, _))| format!("{id} (slurm job {job})"))
+                .collect();
+            if !queued.is_empty() {
+                bail!(
+                    "{} instance(s) of {} are queued or running on Slurm ({}{}): wait for them with `mmots run {} \
+                     --executor slurm`, or cancel them with `mmots cancel {}`",
+                    queued.len(),
+                    l.path.display(),
+                    queued.iter().take(3).cloned().collect::<Vec<_>>().join(", "),
+                    if queued.len() > 3 { ", ..." } else { "" },
+                    l.path.display(),
+                    l.path.display()
+                );
+            }
+        }
+    }
     for l in &loaded {
         let lock = Lockfile::path_for(&l.path, a.profile.as_deref());
         let runner = Runner {

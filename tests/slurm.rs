@@ -226,6 +226,13 @@ fn detach_status_kill_resume_interrupt_and_cancel() {
     assert_eq!(jobs_named(&name, "PENDING").len(), 10);
     let st = ws.ok(&["status", "smoke.yaml", "--profile", "tiny"]).0;
     assert_eq!(st.matches("PENDING").count(), 10, "{st}");
+    // A local run would do the queued work twice: it refuses.
+    let o = ws.run(&["run", "smoke.yaml", "--profile", "tiny"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("10 instance(s) of smoke.yaml are queued or running on Slurm"),
+        "{err}"
+    );
     // A waiting submitter finds them queued and submits nothing; SIGKILL it.
     let mut waiting = ws.spawn(SLURM);
     std::thread::sleep(Duration::from_secs(3));
