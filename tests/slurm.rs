@@ -109,44 +109,28 @@ fn submitted(err: &str) -> usize {
     after.split_whitespace().next().unwrap().parse().unwrap()
 }
 
-/// A job that holds every cpu of the node, so that the run's jobs stay pending.
-struct Blocker(String);
+/// The partition set DOWN, so that the run's jobs are queued but not started (PENDING,
+/// PartitionDown) until this is dropped.
+struct Blocker;
 
 impl Blocker {
     fn new() -> Self {
-        let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-        let o = slurm_env(Command::new("sbatch").args([
-            "--parsable",
-            "-J",
-            "mmots-test-blocker",
-            "-c",
-            &cpus.to_string(),
-            "--mem=100M",
-            "-o",
-            "/dev/null",
-            "--wrap",
-            "sleep 300",
-        ]))
-        .output()
-        .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
-        // Running before the test goes on.
-        let t = Instant::now();
-        while t.elapsed() < Duration::from_secs(30) {
-            let s = slurm_env(Command::new("squeue").args(["-h", "-j", &id, "-o", "%T"])).output().unwrap();
-            if String::from_utf8_lossy(&s.stdout).trim() == "RUNNING" {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(200));
-        }
-        Self(id)
+        let partition = |state: &str| {
+            let ok =
+                slurm_env(Command::new("scontrol").args(["update", "PartitionName=debug", &format!("State={state}")]))
+                    .status()
+                    .unwrap()
+                    .success();
+            assert!(ok, "scontrol update PartitionName=debug State={state}");
+        };
+        partition("DOWN");
+        Self
     }
 }
 
 impl Drop for Blocker {
     fn drop(&mut self) {
-        let _ = slurm_env(Command::new("scancel").arg(&self.0)).status();
+        let _ = slurm_env(Command::new("scontrol").args(["update", "PartitionName=debug", "State=UP"])).status();
     }
 }
 
