@@ -4,6 +4,8 @@
 //! weights, that every instance records the numeric environment it ran under, and that `mmots
 //! verify` recomputes an instance and names one whose locked digest is not what it computes.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -210,31 +212,17 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
     assert!(!o.status.success() && err.contains("empty.yaml") && err.contains("select.pursuers"), "{err}");
 }
 
-/// A MAISAC training with the quick profile's kind of settings (games side by side, stage-2
-/// games, shaping, a selection) at a small scale, for the checkpoint test.
-const RESUMABLE: &str = r#"name: ck
-seed: 3
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
-stages:
-  scenario: {kind: scenario}
-  train:
-    kind: maisac
-    inputs: {scenario: scenario, selection: scenario}
-    params: {episodes: 48, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000, games: 3, utd: 0.5, learn_evaders: false,
-      stage2_games: 1, shaping: {safety: 400}, select: {episodes: 1, pursuers: [2], every: 12, max_steps: 60}}
-"#;
-
 #[test]
 fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
     let whole = tempfile::tempdir().unwrap();
-    std::fs::write(whole.path().join("ck.yaml"), RESUMABLE).unwrap();
+    std::fs::write(whole.path().join("ck.yaml"), common::RESUMABLE).unwrap();
     let out = mmots(whole.path(), &["run", "ck.yaml", "--quiet"]);
     let _ = out;
     let want = std::fs::read_to_string(whole.path().join("ck.lock")).unwrap();
     assert!(!whole.path().join(".mmots/checkpoints").read_dir().is_ok_and(|mut d| d.next().is_some()));
 
     let ws = tempfile::tempdir().unwrap();
-    std::fs::write(ws.path().join("ck.yaml"), RESUMABLE).unwrap();
+    std::fs::write(ws.path().join("ck.yaml"), common::RESUMABLE).unwrap();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_mmots"))
         .current_dir(ws.path())
         .args(["run", "ck.yaml", "--quiet"])
@@ -246,14 +234,7 @@ fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
     // Kill it once a checkpoint past the first selection is on disk.
     let ck = ws.path().join(".mmots/checkpoints");
     let started = std::time::Instant::now();
-    let episodes_done = || -> u32 {
-        let Ok(keys) = std::fs::read_dir(&ck) else { return 0 };
-        keys.flatten()
-            .filter_map(|k| std::fs::read_to_string(k.path().join("state/complete")).ok())
-            .filter_map(|t| t.split_whitespace().next()?.parse().ok())
-            .max()
-            .unwrap_or(0)
-    };
+    let episodes_done = || common::checkpointed_episodes(&ws.path().join(".mmots"));
     while episodes_done() < 15 {
         assert!(child.try_wait().unwrap().is_none(), "the training ended before it could be killed");
         assert!(started.elapsed() < std::time::Duration::from_secs(120), "no checkpoint after 2 minutes");

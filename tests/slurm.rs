@@ -3,6 +3,8 @@
 //! script cannot start it: not root, no package mirror) every test says so and passes
 //! without checking anything. The tests share the one node, so they run one at a time.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::{Mutex, OnceLock};
@@ -297,41 +299,22 @@ fn a_job_refuses_to_run_under_another_planned_key() {
     assert!(!ws.path(".mmots/actions").exists(), "nothing ran");
 }
 
-/// A small MAISAC training with games side by side, stage-2 games, shaping and a selection.
-const TRAINING: &str = r#"name: ck
-seed: 3
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
-stages:
-  scenario: {kind: scenario}
-  train:
-    kind: maisac
-    inputs: {scenario: scenario, selection: scenario}
-    params: {episodes: 96, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000, games: 3, utd: 0.5, learn_evaders: false,
-      stage2_games: 1, shaping: {safety: 400}, select: {episodes: 1, pursuers: [2], every: 12, max_steps: 60}}
-"#;
-
 #[test]
 fn a_training_cancelled_mid_way_is_resubmitted_and_resumes_with_the_same_bytes() {
     let Some(_g) = serial() else { return };
     let local = Ws::new();
-    std::fs::write(local.path("ck.yaml"), TRAINING).unwrap();
+    let training = common::RESUMABLE.replace("episodes: 48,", "episodes: 96,");
+    assert_ne!(training, common::RESUMABLE);
+    std::fs::write(local.path("ck.yaml"), &training).unwrap();
     local.ok(&["run", "ck.yaml", "--quiet"]);
     let ws = Ws::new();
-    std::fs::write(ws.path("ck.yaml"), TRAINING).unwrap();
+    std::fs::write(ws.path("ck.yaml"), &training).unwrap();
     let args = ["run", "ck.yaml", "--executor", "slurm", "--poll-max", "1", "--retries", "1"];
     let child =
         ws.cmd(&args).env("MMOTS_CHECKPOINT_SECS", "0").stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     // Once the training has checkpointed past its first selection, cancel its job (SIGTERM,
     // as at a time limit or a preemption).
-    let ck = ws.path(".mmots/checkpoints");
-    let episodes_done = || -> u32 {
-        let Ok(keys) = std::fs::read_dir(&ck) else { return 0 };
-        keys.flatten()
-            .filter_map(|k| std::fs::read_to_string(k.path().join("state/complete")).ok())
-            .filter_map(|t| t.split_whitespace().next()?.parse().ok())
-            .max()
-            .unwrap_or(0)
-    };
+    let episodes_done = || common::checkpointed_episodes(&ws.path(".mmots"));
     wait_for("a checkpoint", || episodes_done() >= 15);
     let running = jobs_named(&run_name(&ws), "RUNNING");
     assert_eq!(running.len(), 1, "{running:?}");

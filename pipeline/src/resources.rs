@@ -56,6 +56,16 @@ impl std::fmt::Display for Scalar {
 }
 
 impl Resources {
+    /// A kind's default: `cpus`, `memory` and `time` as a spec writes them.
+    pub fn sized(cpus: u32, memory: &str, time: &str) -> Resources {
+        Resources {
+            cpus: Some(cpus),
+            memory: Some(Scalar::Text(memory.into())),
+            time: Some(Scalar::Text(time.into())),
+            ..Default::default()
+        }
+    }
+
     /// `self` with every field that `over` sets replaced.
     pub fn overridden_by(&self, over: &Resources) -> Resources {
         Resources {

@@ -456,25 +456,21 @@ impl SlurmRun<'_> {
                 })?,
                 None => default.ok_or_else(|| (i, "partition", "sinfo lists no partition".to_string()))?,
             };
-            if r.cpus > part.cpus {
-                return Err((
+            let beyond = |field, asks: String, has: String| {
+                Err((
                     i,
-                    "cpus",
+                    field,
                     format!(
-                        "{}: asks for {} cpus; the largest node of partition {} has {} (sinfo)",
-                        inst.id, r.cpus, part.name, part.cpus
+                        "{}: asks for {asks}; the largest node of partition {} has {has} (sinfo)",
+                        inst.id, part.name
                     ),
-                ));
+                ))
+            };
+            if r.cpus > part.cpus {
+                return beyond("cpus", format!("{} cpus", r.cpus), part.cpus.to_string());
             }
             if r.mem_mb > part.mem_mb {
-                return Err((
-                    i,
-                    "memory",
-                    format!(
-                        "{}: asks for {} MiB of memory; the largest node of partition {} has {} MiB (sinfo)",
-                        inst.id, r.mem_mb, part.name, part.mem_mb
-                    ),
-                ));
+                return beyond("memory", format!("{} MiB of memory", r.mem_mb), format!("{} MiB", part.mem_mb));
             }
             if let Some(max) = part.max_time_min {
                 if r.time_min > max {

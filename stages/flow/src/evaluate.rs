@@ -91,13 +91,7 @@ fn label(game: &Game, filter: &Option<FilterConfig>, name: &Option<String>) -> S
 impl StageKind for EvaluateKind {
     /// Evaluation games.
     fn resources(&self) -> mmots_pipeline::resources::Resources {
-        use mmots_pipeline::resources::{Resources, Scalar};
-        Resources {
-            cpus: Some(1),
-            memory: Some(Scalar::Text("2G".into())),
-            time: Some(Scalar::Text("4h".into())),
-            ..Default::default()
-        }
+        mmots_pipeline::resources::Resources::sized(1, "2G", "4h")
     }
     fn name(&self) -> &'static str {
         "evaluate"

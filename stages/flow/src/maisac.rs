@@ -262,13 +262,7 @@ pub struct MaisacKind;
 impl StageKind for MaisacKind {
     /// A training: Table I's scale runs for hours (the `paper` profile sets its own).
     fn resources(&self) -> mmots_pipeline::resources::Resources {
-        use mmots_pipeline::resources::{Resources, Scalar};
-        Resources {
-            cpus: Some(1),
-            memory: Some(Scalar::Text("4G".into())),
-            time: Some(Scalar::Text("24h".into())),
-            ..Default::default()
-        }
+        mmots_pipeline::resources::Resources::sized(1, "4G", "24h")
     }
     fn name(&self) -> &'static str {
         "maisac"
@@ -761,13 +755,7 @@ pub struct IppoKind;
 impl StageKind for IppoKind {
     /// A training, like MAISAC's.
     fn resources(&self) -> mmots_pipeline::resources::Resources {
-        use mmots_pipeline::resources::{Resources, Scalar};
-        Resources {
-            cpus: Some(1),
-            memory: Some(Scalar::Text("4G".into())),
-            time: Some(Scalar::Text("24h".into())),
-            ..Default::default()
-        }
+        mmots_pipeline::resources::Resources::sized(1, "4G", "24h")
     }
     fn name(&self) -> &'static str {
         "ippo"

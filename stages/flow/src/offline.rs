@@ -377,13 +377,7 @@ pub struct OfflineKind;
 impl StageKind for OfflineKind {
     /// An offline training (MAIDT's Decision Transformer is the heaviest).
     fn resources(&self) -> mmots_pipeline::resources::Resources {
-        use mmots_pipeline::resources::{Resources, Scalar};
-        Resources {
-            cpus: Some(1),
-            memory: Some(Scalar::Text("4G".into())),
-            time: Some(Scalar::Text("12h".into())),
-            ..Default::default()
-        }
+        mmots_pipeline::resources::Resources::sized(1, "4G", "12h")
     }
     fn name(&self) -> &'static str {
         "offline"

@@ -174,13 +174,7 @@ fn parse(params: &Value) -> Result<(Game, Option<String>), ParamError> {
 impl StageKind for RolloutKind {
     /// Episodes of a policy to Parquet.
     fn resources(&self) -> mmots_pipeline::resources::Resources {
-        use mmots_pipeline::resources::{Resources, Scalar};
-        Resources {
-            cpus: Some(1),
-            memory: Some(Scalar::Text("2G".into())),
-            time: Some(Scalar::Text("4h".into())),
-            ..Default::default()
-        }
+        mmots_pipeline::resources::Resources::sized(1, "2G", "4h")
     }
     fn name(&self) -> &'static str {
         "rollout"
