@@ -467,15 +467,9 @@ fn job(a: &RunArgs, l: &Loaded, planned: &str, force: &BTreeSet<String>) -> Resu
         cancel: &CANCEL,
     };
     if let Some(want) = &a.expect_key {
-        let ms = runner.cached_manifests();
-        let inst = &l.plan.instances[idx];
-        let mut inputs = std::collections::BTreeMap::new();
-        for (name, ups) in &inst.inputs {
-            let v: Option<Vec<&mmots_pipeline::Manifest>> = ups.iter().map(|&u| ms[u].as_ref()).collect();
-            let Some(v) = v else { bail!("{id}: an input is not in the store") };
-            inputs.insert(name.clone(), v);
-        }
-        let key = mmots_pipeline::run::material(&l.plan, inst, &l.kinds, &inputs).key();
+        let Some(key) = mmots_pipeline::run::key_if_stored(&l.plan, &l.kinds, idx, &runner.cached_manifests()) else {
+            bail!("{id}: an input is not in the store");
+        };
         if &key != want {
             bail!("{id}: this binary computes key {key}, the submitter expected {want}; nothing was run");
         }

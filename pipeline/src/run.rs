@@ -103,6 +103,28 @@ pub fn material(plan: &Plan, inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<S
     }
 }
 
+/// The key of instance `i` when the manifest of every input is in `stored` (indexed like the
+/// plan's instances).
+pub fn key_if_stored(plan: &Plan, kinds: &Kinds, i: usize, stored: &[Option<Manifest>]) -> Option<String> {
+    let inst = &plan.instances[i];
+    let mut inputs = BTreeMap::new();
+    for (name, ups) in &inst.inputs {
+        let v: Option<Vec<&Manifest>> = ups.iter().map(|&u| stored[u].as_ref()).collect();
+        inputs.insert(name.clone(), v?);
+    }
+    Some(material(plan, inst, kinds, &inputs).key())
+}
+
+/// The manifests of the plan's instances that `store` holds, found by walking the plan (the
+/// instances below a missing one stay `None`).
+pub fn stored_manifests(plan: &Plan, kinds: &Kinds, store: &Store) -> Vec<Option<Manifest>> {
+    let mut ms: Vec<Option<Manifest>> = vec![None; plan.instances.len()];
+    for i in 0..plan.instances.len() {
+        ms[i] = key_if_stored(plan, kinds, i, &ms).and_then(|k| store.cached(&k));
+    }
+    ms
+}
+
 /// The planned key of every instance: its key material with each input's content digest
 /// replaced by that input's planned key. It depends only on the plan and the code (not on
 /// what the store holds), so it names a computation before its inputs exist: a cluster job is
@@ -243,14 +265,7 @@ impl Runner<'_> {
     /// Manifests of the instances that are in the store, found by walking the plan (the
     /// instances below a missing one stay `None`).
     pub fn cached_manifests(&self) -> Vec<Option<Manifest>> {
-        let mut ms: Vec<Option<Manifest>> = vec![None; self.plan.instances.len()];
-        for (i, inst) in self.plan.instances.iter().enumerate() {
-            if let Some(inputs) = self.inputs_of(inst, &ms) {
-                let key = material(self.plan, inst, self.kinds, &inputs).key();
-                ms[i] = self.store.cached(&key);
-            }
-        }
-        ms
+        stored_manifests(self.plan, self.kinds, self.store)
     }
 
     /// Run the plan with `exec`; writes the lockfile `lock` (if given) with every instance

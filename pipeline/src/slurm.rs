@@ -26,7 +26,6 @@ use crate::error::{Error, Result};
 use crate::plan::Plan;
 use crate::progress::{Progress, StageProgress};
 use crate::resources::Request;
-use crate::run::material;
 use crate::stage::Kinds;
 use crate::store::{write_atomic, Manifest, Store};
 
@@ -407,36 +406,12 @@ struct Active {
 impl SlurmRun<'_> {
     /// Manifests of the instances in the store now (walking the plan).
     fn stored(&self) -> Vec<Option<Manifest>> {
-        let mut ms: Vec<Option<Manifest>> = vec![None; self.plan.instances.len()];
-        for (i, inst) in self.plan.instances.iter().enumerate() {
-            let mut inputs = BTreeMap::new();
-            let mut ok = true;
-            for (name, ups) in &inst.inputs {
-                let v: Option<Vec<&Manifest>> = ups.iter().map(|&u| ms[u].as_ref()).collect();
-                match v {
-                    Some(v) => {
-                        inputs.insert(name.clone(), v);
-                    }
-                    None => ok = false,
-                }
-            }
-            if ok {
-                let key = material(self.plan, inst, self.kinds, &inputs).key();
-                ms[i] = self.store.cached(&key);
-            }
-        }
-        ms
+        crate::run::stored_manifests(self.plan, self.kinds, self.store)
     }
 
     /// The key of instance `i` when every input is in `stored`.
     fn key_now(&self, i: usize, stored: &[Option<Manifest>]) -> Option<String> {
-        let inst = &self.plan.instances[i];
-        let mut inputs = BTreeMap::new();
-        for (name, ups) in &inst.inputs {
-            let v: Option<Vec<&Manifest>> = ups.iter().map(|&u| stored[u].as_ref()).collect();
-            inputs.insert(name.clone(), v?);
-        }
-        Some(material(self.plan, inst, self.kinds, &inputs).key())
+        crate::run::key_if_stored(self.plan, self.kinds, i, stored)
     }
 
     /// Refuse, before anything is submitted, requests that no node of their partition meets:
@@ -605,14 +580,7 @@ impl SlurmRun<'_> {
                 let deps: Vec<String> =
                     inst.inputs.values().flatten().filter_map(|u| active.get(u).map(|a| a.job.clone())).collect();
                 // The key is known when every input is stored.
-                let expect = inst.inputs.values().flatten().all(|&u| stored[u].is_some()).then(|| {
-                    let inputs = inst
-                        .inputs
-                        .iter()
-                        .map(|(k, v)| (k.clone(), v.iter().map(|&u| stored[u].as_ref().expect("stored")).collect()))
-                        .collect();
-                    material(self.plan, inst, self.kinds, &inputs).key()
-                });
+                let expect = self.key_now(i, &stored);
                 let id = match self.submit_one(i, &planned, &deps, &inst.resources, expect.as_deref()) {
                     Ok(id) => id,
                     Err(e) => {
@@ -671,7 +639,6 @@ impl SlurmRun<'_> {
     ) -> Result<()> {
         let mut pause = Duration::from_secs(1);
         let mut bars: BTreeMap<usize, (Box<dyn StageProgress>, Instant)> = BTreeMap::new();
-        let started = Instant::now();
         while !active.is_empty() {
             if self.cancel.load(Ordering::SeqCst) {
                 let ids: Vec<String> = active.values().map(|a| a.job.clone()).collect();
@@ -816,7 +783,6 @@ impl SlurmRun<'_> {
                 std::thread::sleep(Duration::from_millis(100));
             }
         }
-        let _ = started;
         Ok(())
     }
 
