@@ -216,8 +216,7 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
 fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
     let whole = tempfile::tempdir().unwrap();
     std::fs::write(whole.path().join("ck.yaml"), common::RESUMABLE).unwrap();
-    let out = mmots(whole.path(), &["run", "ck.yaml", "--quiet"]);
-    let _ = out;
+    mmots(whole.path(), &["run", "ck.yaml", "--quiet"]);
     let want = std::fs::read_to_string(whole.path().join("ck.lock")).unwrap();
     assert!(!whole.path().join(".mmots/checkpoints").read_dir().is_ok_and(|mut d| d.next().is_some()));
 

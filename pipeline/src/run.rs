@@ -107,12 +107,17 @@ pub fn material(plan: &Plan, inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<S
 /// plan's instances).
 pub fn key_if_stored(plan: &Plan, kinds: &Kinds, i: usize, stored: &[Option<Manifest>]) -> Option<String> {
     let inst = &plan.instances[i];
-    let mut inputs = BTreeMap::new();
+    Some(material(plan, inst, kinds, &inputs_of(inst, stored)?).key())
+}
+
+/// The manifests of `inst`'s inputs by input name, when all of them are in `manifests`.
+fn inputs_of<'m>(inst: &Instance, manifests: &'m [Option<Manifest>]) -> Option<BTreeMap<String, Vec<&'m Manifest>>> {
+    let mut out = BTreeMap::new();
     for (name, ups) in &inst.inputs {
-        let v: Option<Vec<&Manifest>> = ups.iter().map(|&u| stored[u].as_ref()).collect();
-        inputs.insert(name.clone(), v?);
+        let ms: Option<Vec<&Manifest>> = ups.iter().map(|&u| manifests[u].as_ref()).collect();
+        out.insert(name.clone(), ms?);
     }
-    Some(material(plan, inst, kinds, &inputs).key())
+    Some(out)
 }
 
 /// The manifests of the plan's instances that `store` holds, found by walking the plan (the
@@ -161,19 +166,6 @@ pub struct Runner<'a> {
 }
 
 impl Runner<'_> {
-    fn inputs_of<'m>(
-        &self,
-        inst: &Instance,
-        manifests: &'m [Option<Manifest>],
-    ) -> Option<BTreeMap<String, Vec<&'m Manifest>>> {
-        let mut out = BTreeMap::new();
-        for (name, ups) in &inst.inputs {
-            let ms: Option<Vec<&Manifest>> = ups.iter().map(|&u| manifests[u].as_ref()).collect();
-            out.insert(name.clone(), ms?);
-        }
-        Some(out)
-    }
-
     /// Compute one instance (or find it cached) given its inputs' manifests.
     fn compute(
         &self,
@@ -458,7 +450,7 @@ impl Runner<'_> {
         let ms = self.cached_manifests();
         let mut out = Vec::new();
         for (i, inst) in self.plan.instances.iter().enumerate() {
-            let Some(inputs) = self.inputs_of(inst, &ms) else {
+            let Some(inputs) = inputs_of(inst, &ms) else {
                 let waits: Vec<String> = inst
                     .inputs
                     .values()
