@@ -95,6 +95,38 @@ fn parquet_has_the_columns_rows_and_scenario() {
         let want = if agent.value(r) < 2 { 23 } else { 25 };
         assert_eq!(obs.value(r).len(), want);
     }
+    // The reward's weighted terms sum to it; each vehicle's last row, and only it, carries the
+    // observation after its step, and it ended (terminated or truncated) there.
+    let f64s = |b: &arrow_array::RecordBatch, n: &str| -> Vec<f64> {
+        b.column_by_name(n).unwrap().as_any().downcast_ref::<arrow_array::Float64Array>().unwrap().values().to_vec()
+    };
+    let bools = |b: &arrow_array::RecordBatch, n: &str| -> Vec<bool> {
+        let a = b.column_by_name(n).unwrap().as_any().downcast_ref::<arrow_array::BooleanArray>().unwrap();
+        (0..a.len()).map(|i| a.value(i)).collect()
+    };
+    let mut finals = 0;
+    for b in &batches {
+        let reward = f64s(b, "reward");
+        let terms: Vec<Vec<f64>> = ["reward_collision", "reward_approach", "reward_capture", "reward_vortex"]
+            .iter()
+            .map(|n| f64s(b, n))
+            .collect();
+        let (term, trunc) = (bools(b, "terminated"), bools(b, "truncated"));
+        let fin = b.column_by_name("final_obs").unwrap().as_any().downcast_ref::<ListArray>().unwrap();
+        let obs = b.column_by_name("obs").unwrap().as_any().downcast_ref::<ListArray>().unwrap();
+        for r in 0..b.num_rows() {
+            let sum: f64 = terms.iter().map(|t| t[r]).sum();
+            assert!((sum - reward[r]).abs() < 1e-9, "row {r}: terms sum to {sum}, reward {}", reward[r]);
+            assert_eq!(fin.is_valid(r), term[r] || trunc[r], "row {r}");
+            if fin.is_valid(r) {
+                finals += 1;
+                assert_eq!(fin.value(r).len(), obs.value(r).len());
+            }
+        }
+    }
+    // One final row per vehicle per episode: 3 vehicles, as many episodes as the file has.
+    let episodes = kv.iter().find(|(k, _)| k == "mmots.episodes").unwrap().1.parse::<usize>().unwrap();
+    assert_eq!(finals, 3 * episodes);
     let scenario = &kv.iter().find(|(k, _)| k == "mmots.scenario").unwrap().1;
     let v: serde_json::Value = serde_json::from_str(scenario).unwrap();
     assert_eq!(v["name"], "simple");

@@ -32,6 +32,9 @@ pub struct StepRecord<'a> {
     pub info: AgentInfo,
     /// Position after the step.
     pub position_after: Vector2<f64>,
+    /// The observation after the step, when the vehicle's episode ended with it (terminated
+    /// or truncated): the final observation of its trajectory.
+    pub final_obs: Option<&'a [f32]>,
 }
 
 /// What one episode came to, per vehicle.
@@ -182,9 +185,12 @@ impl EpisodeSummary {
     ) -> Result<()> {
         let weights = env.config().reward;
         let mut off = 0;
+        let now = env.obs_flat();
         for i in 0..env.n_agents() {
             let size = env.obs_size(env.role(i));
             let obs = &buf.obs[off..off + size];
+            // The environment observes a vehicle once more in the step that ends it.
+            let after = &now[off..off + size];
             off += size;
             if !buf.active[i] {
                 continue;
@@ -217,6 +223,7 @@ impl EpisodeSummary {
                 truncated: env.truncated()[i],
                 info,
                 position_after: env.state(i).position(),
+                final_obs: (env.terminated()[i] || env.truncated()[i]).then_some(after),
             })?;
         }
         Ok(())

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use mmots_pipeline::{DatasetOut, ParamError, StageContext, StageKind, StageOutput};
-use mmots_sim::{obs_names, EndReason, Env, Role, ScenarioConfig};
+use mmots_sim::{obs_names, EndReason, Env, RewardConfig, Role, ScenarioConfig};
 use mmots_traj::{Row, TrajectoryWriter};
 use serde_json::{json, Map, Value};
 
@@ -42,8 +42,9 @@ pub fn metadata(
     ]
 }
 
-/// The Parquet row of a step record whose return-to-go is `rtg`.
-pub fn row<'a>(episode: u32, r: &StepRecord<'a>, rtg: f64, dt: f64) -> Row<'a> {
+/// The Parquet row of a step record whose return-to-go is `rtg`, in a game whose reward weights
+/// are `weights`.
+pub fn row<'a>(episode: u32, r: &StepRecord<'a>, rtg: f64, dt: f64, weights: &RewardConfig) -> Row<'a> {
     Row {
         episode,
         agent: r.agent as u16,
@@ -68,6 +69,8 @@ pub fn row<'a>(episode: u32, r: &StepRecord<'a>, rtg: f64, dt: f64) -> Row<'a> {
         end_reason: r.info.end.map(EndReason::as_str),
         captures: r.info.captures,
         clearance: r.info.clearance,
+        reward_terms: weights.weighted(&r.info.terms),
+        final_obs: r.final_obs,
     }
 }
 
@@ -91,17 +94,23 @@ pub fn write_rollout(
     let mut pending: Vec<StepRecord<'static>> = Vec::new();
     let mut obs: Vec<f32> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();
+    // Final observations, by record index (only a vehicle's last record has one).
+    let mut finals: Vec<(usize, Vec<f32>)> = Vec::new();
     for ep in 0..episodes {
         let s = seed.wrapping_add(ep as u64);
         let mut pols = policies.build(&env, s)?;
         pending.clear();
         obs.clear();
         ranges.clear();
+        finals.clear();
         let summary = run_episode(&mut env, &mut pols, s, &mut buf, |r| {
             each(ep, r);
             ranges.push((obs.len(), r.obs.len()));
             obs.extend_from_slice(r.obs);
-            pending.push(StepRecord { obs: &[], ..*r });
+            if let Some(f) = r.final_obs {
+                finals.push((pending.len(), f.to_vec()));
+            }
+            pending.push(StepRecord { obs: &[], final_obs: None, ..*r });
             Ok(())
         })
         .map_err(|e| format!("episode {ep} (seed {s}): {e}"))?;
@@ -114,11 +123,13 @@ pub fn write_rollout(
             })
             .collect();
         let mut next = vec![0usize; n];
-        for (r, &(off, len)) in pending.iter().zip(&ranges) {
+        let mut finals_iter = finals.iter().peekable();
+        for (j, (r, &(off, len))) in pending.iter().zip(&ranges).enumerate() {
             let k = next[r.agent];
             next[r.agent] += 1;
-            let rec = StepRecord { obs: &obs[off..off + len], ..*r };
-            w.push(&row(ep, &rec, rtg[r.agent][k], cfg.dt)).map_err(|e| e.to_string())?;
+            let final_obs = finals_iter.next_if(|(at, _)| *at == j).map(|(_, f)| f.as_slice());
+            let rec = StepRecord { obs: &obs[off..off + len], final_obs, ..*r };
+            w.push(&row(ep, &rec, rtg[r.agent][k], cfg.dt, &cfg.reward)).map_err(|e| e.to_string())?;
         }
         rtg.clear();
         done(ep, &summary)?;
@@ -180,8 +191,10 @@ impl StageKind for RolloutKind {
         "rollout"
     }
     fn version(&self) -> u32 {
-        // v2: the return_to_go column.
-        2
+        // v2: the return_to_go column; v3: the final_obs column (each vehicle's observation
+        // after its last step, which an offline-RL data set such as Minari's needs) and the
+        // reward's weighted terms (reward_collision, _approach, _capture, _vortex).
+        3
     }
     fn inputs(&self) -> &'static [mmots_pipeline::InputSpec] {
         &[

@@ -2,6 +2,8 @@
 //! arrow-rs so that pyarrow and polars read them as they are. The file is written beside its
 //! destination and renamed into place when complete, so a reader never sees half a file.
 
+pub mod minari;
+pub mod rows;
 pub mod stats;
 
 use std::fs::File;
@@ -44,6 +46,14 @@ pub enum Error {
         path: PathBuf,
         /// The cause.
         source: arrow_schema::ArrowError,
+    },
+    /// The content is not what the conversion needs.
+    #[error("{path}: {message}")]
+    Format {
+        /// The file or folder concerned.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
     },
 }
 
@@ -100,6 +110,13 @@ pub struct Row<'a> {
     pub captures: u32,
     /// Clearance after the step (m).
     pub clearance: f64,
+    /// What each term of eq 22 added to `reward`, weighted (delta x r): r_C (eq 18), r_E1
+    /// (eq 19), r_E2 (eq 20), r_T (eq 21), in that order; the four sum to `reward`.
+    pub reward_terms: [f64; 4],
+    /// The observation after the step, on the vehicle's last row (terminated or truncated)
+    /// only: what an offline-RL data set needs as the episode's final observation (Minari's
+    /// row n + 1). Null on every other row, whose next observation is the next row's `obs`.
+    pub final_obs: Option<&'a [f32]>,
 }
 
 /// The Arrow schema of a trajectory file.
@@ -129,6 +146,11 @@ pub fn schema() -> SchemaRef {
         Field::new("end_reason", DataType::Utf8, true),
         f("captures", DataType::UInt32),
         f("clearance", DataType::Float64),
+        f("reward_collision", DataType::Float64),
+        f("reward_approach", DataType::Float64),
+        f("reward_capture", DataType::Float64),
+        f("reward_vortex", DataType::Float64),
+        Field::new("final_obs", DataType::List(Arc::new(Field::new("item", DataType::Float32, true))), true),
     ]))
 }
 
@@ -138,12 +160,13 @@ struct Columns {
     agent: UInt16Builder,
     role: StringBuilder,
     step: UInt32Builder,
-    f64s: [Float64Builder; 14],
+    f64s: [Float64Builder; 18],
     obs: ListBuilder<Float32Builder>,
     terminated: BooleanBuilder,
     truncated: BooleanBuilder,
     end_reason: StringBuilder,
     captures: UInt32Builder,
+    final_obs: ListBuilder<Float32Builder>,
     len: usize,
 }
 
@@ -199,6 +222,10 @@ impl TrajectoryWriter {
             r.reward,
             r.return_to_go,
             r.clearance,
+            r.reward_terms[0],
+            r.reward_terms[1],
+            r.reward_terms[2],
+            r.reward_terms[3],
         ];
         for (b, v) in c.f64s.iter_mut().zip(vals) {
             b.append_value(v);
@@ -209,6 +236,13 @@ impl TrajectoryWriter {
         c.truncated.append_value(r.truncated);
         c.end_reason.append_option(r.end_reason);
         c.captures.append_value(r.captures);
+        match r.final_obs {
+            Some(o) => {
+                c.final_obs.values().append_slice(o);
+                c.final_obs.append(true);
+            }
+            None => c.final_obs.append(false),
+        }
         c.len += 1;
         self.rows += 1;
         if c.len >= BATCH_ROWS {
@@ -237,7 +271,8 @@ impl TrajectoryWriter {
         columns.push(Arc::new(c.truncated.finish()));
         columns.push(Arc::new(c.end_reason.finish()));
         columns.push(Arc::new(c.captures.finish()));
-        columns.extend(f); // clearance
+        columns.extend(f); // clearance, the reward's terms
+        columns.push(Arc::new(c.final_obs.finish()));
         c.len = 0;
         let batch = RecordBatch::try_new(schema(), columns)
             .map_err(|source| Error::Arrow { path: self.tmp.clone(), source })?;
@@ -400,6 +435,8 @@ mod tests {
             end_reason: Some("step-limit"),
             captures: 0,
             clearance: 40.0,
+            reward_terms: [0.0, 0.025, 0.0, 0.0],
+            final_obs: None,
         }
     }
 
