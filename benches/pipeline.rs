@@ -41,7 +41,15 @@ fn bench(c: &mut Criterion) {
     let run = || {
         let file = SpecFile::read(&dir.path().join("bench.yaml")).unwrap();
         let p = plan(&file, None, &kinds).unwrap();
-        let r = Runner { plan: &p, kinds: &kinds, store: &store, registry: None, progress: &Quiet, cancel: &cancel };
+        let r = Runner {
+            plan: &p,
+            kinds: &kinds,
+            store: &store,
+            registry: None,
+            progress: &Quiet,
+            cancel: &cancel,
+            remote: None,
+        };
         r.run(&LocalExecutor { jobs }, &RunOptions::default(), Some(&dir.path().join("bench.lock"))).unwrap()
     };
     let t = Instant::now();

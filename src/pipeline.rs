@@ -362,6 +362,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             registry: Some(&registry),
             progress: progress.as_ref(),
             cancel: &CANCEL,
+            remote: None,
         };
         let opts = RunOptions { force: force.clone(), only: a.only.clone(), no_compute: false };
         let started = std::time::Instant::now();
@@ -396,6 +397,8 @@ fn finish(
                 }
                 Outcome::Skipped => "skipped (an input failed)".to_string(),
                 Outcome::Cancelled => "cancelled".to_string(),
+                Outcome::Remote => "on the remote (not downloaded: nothing here needs it)".to_string(),
+                Outcome::Fetched => "fetched from the remote".to_string(),
                 Outcome::NotSelected => continue,
             };
             println!("{}  {:<40} {what}", short(&i.key), i.id);
@@ -465,6 +468,7 @@ fn job(a: &RunArgs, l: &Loaded, planned: &str, force: &BTreeSet<String>) -> Resu
         registry: None,
         progress: progress.as_ref(),
         cancel: &CANCEL,
+        remote: None,
     };
     if let Some(want) = &a.expect_key {
         let Some(key) = mmots_pipeline::run::key_if_stored(&l.plan, &l.kinds, idx, &runner.cached_manifests()) else {
@@ -582,8 +586,15 @@ fn run_slurm(
         let started = std::time::Instant::now();
         let outcomes = r.run(false)?;
         let lock = Lockfile::path_for(&l.path, a.profile.as_deref());
-        let runner =
-            Runner { plan: &l.plan, kinds: &l.kinds, store, registry: Some(registry), progress, cancel: &CANCEL };
+        let runner = Runner {
+            plan: &l.plan,
+            kinds: &l.kinds,
+            store,
+            registry: Some(registry),
+            progress,
+            cancel: &CANCEL,
+            remote: None,
+        };
         let opts = RunOptions { no_compute: true, ..Default::default() };
         let mut report = runner.run(&LocalExecutor { jobs: 1 }, &opts, Some(&lock))?;
         for (line, o) in report.instances.iter_mut().zip(&outcomes) {
@@ -638,6 +649,7 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
         registry: None,
         progress: progress.as_ref(),
         cancel: &CANCEL,
+        remote: None,
     };
     let lines = runner.status(lock.as_ref(), force);
     if a.json {
@@ -781,6 +793,7 @@ pub fn verify(a: &VerifyArgs) -> Result<()> {
         registry: None,
         progress: progress.as_ref(),
         cancel: &CANCEL,
+        remote: None,
     };
     let started = std::time::Instant::now();
     let result = runner.verify(&lock, &selected, &scratch, &LocalExecutor { jobs });

@@ -24,7 +24,7 @@ pub use lockfile::Lockfile;
 pub use plan::{plan, Instance, Plan};
 pub use progress::{reporter, Progress, StageProgress};
 pub use registry::{DatasetManifest, Registry};
-pub use run::{InstanceReport, Outcome, RunOptions, RunReport, Runner, StatusLine, Verdict, VerifyLine};
+pub use run::{InstanceReport, Outcome, RunOptions, RunReport, Runner, SecondStore, StatusLine, Verdict, VerifyLine};
 pub use spec::{Spec, SpecFile};
 pub use stage::{DatasetOut, InputArtifact, InputSpec, Kinds, ParamError, StageContext, StageKind, StageOutput};
 pub use store::{Manifest, Store};

@@ -268,6 +268,13 @@ impl Registry {
         let b = fs::read(&mp).map_err(io(&mp))?;
         let m: DatasetManifest =
             serde_json::from_slice(&b).map_err(|e| Error::Corrupt { path: mp.clone(), message: e.to_string() })?;
+        self.import_manifest(store, m, dir)
+    }
+
+    /// Import the data set `m` whose files are in `dir` under their names: every file's hash
+    /// is checked against `m` (a mismatch is refused and nothing is registered), then the files
+    /// enter the store and `m` the registry under its name and version.
+    pub fn import_manifest(&self, store: &Store, m: DatasetManifest, dir: &Path) -> Result<(DatasetManifest, bool)> {
         if m.format_version != DATASET_FORMAT {
             return Err(Error::Dataset {
                 name: m.id,

@@ -46,6 +46,11 @@ pub enum Outcome {
     Cancelled,
     /// Not part of this run (`--only`).
     NotSelected,
+    /// On the remote cache, and not downloaded: nothing this run computed or published needs
+    /// its outputs.
+    Remote,
+    /// Downloaded from the remote cache (verified) into the store.
+    Fetched,
 }
 
 /// One instance in a report.
@@ -78,6 +83,29 @@ impl RunReport {
     pub fn cached(&self) -> usize {
         self.instances.iter().filter(|i| i.outcome == Outcome::Cached).count()
     }
+
+    /// Instances found on the remote cache (downloaded or not).
+    pub fn remote(&self) -> usize {
+        self.instances.iter().filter(|i| matches!(i.outcome, Outcome::Remote | Outcome::Fetched)).count()
+    }
+
+    /// Instances downloaded from the remote cache.
+    pub fn fetched(&self) -> usize {
+        self.instances.iter().filter(|i| i.outcome == Outcome::Fetched).count()
+    }
+}
+
+/// A second store consulted before an instance would be computed: a remote artifact cache
+/// (`mmots run --remote`). Only manifests are read to decide; blobs are downloaded when an
+/// instance's outputs are needed.
+pub trait SecondStore: Sync {
+    /// The manifest it holds for `key`, checked against the key (its material hashes to it and
+    /// its output digest matches its outputs); `Err` for a manifest that fails those checks or
+    /// a remote that cannot be read.
+    fn lookup(&self, key: &str) -> std::result::Result<Option<Manifest>, String>;
+    /// Download the blobs of `m` into `store`, each verified against its sha256 and size before
+    /// it enters, then publish `m` there. Nothing is published when a blob fails.
+    fn fetch(&self, m: &Manifest, store: &Store) -> std::result::Result<(), String>;
 }
 
 /// The key material of `inst` given its inputs' manifests.
@@ -123,11 +151,25 @@ fn inputs_of<'m>(inst: &Instance, manifests: &'m [Option<Manifest>]) -> Option<B
 /// The manifests of the plan's instances that `store` holds, found by walking the plan (the
 /// instances below a missing one stay `None`).
 pub fn stored_manifests(plan: &Plan, kinds: &Kinds, store: &Store) -> Vec<Option<Manifest>> {
+    let Ok(ms) = manifests_by(plan, kinds, |k| Ok::<_, std::convert::Infallible>(store.cached(k)));
+    ms
+}
+
+/// The manifests of the plan's instances that `find` gives by key, found by walking the plan
+/// (the instances below a missing one stay `None`); the first error of `find` is returned.
+pub fn manifests_by<E>(
+    plan: &Plan,
+    kinds: &Kinds,
+    mut find: impl FnMut(&str) -> std::result::Result<Option<Manifest>, E>,
+) -> std::result::Result<Vec<Option<Manifest>>, E> {
     let mut ms: Vec<Option<Manifest>> = vec![None; plan.instances.len()];
     for i in 0..plan.instances.len() {
-        ms[i] = key_if_stored(plan, kinds, i, &ms).and_then(|k| store.cached(&k));
+        ms[i] = match key_if_stored(plan, kinds, i, &ms) {
+            Some(k) => find(&k)?,
+            None => None,
+        };
     }
-    ms
+    Ok(ms)
 }
 
 /// The planned key of every instance: its key material with each input's content digest
@@ -163,6 +205,8 @@ pub struct Runner<'a> {
     pub progress: &'a dyn Progress,
     /// Set on Ctrl-C.
     pub cancel: &'a AtomicBool,
+    /// A remote artifact cache consulted before computing (none: compute what is missing).
+    pub remote: Option<&'a dyn SecondStore>,
 }
 
 impl Runner<'_> {
@@ -254,6 +298,58 @@ impl Runner<'_> {
         Ok((m, Outcome::Ran))
     }
 
+    /// Make the outputs of instance `u`, whose manifest is resolved in `manifests`, present
+    /// in the store: already there, downloaded from the remote (verified), or, when the
+    /// download fails, computed here from its own inputs (materialised the same way).
+    fn materialize(
+        &self,
+        u: usize,
+        manifests: &Mutex<Vec<Option<Manifest>>>,
+        outcomes: &Mutex<Vec<Option<Outcome>>>,
+    ) -> std::result::Result<(), String> {
+        let inst = &self.plan.instances[u];
+        let m = manifests.lock().unwrap_or_else(|e| e.into_inner())[u].clone().ok_or("not resolved")?;
+        if self.store.cached(&m.key).is_some() {
+            return Ok(());
+        }
+        let remote = self.remote.ok_or("not in the store")?;
+        {
+            let started = Instant::now();
+            let _lock = self.store.lock(&m.key).map_err(|e| e.to_string())?;
+            if self.store.cached(&m.key).is_some() {
+                return Ok(());
+            }
+            match remote.fetch(&m, self.store) {
+                Ok(()) => {
+                    self.progress.done(&inst.id, "fetched from the remote", started.elapsed());
+                    let mut o = outcomes.lock().unwrap_or_else(|e| e.into_inner());
+                    if o[u] == Some(Outcome::Remote) {
+                        o[u] = Some(Outcome::Fetched);
+                    }
+                    return Ok(());
+                }
+                Err(e) => self.progress.note(&format!("{}: {e}; computing it here", inst.id)),
+            }
+        }
+        for &w in inst.inputs.values().flatten() {
+            self.materialize(w, manifests, outcomes)
+                .map_err(|e| format!("input {}: {e}", self.plan.instances[w].id))?;
+        }
+        let owned: BTreeMap<String, Vec<Manifest>> = {
+            let all = manifests.lock().unwrap_or_else(|e| e.into_inner());
+            inst.inputs
+                .iter()
+                .map(|(name, ups)| (name.clone(), ups.iter().map(|&w| all[w].clone().expect("materialised")).collect()))
+                .collect()
+        };
+        let inputs: BTreeMap<String, Vec<&Manifest>> =
+            owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
+        let (m, outcome) = self.compute(inst, &inputs, false)?;
+        manifests.lock().unwrap_or_else(|e| e.into_inner())[u] = Some(m);
+        outcomes.lock().unwrap_or_else(|e| e.into_inner())[u] = Some(outcome);
+        Ok(())
+    }
+
     /// Manifests of the instances that are in the store, found by walking the plan (the
     /// instances below a missing one stay `None`).
     pub fn cached_manifests(&self) -> Vec<Option<Manifest>> {
@@ -318,9 +414,43 @@ impl Runner<'_> {
                     })
                     .collect()
             };
-            let inputs: BTreeMap<String, Vec<&Manifest>> =
+            let mut inputs: BTreeMap<String, Vec<&Manifest>> =
                 owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
             let started = Instant::now();
+            let force = opts.force.contains(&inst.stage);
+            let owned_after_fetch;
+            if let (Some(remote), false) = (self.remote, opts.no_compute) {
+                let key = material(self.plan, inst, self.kinds, &inputs).key();
+                if !force && self.store.cached(&key).is_none() {
+                    match remote.lookup(&key) {
+                        Ok(Some(m)) => {
+                            self.progress.done(&inst.id, "on the remote", started.elapsed());
+                            manifests.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(m);
+                            outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(Outcome::Remote);
+                            return Ok(());
+                        }
+                        Ok(None) => {}
+                        Err(e) => self.progress.note(&format!("{}: remote: {e}; computing it here", inst.id)),
+                    }
+                }
+                // It runs here (or is cached): its inputs' outputs must be in the store.
+                if self.store.cached(&key).is_none() || force {
+                    for &u in inst.inputs.values().flatten() {
+                        self.materialize(u, &manifests, &outcomes)
+                            .map_err(|e| format!("input {}: {e}", self.plan.instances[u].id))?;
+                    }
+                    let all = manifests.lock().unwrap_or_else(|e| e.into_inner());
+                    owned_after_fetch = inst
+                        .inputs
+                        .iter()
+                        .map(|(name, ups)| {
+                            (name.clone(), ups.iter().map(|&u| all[u].clone().expect("materialised")).collect())
+                        })
+                        .collect::<BTreeMap<String, Vec<Manifest>>>();
+                    drop(all);
+                    inputs = owned_after_fetch.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
+                }
+            }
             if opts.no_compute {
                 let key = material(self.plan, inst, self.kinds, &inputs).key();
                 let m = self.store.cached(&key).ok_or_else(|| "not computed: not in the store".to_string())?;
@@ -328,7 +458,7 @@ impl Runner<'_> {
                 outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(Outcome::Cached);
                 return Ok(());
             }
-            let (m, outcome) = self.compute(inst, &inputs, opts.force.contains(&inst.stage)).inspect_err(|e| {
+            let (m, outcome) = self.compute(inst, &inputs, force).inspect_err(|e| {
                 self.progress.done(&inst.id, &format!("failed: {e}"), started.elapsed());
             })?;
             if outcome == Outcome::Cached {
@@ -338,7 +468,29 @@ impl Runner<'_> {
             outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(outcome);
             Ok(())
         };
-        let states = exec.execute(&deps, &work, self.cancel);
+        let mut states = exec.execute(&deps, &work, self.cancel);
+        if self.remote.is_some() {
+            // What the run publishes comes down from the remote: the outputs of the instances
+            // nothing in the plan reads (reports, final tables) and the data sets to register.
+            let mut read = vec![false; n];
+            for inst in &self.plan.instances {
+                for &u in inst.inputs.values().flatten() {
+                    read[u] = true;
+                }
+            }
+            for i in 0..n {
+                let remote_only = outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] == Some(Outcome::Remote);
+                let registers = self.registry.is_some()
+                    && manifests.lock().unwrap_or_else(|e| e.into_inner())[i]
+                        .as_ref()
+                        .is_some_and(|m| !m.datasets.is_empty());
+                if remote_only && (!read[i] || registers) {
+                    if let Err(e) = self.materialize(i, &manifests, &outcomes) {
+                        states[i] = TaskState::Failed(e);
+                    }
+                }
+            }
+        }
         let manifests = manifests.into_inner().unwrap_or_else(|e| e.into_inner());
         let outcomes = outcomes.into_inner().unwrap_or_else(|e| e.into_inner());
         let mut report = RunReport::default();
@@ -365,7 +517,8 @@ impl Runner<'_> {
         if let Some(reg) = self.registry {
             for (i, m) in manifests.iter().enumerate() {
                 let Some(m) = m else { continue };
-                if !selected[i] {
+                // Not selected, or on the remote without its files here (a failed download).
+                if !selected[i] || self.store.cached(&m.key).is_none() {
                     continue;
                 }
                 for d in &m.datasets {
@@ -570,6 +723,7 @@ impl Runner<'_> {
             registry: None,
             progress: self.progress,
             cancel: self.cancel,
+            remote: None,
         };
         let results: Mutex<Vec<Option<(Manifest, Verdict)>>> = Mutex::new(vec![None; n]);
         let deps: Vec<Vec<usize>> = self

@@ -297,6 +297,21 @@ impl Store {
         Ok(m)
     }
 
+    /// Publish `m`, a manifest made elsewhere (a remote cache's), whose blobs are already here
+    /// at their sizes; refused otherwise.
+    pub fn adopt(&self, m: &Manifest) -> Result<()> {
+        if let Some((name, f)) =
+            m.outputs.iter().find(|(_, f)| !fs::metadata(self.blob_path(&f.sha256)).is_ok_and(|md| md.len() == f.size))
+        {
+            return Err(Error::Corrupt {
+                path: self.blob_path(&f.sha256),
+                message: format!("output {name} of key {} is not in the store at its size", m.key),
+            });
+        }
+        let bytes = serde_json::to_vec_pretty(m).expect("serialisable");
+        write_atomic(&self.root.join("tmp"), &self.action_path(&m.key), &bytes)
+    }
+
     /// Record a lockfile or registry folder as a root for `gc`.
     pub fn add_root(&self, lockfile: Option<&Path>, registry: Option<&Path>) -> Result<()> {
         let _l = self.lock("roots")?;

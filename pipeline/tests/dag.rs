@@ -126,7 +126,7 @@ fn make_plan(text: &str, k: &Kinds) -> Plan {
 
 fn run(p: &Plan, k: &Kinds, store: &Store, opts: &RunOptions) -> RunReport {
     let cancel = AtomicBool::new(false);
-    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel }
+    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel, remote: None }
         .run(&LocalExecutor { jobs: 2 }, opts, None)
         .unwrap()
 }
@@ -246,11 +246,8 @@ fn interrupted_run_publishes_nothing_partial_and_resumes() {
             std::thread::sleep(std::time::Duration::from_millis(100));
             cancel.store(true, Ordering::SeqCst);
         });
-        Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel }.run(
-            &LocalExecutor { jobs: 2 },
-            &RunOptions::default(),
-            None,
-        )
+        Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel, remote: None }
+            .run(&LocalExecutor { jobs: 2 }, &RunOptions::default(), None)
     });
     assert!(matches!(r, Err(mmots_pipeline::Error::Interrupted(n)) if n == 7), "{r:?}");
     assert_eq!(std::fs::read_dir(dir.path().join("actions")).unwrap().count(), 0, "no manifest published");
@@ -314,7 +311,7 @@ fn verify(p: &Plan, k: &Kinds, store: &Store, lock: &mmots_pipeline::Lockfile, o
     let scratch_dir = tempfile::tempdir().unwrap();
     let scratch = Store::open(scratch_dir.path()).unwrap();
     let selected: Vec<bool> = p.instances.iter().map(|i| only.is_none_or(|o| o == i.id)).collect();
-    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel }
+    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel, remote: None }
         .verify(lock, &selected, &scratch, &LocalExecutor { jobs: 2 })
         .unwrap()
 }
@@ -327,7 +324,7 @@ fn verify_recomputes_from_the_lockfile_and_names_what_diverges() {
     let lock_path = dir.path().join("t.lock");
     let store = Store::open(dir.path().join("store")).unwrap();
     let cancel = AtomicBool::new(false);
-    Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel }
+    Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel, remote: None }
         .run(&LocalExecutor { jobs: 2 }, &RunOptions::default(), Some(&lock_path))
         .unwrap();
     let lock = mmots_pipeline::Lockfile::read(&lock_path).unwrap();
@@ -423,7 +420,7 @@ fn the_lockfile_keeps_the_machine_that_made_its_content() {
         let p = make_plan(text, &k);
         let store = Store::open(dir.path().join(store)).unwrap();
         let cancel = AtomicBool::new(false);
-        Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel }
+        Runner { plan: &p, kinds: &k, store: &store, registry: None, progress: &Quiet, cancel: &cancel, remote: None }
             .run(&LocalExecutor { jobs: 2 }, &RunOptions::default(), Some(&lock_path))
             .unwrap();
         mmots_pipeline::Lockfile::read(&lock_path).unwrap().made_on
@@ -436,4 +433,78 @@ fn the_lockfile_keeps_the_machine_that_made_its_content() {
     assert_eq!(std::fs::read(&lock_path).unwrap(), bytes, "the same lockfile bytes");
     // ... and one that changes what is locked is recorded.
     assert_eq!(run_on("b", "s2", &spec("machine", 2)), Some(serde_json::json!({"cpu": "b"})));
+}
+
+/// A second store backed by another local store; fetching the keys in `broken` fails.
+struct Second<'a> {
+    store: &'a Store,
+    broken: BTreeSet<String>,
+    fetched: Mutex<Vec<String>>,
+}
+
+impl mmots_pipeline::SecondStore for Second<'_> {
+    fn lookup(&self, key: &str) -> Result<Option<mmots_pipeline::Manifest>, String> {
+        Ok(self.store.cached(key))
+    }
+    fn fetch(&self, m: &mmots_pipeline::Manifest, store: &Store) -> Result<(), String> {
+        if self.broken.contains(&m.key) {
+            return Err("corrupt blob".into());
+        }
+        self.fetched.lock().unwrap().push(m.instance.clone());
+        store.link_from(self.store, m).map_err(|e| e.to_string())?;
+        store.adopt(m).map_err(|e| e.to_string())
+    }
+}
+
+fn run_with(p: &Plan, k: &Kinds, store: &Store, second: &Second<'_>) -> RunReport {
+    let cancel = AtomicBool::new(false);
+    Runner { plan: p, kinds: k, store, registry: None, progress: &Quiet, cancel: &cancel, remote: Some(second) }
+        .run(&LocalExecutor { jobs: 2 }, &RunOptions::default(), None)
+        .unwrap()
+}
+
+#[test]
+fn a_second_store_serves_what_it_has_and_only_what_is_needed_comes_down() {
+    let k = kinds(1, 0);
+    let p = make_plan(&spec("second", 2), &k);
+    let dirs: Vec<tempfile::TempDir> = (0..5).map(|_| tempfile::tempdir().unwrap()).collect();
+    let a = Store::open(dirs[0].path()).unwrap();
+    run(&p, &k, &a, &RunOptions::default());
+    let before = (count(&format!("text:{}", p.instances[0].params)), count("len:src[text=ab]"));
+
+    // Everything is on the second store: only the leaf comes down, nothing runs.
+    let b = Store::open(dirs[1].path()).unwrap();
+    let second = Second { store: &a, broken: BTreeSet::new(), fetched: Mutex::new(Vec::new()) };
+    let r = run_with(&p, &k, &b, &second);
+    assert_eq!((r.ran(), r.remote(), r.fetched()), (0, 7, 1));
+    assert_eq!(outcomes(&r)["all"], Outcome::Fetched);
+    assert_eq!(outcomes(&r)["len[text=ab]"], Outcome::Remote);
+    assert!(b.cached(r.instances.iter().find(|i| i.id == "all").unwrap().key.as_ref().unwrap()).is_some());
+    assert!(b.cached(r.instances.iter().find(|i| i.id == "len[text=ab]").unwrap().key.as_ref().unwrap()).is_none());
+    assert_eq!(*second.fetched.lock().unwrap(), vec!["all".to_string()]);
+
+    // The leaf is not there: it runs, and its inputs (not theirs) come down.
+    let c_store = Store::open(dirs[2].path()).unwrap();
+    let without_leaf = Store::open(dirs[4].path()).unwrap();
+    for i in r.instances.iter().filter(|i| i.id != "all") {
+        without_leaf.link_from(&a, &a.cached(i.key.as_ref().unwrap()).unwrap()).unwrap();
+        without_leaf.adopt(&a.cached(i.key.as_ref().unwrap()).unwrap()).unwrap();
+    }
+    let second = Second { store: &without_leaf, broken: BTreeSet::new(), fetched: Mutex::new(Vec::new()) };
+    let r2 = run_with(&p, &k, &c_store, &second);
+    assert_eq!((r2.ran(), r2.fetched()), (1, 3), "{:?}", outcomes(&r2));
+    assert!(outcomes(&r2).iter().filter(|(id, _)| id.starts_with("src")).all(|(_, o)| *o == Outcome::Remote));
+    assert_eq!(before, (count(&format!("text:{}", p.instances[0].params)), count("len:src[text=ab]")));
+
+    // A download that fails is computed here instead, from inputs fetched the same way.
+    let d = Store::open(dirs[3].path()).unwrap();
+    let leaf_key = r.instances.iter().find(|i| i.id == "all").unwrap().key.clone().unwrap();
+    let second = Second { store: &a, broken: BTreeSet::from([leaf_key.clone()]), fetched: Mutex::new(Vec::new()) };
+    let r3 = run_with(&p, &k, &d, &second);
+    assert_eq!(outcomes(&r3)["all"], Outcome::Ran);
+    assert_eq!(r3.instances.iter().find(|i| i.id == "all").unwrap().key.as_deref(), Some(leaf_key.as_str()));
+    assert_eq!(
+        std::fs::read(d.blob_path(&d.cached(&leaf_key).unwrap().outputs["all.txt"].sha256)).unwrap(),
+        std::fs::read(a.blob_path(&a.cached(&leaf_key).unwrap().outputs["all.txt"].sha256)).unwrap()
+    );
 }
