@@ -1,6 +1,7 @@
 //! `mmots`: the command line of the multi-AUV pursuit-evasion project.
 
 mod pipeline;
+mod share;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -39,6 +40,9 @@ enum Command {
     /// The data-set registry.
     #[command(subcommand)]
     Datasets(pipeline::DatasetsCmd),
+    /// Named remotes (S3-compatible storage or a folder) for data sets and the artifact cache.
+    #[command(subcommand)]
+    Remote(share::RemoteCmd),
 }
 
 fn main() -> std::process::ExitCode {
@@ -68,6 +72,7 @@ fn main() -> std::process::ExitCode {
         Command::Numeric(a) => pipeline::numeric(&a),
         Command::Store(c) => pipeline::store_cmd(&c),
         Command::Datasets(c) => pipeline::datasets_cmd(&c),
+        Command::Remote(c) => share::remote_cmd(&c),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -107,6 +107,16 @@ pub struct RunArgs {
     /// With Slurm: the longest pause between two polls of the queue, in seconds.
     #[arg(long, default_value_t = 15, value_parser = clap::value_parser!(u64).range(1..=600))]
     pub poll_max: u64,
+    /// A remote artifact cache (a name from `mmots remote list`, or s3://bucket/prefix or
+    /// file:///path): an instance it holds is not computed, and its files are downloaded
+    /// (verified) only when something needs them: a report to publish, a data set to register,
+    /// the input of an instance that runs here.
+    #[arg(long, value_name = "REMOTE")]
+    pub remote: Option<String>,
+    /// With --remote: upload what the store holds of the plan and the remote lacks, after the
+    /// run.
+    #[arg(long, requires = "remote")]
+    pub push: bool,
     /// (Set by the Slurm executor.) This is a cluster job: run `--only` if this binary plans
     /// the instance under this key, register nothing, write no lockfile.
     #[arg(long, hide = true, requires = "only", value_name = "PLANNED_KEY")]
@@ -184,13 +194,72 @@ pub enum StoreCmd {
     Verify(Places),
     /// Remove every artifact that no recorded lockfile or registry reaches.
     Gc(Places),
+    /// Upload a spec's artifacts that the store holds to a remote (blobs first, each manifest
+    /// last; what the remote has is not sent again).
+    Push(StoreMove),
+    /// Download a spec's artifacts that a remote holds into the store (every file verified).
+    Pull(StoreMove),
+}
+
+/// Arguments of `mmots store push|pull`.
+#[derive(Debug, Args)]
+pub struct StoreMove {
+    /// The experiment spec (YAML).
+    pub spec: PathBuf,
+    /// A name from `mmots remote list`, or s3://bucket/prefix or file:///path.
+    pub remote: String,
+    /// Profile to apply.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Say what would move, move nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    #[command(flatten)]
+    pub numeric: NumericArg,
+    #[command(flatten)]
+    pub places: Places,
 }
 
 /// `mmots datasets`.
 #[derive(Debug, Subcommand)]
 pub enum DatasetsCmd {
-    /// Every registered data set and its versions.
-    List(Places),
+    /// Every registered data set and its versions (with --remote: the remote's).
+    List {
+        /// List the data sets of this remote instead.
+        #[arg(long, value_name = "REMOTE")]
+        remote: Option<String>,
+        #[command(flatten)]
+        places: Places,
+    },
+    /// Upload NAME[@VERSION] (latest by default) to a remote: its files (those the remote
+    /// lacks), then its manifest. A version on a remote is immutable.
+    Push {
+        /// NAME or NAME@VERSION.
+        name: String,
+        /// A name from `mmots remote list`, or s3://bucket/prefix or file:///path.
+        remote: String,
+        /// Publish it on the remote as NAME@VERSION (default: its own name and version).
+        #[arg(long = "as", value_name = "NAME@VERSION")]
+        as_: Option<String>,
+        /// Say what would move, move nothing.
+        #[arg(long)]
+        dry_run: bool,
+        #[command(flatten)]
+        places: Places,
+    },
+    /// Download NAME[@VERSION] (the remote's latest by default) into the store and register
+    /// it; every file is verified first, and nothing is registered on a mismatch.
+    Pull {
+        /// NAME or NAME@VERSION.
+        name: String,
+        /// A name from `mmots remote list`, or s3://bucket/prefix or file:///path.
+        remote: String,
+        /// Say what would move, move nothing.
+        #[arg(long)]
+        dry_run: bool,
+        #[command(flatten)]
+        places: Places,
+    },
     /// The manifest of NAME[@VERSION] (latest by default), as JSON.
     Show {
         /// NAME or NAME@VERSION.
@@ -205,19 +274,29 @@ pub enum DatasetsCmd {
         #[command(flatten)]
         places: Places,
     },
-    /// Write NAME[@VERSION]'s files and manifest.json into DIR/NAME-vVERSION/.
+    /// Write NAME[@VERSION]'s files and manifest.json into DIR/NAME-vVERSION/ (`--format
+    /// minari`: one Minari data set per vehicle role, DIR/mmots/NAME-ROLE-vVERSION/, for
+    /// `MINARI_DATASETS_PATH=DIR` and `minari.load_dataset("mmots/NAME-ROLE-vVERSION")`).
     Export {
         /// NAME or NAME@VERSION.
         name: String,
         /// Destination folder.
         dir: PathBuf,
+        /// folder or minari.
+        #[arg(long, value_enum, default_value = "folder")]
+        format: crate::share::Format,
         #[command(flatten)]
         places: Places,
     },
-    /// Import a folder written by export; every hash is checked first.
+    /// Import a folder written by export; every hash is checked first (`--format minari`: the
+    /// Minari data sets of one export, rebuilt into the exported file byte for byte).
     Import {
-        /// Folder with manifest.json and the files.
+        /// Folder with manifest.json and the files (with --format minari: the export's folder,
+        /// or one of its data sets).
         dir: PathBuf,
+        /// folder or minari.
+        #[arg(long, value_enum, default_value = "folder")]
+        format: crate::share::Format,
         #[command(flatten)]
         places: Places,
     },
@@ -327,8 +406,16 @@ pub fn run(a: &RunArgs) -> Result<()> {
     // jobs are cancelled), nothing partial is published.
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
     if executor == Executor::Slurm {
+        if a.remote.is_some() {
+            bail!(
+                "--remote works with the local executor; for a cluster, fetch first (`mmots store pull SPEC \
+                 REMOTE`), then run with --executor slurm"
+            );
+        }
         return run_slurm(a, mode, &loaded, &store, &registry, progress.as_ref(), &force);
     }
+    let remote = a.remote.as_deref().map(crate::share::open_remote).transpose()?;
+    let cache = remote.as_ref().map(|r| mmots_remote::cache::RemoteCache { remote: r });
     let jobs = jobs(a.jobs);
     // A detached Slurm run of the same spec still queued: computing here too would do its work
     // twice (a cluster job, `--only`, is exempt).
@@ -362,7 +449,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             registry: Some(&registry),
             progress: progress.as_ref(),
             cancel: &CANCEL,
-            remote: None,
+            remote: cache.as_ref().map(|c| c as &dyn mmots_pipeline::SecondStore),
         };
         let opts = RunOptions { force: force.clone(), only: a.only.clone(), no_compute: false };
         let started = std::time::Instant::now();
@@ -371,6 +458,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
         let lock_arg = if a.only.is_some() { None } else { Some(lock.as_path()) };
         let report = runner.run(&LocalExecutor { jobs }, &opts, lock_arg)?;
         finish(a, &l.plan, &store, &lock, &report, started, a.only.is_none())?;
+        if let (Some(r), true) = (&remote, a.push) {
+            crate::share::push_plan(&l.plan, &l.kinds, &store, r, false)?;
+        }
     }
     Ok(())
 }
@@ -408,8 +498,13 @@ fn finish(
         }
         let lock_note =
             if publish { format!("lockfile {}", lock.display()) } else { "no lockfile written (--only)".to_string() };
+        let from_remote = if a.remote.is_some() {
+            format!("{} on the remote ({} fetched), ", report.remote(), report.fetched())
+        } else {
+            String::new()
+        };
         println!(
-            "{} ran, {} cached, {} failed in {:.2} s; {lock_note}",
+            "{} ran, {} cached, {from_remote}{} failed in {:.2} s; {lock_note}",
             report.ran(),
             report.cached(),
             failed,
@@ -861,6 +956,16 @@ pub fn store_cmd(c: &StoreCmd) -> Result<()> {
             );
             Ok(())
         }
+        StoreCmd::Push(m) | StoreCmd::Pull(m) => {
+            let (plan, kinds) = load(&m.spec, m.profile.as_deref(), m.numeric.mode()?, None)?;
+            let store = m.places.store()?;
+            let r = crate::share::open_remote(&m.remote)?;
+            if matches!(c, StoreCmd::Push(_)) {
+                crate::share::push_plan(&plan, &kinds, &store, &r, m.dry_run)
+            } else {
+                crate::share::pull_plan(&plan, &kinds, &store, &r, m.dry_run)
+            }
+        }
         StoreCmd::Gc(p) => {
             let s = p.store()?;
             let r = s.gc(&BTreeSet::new(), &BTreeSet::new())?;
@@ -876,7 +981,8 @@ pub fn store_cmd(c: &StoreCmd) -> Result<()> {
 /// `mmots datasets ...`.
 pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
     match c {
-        DatasetsCmd::List(p) => {
+        DatasetsCmd::List { remote: Some(r), .. } => crate::share::list_remote(r)?,
+        DatasetsCmd::List { remote: None, places: p } => {
             let reg = p.registry()?;
             for (name, versions) in reg.list()? {
                 let m = reg.show(&name, None)?;
@@ -900,12 +1006,24 @@ pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
             }
             println!("{}: {} file(s) verified", m.id, m.files.len());
         }
-        DatasetsCmd::Export { name, dir, places } => {
+        DatasetsCmd::Push { name, remote, as_, dry_run, places } => {
+            crate::share::push(name, remote, as_.as_deref(), *dry_run, &places.store()?, &places.registry()?)?
+        }
+        DatasetsCmd::Pull { name, remote, dry_run, places } => {
+            crate::share::pull(name, remote, *dry_run, &places.store()?, &places.registry()?)?
+        }
+        DatasetsCmd::Export { name, dir, format: crate::share::Format::Minari, places } => {
+            crate::share::export_minari(name, dir, &places.store()?, &places.registry()?)?
+        }
+        DatasetsCmd::Export { name, dir, format: crate::share::Format::Folder, places } => {
             let (n, v) = parse_ref(name);
             let out = places.registry()?.export(&places.store()?, &n, v, dir)?;
             println!("exported to {}", out.display());
         }
-        DatasetsCmd::Import { dir, places } => {
+        DatasetsCmd::Import { dir, format: crate::share::Format::Minari, places } => {
+            crate::share::import_minari(dir, &places.store()?, &places.registry()?)?
+        }
+        DatasetsCmd::Import { dir, format: crate::share::Format::Folder, places } => {
             let (m, new) = places.registry()?.import(&places.store()?, dir)?;
             println!("imported {}{}", m.id, if new { "" } else { " (already registered)" });
         }
@@ -928,7 +1046,7 @@ fn publish_reports(
         .iter()
         .filter_map(|r| {
             let inst = plan.instances.iter().find(|i| i.id == r.id)?;
-            (inst.kind == "report" && matches!(r.outcome, Outcome::Ran | Outcome::Cached))
+            (inst.kind == "report" && matches!(r.outcome, Outcome::Ran | Outcome::Cached | Outcome::Fetched))
                 .then_some((r, inst.id.as_str()))
         })
         .collect();
