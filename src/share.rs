@@ -99,6 +99,25 @@ fn mib(bytes: u64) -> String {
     format!("{:.2} MiB", bytes as f64 / (1 << 20) as f64)
 }
 
+/// The line that says what a push or pull moved.
+fn say(m: &datasets::Moved, r: &Remote, dry_run: bool, push: bool) {
+    let (dir, verb, other, done, had) = match (push, dry_run) {
+        (true, true) => ("->", "would send", "already there", "would publish it", "the remote already has it"),
+        (true, false) => ("->", "sent", "already there", "published", "the remote already has it"),
+        (false, true) => ("<-", "would receive", "already here", "would register it", "already registered here"),
+        (false, false) => ("<-", "received", "already here", "registered", "already registered here"),
+    };
+    let state = if m.published { done } else { had };
+    println!(
+        "{} {dir} {}: {verb} {} file(s), {} ({} {other}); {state}",
+        m.id,
+        r.label(),
+        m.files,
+        mib(m.bytes),
+        m.present
+    );
+}
+
 /// `mmots datasets push`.
 pub fn push(
     reference: &str,
@@ -109,42 +128,14 @@ pub fn push(
     reg: &Registry,
 ) -> Result<()> {
     let r = open_remote(remote)?;
-    let m = datasets::push(&r, reg, store, reference, target, dry_run)?;
-    let verb = if dry_run { "would send" } else { "sent" };
-    let state = match (dry_run, m.published) {
-        (true, true) => "would publish it",
-        (true, false) | (false, false) => "the remote already has it",
-        (false, true) => "published",
-    };
-    println!(
-        "{} -> {}: {verb} {} file(s), {} ({} already there); {state}",
-        m.id,
-        r.label(),
-        m.files,
-        mib(m.bytes),
-        m.present
-    );
+    say(&datasets::push(&r, reg, store, reference, target, dry_run)?, &r, dry_run, true);
     Ok(())
 }
 
 /// `mmots datasets pull`.
 pub fn pull(reference: &str, remote: &str, dry_run: bool, store: &Store, reg: &Registry) -> Result<()> {
     let r = open_remote(remote)?;
-    let m = datasets::pull(&r, reg, store, reference, dry_run)?;
-    let verb = if dry_run { "would receive" } else { "received" };
-    let state = match (dry_run, m.published) {
-        (true, true) => "would register it",
-        (true, false) | (false, false) => "already registered here",
-        (false, true) => "registered",
-    };
-    println!(
-        "{} <- {}: {verb} {} file(s), {} ({} already here); {state}",
-        m.id,
-        r.label(),
-        m.files,
-        mib(m.bytes),
-        m.present
-    );
+    say(&datasets::pull(&r, reg, store, reference, dry_run)?, &r, dry_run, false);
     Ok(())
 }
 
