@@ -321,7 +321,12 @@ impl Runner<'_> {
             }
             match remote.fetch(&m, self.store) {
                 Ok(()) => {
-                    self.progress.done(&inst.id, "fetched from the remote", started.elapsed());
+                    // Counted once already, as found on the remote.
+                    self.progress.note(&format!(
+                        "{} fetched from the remote ({:.2} s)",
+                        inst.id,
+                        started.elapsed().as_secs_f64()
+                    ));
                     let mut o = outcomes.lock().unwrap_or_else(|e| e.into_inner());
                     if o[u] == Some(Outcome::Remote) {
                         o[u] = Some(Outcome::Fetched);
