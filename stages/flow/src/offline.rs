@@ -385,7 +385,8 @@ impl StageKind for OfflineKind {
     fn version(&self) -> u32 {
         // 2: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
         // 3: the Decision Transformer on the fused AdamW (`mmots_learn::optim`).
-        3
+        // 4: BC and CQL on it too (libtorch's Adam was not reproducible across processors).
+        4
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "data", all: false, optional: false }]

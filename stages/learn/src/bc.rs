@@ -5,7 +5,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, Module, OptimizerConfig};
+use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
@@ -58,7 +58,9 @@ impl Bc {
     fn train_seeded(data: &OfflineData, cfg: &BcConfig, seed: u64) -> Result<(Self, LossCurve), tch::TchError> {
         let bc = Self::new(data.obs_dim, data.act_dim, cfg.hidden, data.normaliser());
         let tr = data.transitions_all();
-        let mut opt = nn::Adam::default().build(&bc.vs, cfg.lr)?;
+        // The crate's Adam, as SAC and MAIDT use: libtorch's gave other bytes on another
+        // processor in the reproducible mode (docs/model.md, "Optimiser").
+        let mut opt = crate::optim::Adam::new(&bc.vs, cfg.lr)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut curve = LossCurve::default();
         let mut acc = (0.0, 0);

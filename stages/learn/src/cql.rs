@@ -8,7 +8,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, OptimizerConfig};
+use tch::nn;
 use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
@@ -69,9 +69,9 @@ pub struct Cql {
     target: TwinCritic,
     alpha_vs: nn::VarStore,
     log_alpha: Tensor,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
-    alpha_opt: nn::Optimizer,
+    actor_opt: crate::optim::Adam,
+    critic_opt: crate::optim::Adam,
+    alpha_opt: crate::optim::Adam,
     /// Observation normaliser.
     pub norm: Normaliser,
 }
@@ -106,9 +106,11 @@ impl Cql {
         target_vs.freeze();
         let alpha_vs = nn::VarStore::new(dev);
         let log_alpha = alpha_vs.root().var("log_alpha", &[1], nn::Init::Const(0.0));
-        let actor_opt = nn::Adam::default().build(&actor_vs, cfg.policy_lr)?;
-        let critic_opt = nn::Adam::default().build(&critic_vs, cfg.q_lr)?;
-        let alpha_opt = nn::Adam::default().build(&alpha_vs, cfg.policy_lr)?;
+        // The crate's Adam, as SAC and MAIDT use: libtorch's gave other bytes on another
+        // processor in the reproducible mode (docs/model.md, "Optimiser").
+        let actor_opt = crate::optim::Adam::new(&actor_vs, cfg.policy_lr)?;
+        let critic_opt = crate::optim::Adam::new(&critic_vs, cfg.q_lr)?;
+        let alpha_opt = crate::optim::Adam::new(&alpha_vs, cfg.policy_lr)?;
         Ok(Self {
             cfg,
             act_dim: a,
