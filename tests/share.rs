@@ -475,3 +475,45 @@ for role in ("pursuer", "evader"):
     assert!(err.contains("is not the one exported"), "{err}");
     assert!(!ws.ok(&["datasets", "list", "--registry", "reg-c"]).contains("smoke-scripted"));
 }
+
+#[test]
+fn a_folder_remote_serves_data_sets_and_artifacts_without_a_server() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(root().join("experiments/smoke.yaml"), dir.path().join("smoke.yaml")).unwrap();
+    let shared = dir.path().join("shared");
+    let url = format!("file://{}", shared.display());
+    let run = |args: &[&str]| -> Output {
+        Command::new(env!("CARGO_BIN_EXE_mmots"))
+            .current_dir(dir.path())
+            .args(args)
+            .env("MMOTS_REMOTES", dir.path().join("remotes.yaml"))
+            .env_remove("MMOTS_STORE")
+            .env_remove("MMOTS_REGISTRY")
+            .output()
+            .unwrap()
+    };
+    let ok = |args: &[&str]| -> String {
+        let o = run(args);
+        assert!(o.status.success(), "mmots {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let err = String::from_utf8_lossy(&run(&["remote", "add", "disk", "file://relative/x"]).stderr).into_owned();
+    assert!(err.contains("file:///absolute/path"), "{err}");
+    ok(&["remote", "add", "disk", &url]);
+    let missing = String::from_utf8_lossy(&run(&["datasets", "list", "--remote", "disk"]).stderr).into_owned();
+    assert!(missing.contains("does not exist (create it first)"), "{missing}");
+    std::fs::create_dir(&shared).unwrap();
+    ok(&["run", "smoke.yaml", "--profile", "tiny", "--quiet", "--store", "a", "--registry", "reg-a"]);
+    assert!(ok(&["datasets", "push", "smoke-scripted", "disk", "--store", "a", "--registry", "reg-a"])
+        .contains("published"));
+    assert!(ok(&["remote", "list"]).contains(&url));
+    ok(&["datasets", "pull", "smoke-scripted@1", "disk", "--store", "b", "--registry", "reg-b"]);
+    ok(&["datasets", "verify", "smoke-scripted@1", "--store", "b", "--registry", "reg-b"]);
+    let pushed = ok(&["store", "push", "smoke.yaml", "disk", "--profile", "tiny", "--store", "a"]);
+    assert!(pushed.contains("pushed 10 artifact(s)"), "{pushed}");
+    let out =
+        ok(&["run", "smoke.yaml", "--profile", "tiny", "--store", "c", "--registry", "reg-c", "--remote", "disk"]);
+    assert!(out.lines().any(|l| l.starts_with("0 ran, 0 cached, 10 on the remote")), "{out}");
+    ok(&["remote", "remove", "disk"]);
+    assert!(ok(&["remote", "list"]).contains("no remotes"));
+}
