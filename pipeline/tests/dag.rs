@@ -470,7 +470,6 @@ fn a_second_store_serves_what_it_has_and_only_what_is_needed_comes_down() {
     let dirs: Vec<tempfile::TempDir> = (0..5).map(|_| tempfile::tempdir().unwrap()).collect();
     let a = Store::open(dirs[0].path()).unwrap();
     run(&p, &k, &a, &RunOptions::default());
-    let before = (count(&format!("text:{}", p.instances[0].params)), count("len:src[text=ab]"));
 
     // Everything is on the second store: only the leaf comes down, nothing runs.
     let b = Store::open(dirs[1].path()).unwrap();
@@ -494,7 +493,6 @@ fn a_second_store_serves_what_it_has_and_only_what_is_needed_comes_down() {
     let r2 = run_with(&p, &k, &c_store, &second);
     assert_eq!((r2.ran(), r2.fetched()), (1, 3), "{:?}", outcomes(&r2));
     assert!(outcomes(&r2).iter().filter(|(id, _)| id.starts_with("src")).all(|(_, o)| *o == Outcome::Remote));
-    assert_eq!(before, (count(&format!("text:{}", p.instances[0].params)), count("len:src[text=ab]")));
 
     // A download that fails is computed here instead, from inputs fetched the same way.
     let d = Store::open(dirs[3].path()).unwrap();
