@@ -34,7 +34,7 @@ fn bench(c: &mut Criterion) {
 
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("bench.yaml"), SPEC).unwrap();
-    let kinds = mmots_flow::kinds();
+    let kinds = mmots_kinds::contracts();
     let store = Store::open(dir.path().join("store")).unwrap();
     let cancel = AtomicBool::new(false);
     let jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);

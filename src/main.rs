@@ -47,20 +47,6 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    // Commands that may compute with libtorch settle the numeric mode first: before libtorch
-    // does any work and before any thread starts (this may start the binary again).
-    let numeric = match &cli.command {
-        Command::Run(a) => Some(a.numeric),
-        Command::Verify(a) => Some(a.numeric),
-        Command::Numeric(a) => Some(*a),
-        _ => None,
-    };
-    if let Some(n) = numeric {
-        if let Err(e) = n.mode().and_then(|m| mmots_learn::numeric::settle(m).map_err(anyhow::Error::from)) {
-            eprintln!("error: numeric mode: {e:#}");
-            return std::process::ExitCode::FAILURE;
-        }
-    }
     let result = match cli.command {
         Command::Sim(a) => sim::run(&a),
         Command::Scenario(a) => sim::show_scenario(&a),

@@ -7,10 +7,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use mmots_learn::numeric::{self, Mode};
+use mmots_kinds::numeric::{self, Mode};
 use mmots_pipeline::registry::parse_ref;
 use mmots_pipeline::{
-    plan, reporter, LocalExecutor, Lockfile, Outcome, Plan, Registry, RunOptions, Runner, SpecFile, Store, Verdict,
+    plan, reporter, LocalExecutor, Lockfile, Outcome, Plan, Publish, Registry, RunOptions, Runner, SpecFile, Store,
+    Verdict,
 };
 
 /// Environment variable naming the registry folder.
@@ -310,7 +311,7 @@ fn load(
     mode: Mode,
     environment: Option<&numeric::Environment>,
 ) -> Result<(Plan, mmots_pipeline::Kinds)> {
-    let kinds = all_kinds(mode, environment);
+    let kinds = all_kinds(mode, environment)?;
     let file = SpecFile::read(spec)?;
     let plan = plan(&file, profile, &kinds)?;
     Ok((plan, kinds))
@@ -336,16 +337,15 @@ struct Loaded {
 /// `mmots run`.
 pub fn run(a: &RunArgs) -> Result<()> {
     let mode = a.numeric.mode()?;
-    // `main` settled the mode; this reads it back from the libraries and refuses to compute
-    // if it is not in force.
-    let env = mode.check().map_err(anyhow::Error::msg)?;
+    // The worker reads the mode back from the libraries, and refuses it if it is not in force.
+    let env = worker_numeric(mode)?.0;
     if a.specs.len() > 1 && a.only.is_some() {
         bail!("--only names an instance of one spec; {} specs were given", a.specs.len());
     }
     // Every spec is checked in full before the store is touched.
     let mut loaded = Vec::new();
     for spec in &a.specs {
-        let kinds = all_kinds(mode, Some(&env));
+        let kinds = all_kinds(mode, Some(&env))?;
         let file = SpecFile::read(spec)?;
         let plan = plan(&file, a.profile.as_deref(), &kinds)?;
         loaded.push(Loaded { path: spec.clone(), file, plan, kinds });
@@ -457,7 +457,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         // once would lose each other's entries. The next whole run writes it.
         let lock_arg = if a.only.is_some() { None } else { Some(lock.as_path()) };
         let report = runner.run(&LocalExecutor { jobs }, &opts, lock_arg)?;
-        finish(a, &l.plan, &store, &lock, &report, started, a.only.is_none())?;
+        finish(a, l, &store, &lock, &report, started, a.only.is_none())?;
         if let (Some(r), true) = (&remote, a.push) {
             crate::share::push_plan(&l.plan, &l.kinds, &store, r, false)?;
         }
@@ -468,13 +468,14 @@ pub fn run(a: &RunArgs) -> Result<()> {
 /// Print what a run did, publish its reports, fail if an instance failed.
 fn finish(
     a: &RunArgs,
-    plan: &Plan,
+    l: &Loaded,
     store: &Store,
     lock: &Path,
     report: &mmots_pipeline::RunReport,
     started: std::time::Instant,
     publish: bool,
 ) -> Result<()> {
+    let (plan, kinds) = (&l.plan, &l.kinds);
     let mut failed = 0;
     if !a.quiet {
         for i in &report.instances {
@@ -510,18 +511,27 @@ fn finish(
             failed,
             started.elapsed().as_secs_f64(),
         );
-        // Tables the run produced.
+        // Tables the run produced, as their kinds ask.
         for i in &report.instances {
             let Some(m) = i.key.as_deref().and_then(|k| store.cached(k)) else { continue };
-            if let Some(f) = m.outputs.get("summary.md") {
-                println!("\n{}:\n{}", i.id, std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default());
+            let Some(kind) = plan.instances.iter().find(|p| p.id == i.id).and_then(|p| kinds.get(&p.kind)) else {
+                continue;
+            };
+            if let Publish::Print(file) = kind.publish() {
+                if let Some(f) = m.outputs.get(file) {
+                    println!(
+                        "\n{}:\n{}",
+                        i.id,
+                        std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default()
+                    );
+                }
             }
         }
     } else {
         failed = report.instances.iter().filter(|i| matches!(i.outcome, Outcome::Failed(_))).count();
     }
     if publish {
-        publish_reports(plan, report, store, &a.reports, a.quiet)?;
+        publish_reports(plan, kinds, report, store, &a.reports, a.quiet)?;
     }
     if failed > 0 {
         let first = report.instances.iter().find_map(|i| {
@@ -577,7 +587,7 @@ fn job(a: &RunArgs, l: &Loaded, planned: &str, force: &BTreeSet<String>) -> Resu
     let started = std::time::Instant::now();
     let report = runner.run(&LocalExecutor { jobs: 1 }, &opts, None)?;
     let lock = Lockfile::path_for(&l.path, a.profile.as_deref());
-    finish(a, &l.plan, &store, &lock, &report, started, false)
+    finish(a, l, &store, &lock, &report, started, false)
 }
 
 /// A fault for the tests of the Slurm executor: `MMOTS_TEST_FAIL=STAGE` makes every job of
@@ -700,7 +710,7 @@ fn run_slurm(
                 _ => {}
             }
         }
-        finish(a, &l.plan, store, &lock, &report, started, true)?;
+        finish(a, l, store, &lock, &report, started, true)?;
     }
     Ok(())
 }
@@ -833,8 +843,8 @@ fn other_machine(lock: &Lockfile, mode: Mode) -> Option<String> {
 /// `mmots numeric`: the environment read back from the libraries.
 pub fn numeric(a: &NumericArg) -> Result<()> {
     let mode = a.mode()?;
-    let env = mode.check().map_err(anyhow::Error::msg)?;
-    let out = serde_json::json!({"environment": env, "key": mode.identity()});
+    let (env, key) = worker_numeric(mode)?;
+    let out = serde_json::json!({"environment": env, "key": key});
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }
@@ -842,7 +852,7 @@ pub fn numeric(a: &NumericArg) -> Result<()> {
 /// `mmots verify`: recompute instances into a scratch store and compare with the lockfile.
 pub fn verify(a: &VerifyArgs) -> Result<()> {
     let mode = a.numeric.mode()?;
-    let env = mode.check().map_err(anyhow::Error::msg)?;
+    let env = worker_numeric(mode)?.0;
     let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, Some(&env))?;
     let lock_path = Lockfile::path_for(&a.spec, a.profile.as_deref());
     let lock = Lockfile::read(&lock_path)
@@ -1031,26 +1041,31 @@ pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
     Ok(())
 }
 
-/// Copy the files of every `report` instance that ran or was cached to `dir/<spec name>/`
+/// Copy the files of every instance whose kind publishes a folder (`report`) that ran or was cached to `dir/<spec name>/`
 /// (`dir/<spec name>/<instance>/` when the spec has several). The copy is written beside the
 /// destination and renamed over it, so a reader never sees half a report.
 fn publish_reports(
     plan: &mmots_pipeline::Plan,
+    kinds: &mmots_pipeline::Kinds,
     report: &mmots_pipeline::RunReport,
     store: &mmots_pipeline::Store,
     dir: &std::path::Path,
     quiet: bool,
 ) -> Result<()> {
-    let reports: Vec<(&mmots_pipeline::InstanceReport, &str)> = report
+    let reports: Vec<(&mmots_pipeline::InstanceReport, &str, &str)> = report
         .instances
         .iter()
         .filter_map(|r| {
             let inst = plan.instances.iter().find(|i| i.id == r.id)?;
-            (inst.kind == "report" && matches!(r.outcome, Outcome::Ran | Outcome::Cached | Outcome::Fetched))
-                .then_some((r, inst.id.as_str()))
+            let Publish::Folder { entry } = kinds.get(&inst.kind)?.publish() else { return None };
+            matches!(r.outcome, Outcome::Ran | Outcome::Cached | Outcome::Fetched).then_some((
+                r,
+                inst.id.as_str(),
+                entry,
+            ))
         })
         .collect();
-    for (r, id) in &reports {
+    for (r, id, entry) in &reports {
         let Some(m) = r.key.as_deref().and_then(|k| store.cached(k)) else { continue };
         let safe: String = id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
         let dest = if reports.len() == 1 { dir.join(&plan.name) } else { dir.join(&plan.name).join(safe) };
@@ -1070,17 +1085,75 @@ fn publish_reports(
         std::fs::rename(&tmp, &dest).with_context(|| format!("{}", dest.display()))?;
         let _ = std::fs::remove_dir_all(&old);
         if !quiet {
-            println!("report {id}: {}", dest.join("report.md").display());
+            println!("report {id}: {}", dest.join(entry).display());
         }
     }
     Ok(())
 }
 
-/// Every stage kind of the binary: the game's and the report, with the numeric mode's
-/// identity for the keys of those that compute with libtorch and, where it was read back, the
-/// environment to record.
-pub fn all_kinds(mode: Mode, environment: Option<&numeric::Environment>) -> mmots_pipeline::Kinds {
-    let identity = serde_json::to_value(mode.identity()).expect("serialisable");
+/// Every stage kind of the binary: the game's, the trainings' contracts and the report, with
+/// the numeric mode's identity for the keys of those that compute with libtorch, the
+/// environment to record where it was read back, and the worker that runs the isolated ones
+/// (every instance that computes with libtorch) with the mode's variables. In the fast mode
+/// the identity names MKL's branch for this processor, which only the worker can read
+/// (`environment`, or one start of the worker).
+pub fn all_kinds(mode: Mode, environment: Option<&numeric::Environment>) -> Result<mmots_pipeline::Kinds> {
+    let identity = match (mode, environment) {
+        (Mode::Reproducible, _) => mode.identity(None),
+        (Mode::Fast, Some(e)) => mode.identity(e.mkl_auto_branch.as_deref()),
+        (Mode::Fast, None) => worker_numeric(mode)?.1,
+    };
+    let identity = serde_json::to_value(identity).expect("serialisable");
     let env = environment.map(|e| serde_json::to_value(e).expect("serialisable"));
-    mmots_flow::kinds().with(mmots_report::ReportKind).with_numeric(identity, env)
+    Ok(mmots_kinds::contracts().with(mmots_report::ReportKind).with_numeric(identity, env).with_worker(worker(mode)))
+}
+
+/// The worker program: `mmots-worker` beside this binary.
+fn worker_program() -> PathBuf {
+    let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("mmots"));
+    exe.with_file_name("mmots-worker")
+}
+
+/// The worker that runs isolated instances in numeric mode `mode`.
+fn worker(mode: Mode) -> mmots_pipeline::Worker {
+    mmots_pipeline::Worker {
+        program: worker_program(),
+        args: vec!["stage".into()],
+        env: mode
+            .variables()
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.map(str::to_string)))
+            .chain([(numeric::MODE_ENV.to_string(), Some(mode.to_string()))])
+            .collect(),
+    }
+}
+
+/// The numeric environment the worker computes in under `mode`, read back there, and the
+/// identity keys carry (one start of the worker, which loads libtorch: about a second).
+pub fn worker_numeric(mode: Mode) -> Result<(numeric::Environment, numeric::Identity)> {
+    let w = worker(mode);
+    let mut cmd = std::process::Command::new(&w.program);
+    cmd.args(["numeric", "--numeric", &mode.to_string()]);
+    for (k, v) in &w.env {
+        match v {
+            Some(v) => cmd.env(k, v),
+            None => cmd.env_remove(k),
+        };
+    }
+    let out = cmd
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .with_context(|| format!("cannot start the worker {}", w.program.display()))?;
+    if !out.status.success() {
+        bail!("numeric mode {mode}: the worker {} failed ({})", w.program.display(), out.status);
+    }
+    #[derive(serde::Deserialize)]
+    struct Answer {
+        environment: numeric::Environment,
+        key: numeric::Identity,
+    }
+    let a: Answer = serde_json::from_slice(&out.stdout).with_context(|| {
+        format!("the worker {} answered {}", w.program.display(), String::from_utf8_lossy(&out.stdout))
+    })?;
+    Ok((a.environment, a.key))
 }

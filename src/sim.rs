@@ -6,9 +6,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use mmots_flow::game::policy_name;
-use mmots_flow::policy::PolicySet;
-use mmots_flow::rollout::write_rollout;
+use mmots_game::game::policy_name;
+use mmots_game::policy::PolicySet;
+use mmots_game::rollout::write_rollout;
 use mmots_plot::Track;
 use mmots_sim::{BuiltinPolicy, DynamicsMode, EndReason, Env, Role, ScenarioConfig};
 

@@ -3,7 +3,7 @@
 //! same trait: every instance is self-contained (its key is recomputed from the store, the
 //! per-key lock makes a duplicate harmless), so it can be submitted as one job running
 //! `mmots run SPEC --only ID` with `--dependency=afterok:` on the jobs of its inputs; see
-//! README "Clusters".
+//! docs/guide.md "On a Slurm cluster".
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex};

@@ -16,6 +16,7 @@ pub mod slurm;
 pub mod spec;
 pub mod stage;
 pub mod store;
+pub mod worker;
 
 pub use error::{Error, Result, SpecError};
 pub use executor::{Executor, LocalExecutor, TaskState};
@@ -26,5 +27,9 @@ pub use progress::{reporter, Progress, StageProgress};
 pub use registry::{DatasetManifest, Registry};
 pub use run::{InstanceReport, Outcome, RunOptions, RunReport, Runner, SecondStore, StatusLine, Verdict, VerifyLine};
 pub use spec::{Spec, SpecFile};
-pub use stage::{DatasetOut, InputArtifact, InputSpec, Kinds, ParamError, StageContext, StageKind, StageOutput};
+pub use stage::{
+    check_outputs, DatasetOut, InputArtifact, InputSpec, Kinds, OutputSpec, ParamError, Publish, StageContext,
+    StageKind, StageOutput,
+};
 pub use store::{Manifest, Store};
+pub use worker::Worker;

@@ -39,6 +39,17 @@ pub struct Instance {
     pub resources: Request,
 }
 
+impl Instance {
+    /// Its sweep assignment as its id labels it: (axis, value) pairs in the id's order.
+    pub fn axes(&self) -> Vec<(String, String)> {
+        labels(&self.stage, &self.assignment)
+    }
+}
+
+fn labels(stage: &str, assignment: &BTreeMap<String, Value>) -> Vec<(String, String)> {
+    assignment.iter().map(|(k, v)| (axis_label(stage, k), value_label(v))).collect()
+}
+
 /// The expanded, checked plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -261,8 +272,7 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
             let id = if assignment.is_empty() {
                 name.clone()
             } else {
-                let labels: Vec<String> =
-                    assignment.iter().map(|(k, v)| format!("{}={}", axis_label(name, k), value_label(v))).collect();
+                let labels: Vec<String> = labels(name, &assignment).iter().map(|(k, v)| format!("{k}={v}")).collect();
                 format!("{name}[{}]", labels.join(","))
             };
             mine.push(instances.len());

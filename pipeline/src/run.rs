@@ -246,6 +246,8 @@ impl Runner<'_> {
                     .enumerate()
                     .map(|(k, m)| InputArtifact {
                         instance: ids.get(k).map_or_else(|| m.instance.clone(), |&i| self.plan.instances[i].id.clone()),
+                        stage: ids.get(k).map_or_else(String::new, |&i| self.plan.instances[i].stage.clone()),
+                        axes: ids.get(k).map_or_else(Vec::new, |&i| self.plan.instances[i].axes()),
                         key: m.key.clone(),
                         datasets: m.datasets.iter().map(|d| d.name.clone()).collect(),
                         files: m.outputs.iter().map(|(f, e)| (f.clone(), self.store.blob_path(&e.sha256))).collect(),
@@ -267,7 +269,22 @@ impl Runner<'_> {
             cancel: self.cancel,
             checkpoint: &checkpoint,
         };
-        let result = kind.run(&ctx);
+        let result = match self.kinds.worker().filter(|_| kind.isolated(&inst.params)) {
+            Some(w) => {
+                let req = crate::worker::Request {
+                    kind: inst.kind.clone(),
+                    instance: inst.id.clone(),
+                    params: inst.params.clone(),
+                    seed: inst.seed,
+                    scenario: inst.scenario.clone(),
+                    inputs: ctx.inputs.clone(),
+                    out_dir: scratch.clone(),
+                    checkpoint: checkpoint.clone(),
+                };
+                w.run(&req, sp.as_ref(), self.cancel)
+            }
+            None => kind.run(&ctx),
+        };
         drop(sp);
         let out = match result {
             Ok(o) => o,
@@ -277,13 +294,21 @@ impl Runner<'_> {
             }
         };
         let mut outputs = BTreeMap::new();
-        let entries = std::fs::read_dir(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if !e.path().is_file() {
+        let entries: Vec<_> = std::fs::read_dir(&scratch)
+            .map_err(|e| format!("{}: {e}", scratch.display()))?
+            .flatten()
+            .map(|e| (e.file_name().to_string_lossy().into_owned(), e.path()))
+            .collect();
+        let refuse = |e: String| {
+            let _ = std::fs::remove_dir_all(&scratch);
+            format!("{} ({}) {e}", inst.id, inst.kind)
+        };
+        crate::stage::check_outputs(kind.outputs(), entries.iter().map(|(n, _)| n.as_str())).map_err(refuse)?;
+        for (name, path) in entries {
+            if !path.is_file() {
                 return Err(format!("wrote '{name}', which is not a plain file"));
             }
-            outputs.insert(name, self.store.ingest(&e.path()).map_err(|e| e.to_string())?);
+            outputs.insert(name, self.store.ingest(&path).map_err(|e| e.to_string())?);
         }
         for d in &out.datasets {
             if let Some(f) = d.files.iter().find(|f| !outputs.contains_key(*f)) {

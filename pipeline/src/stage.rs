@@ -23,6 +23,71 @@ pub struct InputSpec {
     pub optional: bool,
 }
 
+/// One output file of a kind, as it declares it. Consumers name a file through its
+/// declaration (`EVAL_TABLE.name`), and the runner checks a stage's files against its kind's
+/// declarations before it ingests them: a file nobody declared, or a required one missing, fails
+/// the stage and publishes nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSpec {
+    /// File name, or a pattern with one `*` standing for a non-empty part (`expert-*.safetensors`,
+    /// one a vehicle).
+    pub name: &'static str,
+    /// Whether the stage may leave it out (with some params).
+    pub optional: bool,
+}
+
+impl OutputSpec {
+    /// A file every instance writes.
+    pub const fn file(name: &'static str) -> Self {
+        Self { name, optional: false }
+    }
+
+    /// A file some instances write.
+    pub const fn optional(name: &'static str) -> Self {
+        Self { name, optional: true }
+    }
+
+    /// Whether `file` is this output.
+    pub fn matches(&self, file: &str) -> bool {
+        match self.name.split_once('*') {
+            None => self.name == file,
+            Some((pre, post)) => file.len() > pre.len() + post.len() && file.starts_with(pre) && file.ends_with(post),
+        }
+    }
+}
+
+/// Check the files a stage of a kind declaring `declared` wrote (none declared: not checked).
+pub fn check_outputs<'a>(declared: &[OutputSpec], written: impl IntoIterator<Item = &'a str>) -> Result<(), String> {
+    if declared.is_empty() {
+        return Ok(());
+    }
+    let names = || declared.iter().map(|o| o.name).collect::<Vec<_>>().join(", ");
+    let written: Vec<&str> = written.into_iter().collect();
+    if let Some(f) = written.iter().find(|f| !declared.iter().any(|o| o.matches(f))) {
+        return Err(format!("wrote '{f}', which its kind does not declare (it declares: {})", names()));
+    }
+    if let Some(o) = declared.iter().find(|o| !o.optional && !written.iter().any(|f| o.matches(f))) {
+        return Err(format!("did not write '{}', which its kind declares", o.name));
+    }
+    Ok(())
+}
+
+/// What the command line does with a kind's artifacts after a run, besides storing them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Publish {
+    /// Nothing (the default).
+    #[default]
+    Nothing,
+    /// Print this output file, a table, after the run.
+    Print(&'static str),
+    /// Copy every output file to the reports folder (`reports/<spec name>/`), and name this one
+    /// as where to start reading.
+    Folder {
+        /// The entry file.
+        entry: &'static str,
+    },
+}
+
 /// A parameter problem found by a kind; `path` is relative to the stage's `params`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ParamError {
@@ -69,10 +134,15 @@ pub struct StageOutput {
 }
 
 /// One upstream artifact as a stage sees it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InputArtifact {
     /// Instance id of the producer.
     pub instance: String,
+    /// The producer's stage name.
+    pub stage: String,
+    /// The producer's sweep assignment, as its id labels it: (axis, value) pairs in the id's
+    /// order, e.g. `[("seed", "1"), ("pursuers", "2")]` for `eval[seed=1,pursuers=2]`.
+    pub axes: Vec<(String, String)>,
     /// The producer's stage key (its cache address).
     pub key: String,
     /// Data sets the producer registered, by name.
@@ -146,6 +216,15 @@ pub trait StageKind: Send + Sync {
     fn inputs(&self) -> &'static [InputSpec] {
         &[]
     }
+    /// The files it writes; empty: not declared, not checked (the kinds of this project all
+    /// declare theirs).
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[]
+    }
+    /// What the command line does with its artifacts after a run. Default: nothing.
+    fn publish(&self) -> Publish {
+        Publish::Nothing
+    }
     /// Inputs these (resolved) params need, optional ones included when the params call for
     /// them; checked before anything runs.
     fn required_inputs(&self, _params: &Value) -> Vec<&'static str> {
@@ -178,6 +257,13 @@ pub trait StageKind: Send + Sync {
     fn resources(&self) -> crate::resources::Resources {
         crate::resources::Resources::default()
     }
+    /// Whether an instance with these (resolved) params runs in the worker process that
+    /// [`Kinds::with_worker`] names rather than in this one: its code links a library the
+    /// planning process must not load. In a process without a worker (the worker itself) every
+    /// instance runs here. Default: no.
+    fn isolated(&self, _params: &Value) -> bool {
+        false
+    }
     /// Run: read the inputs, write the outputs into `ctx.out_dir`.
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String>;
 }
@@ -189,12 +275,19 @@ pub struct Kinds {
     code_identity: String,
     numeric: Option<Value>,
     environment: Option<Value>,
+    worker: Option<crate::worker::Worker>,
 }
 
 impl Kinds {
     /// An empty set; `code_identity` (e.g. the stage crate's version) enters every key.
     pub fn new(code_identity: impl Into<String>) -> Self {
-        Self { kinds: BTreeMap::new(), code_identity: code_identity.into(), numeric: None, environment: None }
+        Self {
+            kinds: BTreeMap::new(),
+            code_identity: code_identity.into(),
+            numeric: None,
+            environment: None,
+            worker: None,
+        }
     }
 
     /// The numeric environment: `identity` joins the key of every kind whose floats depend on
@@ -215,6 +308,23 @@ impl Kinds {
     /// What this process records about where it computes, if set.
     pub fn environment(&self) -> Option<&Value> {
         self.environment.as_ref()
+    }
+
+    /// The worker process that runs [`StageKind::isolated`] instances.
+    pub fn with_worker(mut self, worker: crate::worker::Worker) -> Self {
+        self.worker = Some(worker);
+        self
+    }
+
+    /// The worker, if set.
+    pub fn worker(&self) -> Option<&crate::worker::Worker> {
+        self.worker.as_ref()
+    }
+
+    /// Add every kind of `other` (its code identity and settings are not taken).
+    pub fn merge(mut self, other: Kinds) -> Self {
+        self.kinds.extend(other.kinds);
+        self
     }
 
     /// Add a kind.

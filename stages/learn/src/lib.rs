@@ -13,7 +13,6 @@ pub mod cql;
 pub mod dt;
 pub mod ensemble;
 pub mod maisac;
-pub mod numeric;
 pub mod offline;
 pub mod optim;
 pub mod ppo;

@@ -15,7 +15,7 @@ use crate::{both, source, split_instance, Figure};
 /// A `history.csv`: per episode, the episode, the reward per pursuer and the pursuers'
 /// captures (NaN in histories without that column).
 fn read_history(a: &InputArtifact) -> Result<Vec<(f64, f64, f64)>, String> {
-    let path = a.file("history.csv")?;
+    let path = a.file(mmots_kinds::maisac::HISTORY.name)?;
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().ok_or_else(|| format!("{}: empty", path.display()))?.split(',').collect();
@@ -75,7 +75,7 @@ pub(crate) fn learning(
     let mut axes_of: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
     for a in arts {
         let h = read_history(a)?;
-        let (label, axes, _) = split_instance(&a.instance);
+        let (label, axes, _) = split_instance(a);
         axes_of.insert(label.clone(), axes);
         caught.entry(label.clone()).or_default().push(h.iter().map(|p| p.2).collect());
         groups.entry(label).or_default().push((h.iter().map(|p| p.1).collect(), a));
@@ -208,7 +208,7 @@ pub(crate) fn learning(
         }
         let _ = writeln!(md, "\n![{file}]({file}.png)\n");
         facts.sweeps.push((axis.clone(), pts.iter().map(|p| (p.0, p.1)).collect()));
-        let srcs = arts.iter().filter(|a| a.instance.starts_with(&format!("{name}["))).map(source).collect();
+        let srcs = arts.iter().filter(|a| a.stage == name && !a.axes.is_empty()).map(source).collect();
         figures.push(Figure { name: file, caption: format!("final reward against {axis} (Figs 4-6)"), sources: srcs });
     }
     Ok(())
@@ -226,7 +226,7 @@ pub(crate) fn losses(
     let _ = writeln!(md, "## Training losses\n");
     let _ = writeln!(md, "| model | vehicle | first | last |\n|---|---|---|---|");
     for a in arts {
-        let path = a.file("loss.csv")?;
+        let path = a.file(mmots_kinds::offline::LOSS.name)?;
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap_or("step").split(',').collect();
@@ -262,7 +262,7 @@ pub(crate) fn tracks(
 ) -> Result<(), String> {
     let _ = writeln!(md, "## Trajectories\n");
     for a in arts {
-        let path = a.file("data.parquet")?;
+        let path = a.file(mmots_game::rollout::DATA.name)?;
         let t = mmots_traj::read(path).map_err(|e| e.to_string())?;
         let meta: BTreeMap<&str, &str> = t.metadata.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
         let sc: ScenarioConfig = serde_json::from_str(meta.get("mmots.scenario").copied().unwrap_or("{}"))

@@ -14,9 +14,16 @@ mod table;
 
 use std::fmt::Write;
 
-use mmots_pipeline::{InputArtifact, InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputArtifact, InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+
+/// The report: text, tables, links to the figures.
+pub const REPORT_MD: OutputSpec = OutputSpec::file("report.md");
+/// What the report writes beside it: figures (SVG and PNG) and tables (CSV).
+pub const FIGURES: [OutputSpec; 3] =
+    [OutputSpec::optional("*.svg"), OutputSpec::optional("*.png"), OutputSpec::optional("*.csv")];
+static OUTPUTS: [OutputSpec; 4] = [REPORT_MD, FIGURES[0], FIGURES[1], FIGURES[2]];
 
 pub use table::{iqm, stratified_bootstrap_iqm, EvalRow};
 
@@ -89,6 +96,12 @@ impl StageKind for ReportKind {
     fn name(&self) -> &'static str {
         "report"
     }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &OUTPUTS
+    }
+    fn publish(&self) -> mmots_pipeline::Publish {
+        mmots_pipeline::Publish::Folder { entry: REPORT_MD.name }
+    }
     fn version(&self) -> u32 {
         // 2: Fig 13 draws the offline learners only; twelve colours. 3: its title says so.
         // 4: a sweep that changes direction more than once "goes up and down".
@@ -154,7 +167,7 @@ impl StageKind for ReportKind {
         for f in &figures {
             let _ = writeln!(md, "- `{}` ({}): {}", f.name, f.caption, source_list(&f.sources));
         }
-        std::fs::write(out.join("report.md"), md).map_err(|e| e.to_string())?;
+        std::fs::write(out.join(REPORT_MD.name), md).map_err(|e| e.to_string())?;
         Ok(StageOutput::default())
     }
 }
@@ -170,30 +183,24 @@ fn source_list(sources: &[(String, String, Vec<String>)]) -> String {
         .join("; ")
 }
 
-/// The label of an instance without its seed (or replicate) axis, and the value of each other axis:
-/// `train[seed=1,scenario.pursuer.v_max=2.4]` gives `train[scenario.pursuer.v_max=2.4]` and
-/// `[("scenario.pursuer.v_max", "2.4")]`.
-pub fn split_instance(id: &str) -> (String, Vec<(String, String)>, Option<String>) {
-    let Some(open) = id.find('[') else {
-        return (id.to_string(), Vec::new(), None);
-    };
-    let name = &id[..open];
-    let inner = id[open + 1..].trim_end_matches(']');
+/// The label of an input without its seed (or replicate) axis, and the value of each other
+/// axis, from the assignment the plan gave it: `train[seed=1,scenario.pursuer.v_max=2.4]`
+/// gives `train[scenario.pursuer.v_max=2.4]`, `[("scenario.pursuer.v_max", "2.4")]` and the
+/// seed `1`.
+pub fn split_instance(a: &InputArtifact) -> (String, Vec<(String, String)>, Option<String>) {
     let mut axes = Vec::new();
     let mut seed = None;
-    for part in inner.split(',') {
-        if let Some((k, v)) = part.split_once('=') {
-            if k == "seed" || k == "replicate" {
-                seed = Some(v.to_string());
-            } else {
-                axes.push((k.to_string(), v.to_string()));
-            }
+    for (k, v) in &a.axes {
+        if k == "seed" || k == "replicate" {
+            seed = Some(v.clone());
+        } else {
+            axes.push((k.clone(), v.clone()));
         }
     }
     let label = if axes.is_empty() {
-        name.to_string()
+        a.stage.clone()
     } else {
-        format!("{name}[{}]", axes.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(","))
+        format!("{}[{}]", a.stage, axes.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(","))
     };
     (label, axes, seed)
 }
@@ -204,10 +211,21 @@ mod tests {
 
     #[test]
     fn instance_labels_split_into_name_axes_and_seed() {
-        let (l, a, s) = split_instance("train[seed=1,scenario.pursuer.v_max=2.4]");
+        let art = |stage: &str, axes: &[(&str, &str)]| InputArtifact {
+            instance: String::new(),
+            stage: stage.into(),
+            axes: axes.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect(),
+            key: String::new(),
+            datasets: Vec::new(),
+            files: Default::default(),
+        };
+        let (l, a, s) = split_instance(&art("train", &[("seed", "1"), ("scenario.pursuer.v_max", "2.4")]));
         assert_eq!(l, "train[scenario.pursuer.v_max=2.4]");
         assert_eq!(a, vec![("scenario.pursuer.v_max".to_string(), "2.4".to_string())]);
         assert_eq!(s.as_deref(), Some("1"));
-        assert_eq!(split_instance("ippo").0, "ippo");
+        assert_eq!(split_instance(&art("ippo", &[])).0, "ippo");
+        // A value with a comma stays whole (the id alone could not be split back).
+        let (l, a, _) = split_instance(&art("eval", &[("label", "bc, filtered"), ("replicate", "2")]));
+        assert_eq!((l.as_str(), a[0].1.as_str()), ("eval[label=bc, filtered]", "bc, filtered"));
     }
 }

@@ -89,7 +89,7 @@ fn pl(e: PolarsError) -> String {
 pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<EvalRow>, String> {
     let mut frames = Vec::with_capacity(arts.len());
     for a in arts {
-        let path = a.file("eval.parquet")?;
+        let path = a.file(mmots_game::evaluate::EVAL_TABLE.name)?;
         let pl_path = PlRefPath::try_from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let lf = LazyFrame::scan_parquet(pl_path, ScanArgsParquet::default())
             .map_err(|e| format!("{}: {e}", path.display()))?

@@ -11,6 +11,7 @@ pub mod error;
 pub mod policy;
 pub mod reward;
 pub mod scenario;
+pub mod shaping;
 pub mod sonar;
 
 pub use batch::BatchEnv;

@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 
 use arrow_array::builder::{BooleanBuilder, Float64Builder, ListBuilder, StringBuilder, UInt32Builder, UInt64Builder};
 use arrow_array::{ArrayRef, RecordBatch};
-use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_safety::{FilterConfig, FilterStats, Filtered};
 use mmots_sim::policy::Policy;
 use mmots_sim::{EndReason, Env, Role};
@@ -23,12 +23,20 @@ use crate::game::{policy_name, Game};
 use crate::rollout::{policy_set, take};
 use crate::scenario::read_scenario;
 
+/// One row an episode (the evaluation table).
+pub const EVAL_TABLE: OutputSpec = OutputSpec::file("eval.parquet");
+
 /// Default distance between the spec seed and the first evaluation seed, so that evaluation
 /// episodes are not the rollout's.
 pub const SEED_OFFSET: u64 = 1_000_000;
 
-/// The `evaluate` kind.
-pub struct EvaluateKind;
+/// The `evaluate` kind; with a [`ModelLoader`](crate::policy::ModelLoader) it plays trained
+/// policies here, without one their instances are isolated (they run in the worker).
+#[derive(Default, Clone)]
+pub struct EvaluateKind {
+    /// Opens the `model` input.
+    pub loader: Option<Arc<dyn crate::policy::ModelLoader>>,
+}
 
 /// Games an evaluation plays side by side.
 const BATCH: usize = 64;
@@ -96,6 +104,9 @@ impl StageKind for EvaluateKind {
     fn name(&self) -> &'static str {
         "evaluate"
     }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[EVAL_TABLE]
+    }
     fn version(&self) -> u32 {
         // 2: the safety-filter columns.
         // 3: the pursuers' reward by term (weighted r_C, r_E1, r_E2, r_T) and penalty steps.
@@ -125,6 +136,9 @@ impl StageKind for EvaluateKind {
         // A trained policy acts through libtorch.
         crate::policy::required_inputs(params).contains(&"model")
     }
+    fn isolated(&self, params: &Value) -> bool {
+        self.loader.is_none() && self.numeric(params)
+    }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
     }
@@ -133,7 +147,7 @@ impl StageKind for EvaluateKind {
         let policy_label = label(&game, &filter, &name);
         let cfg = game.apply(read_scenario(ctx)?)?;
         let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
-        let set = policy_set(ctx, &game)?;
+        let set = policy_set(ctx, &game, self.loader.as_deref())?;
         let np = cfg.pursuers;
         let (mut scen, mut pol, mut epol) = (StringBuilder::new(), StringBuilder::new(), StringBuilder::new());
         let (mut pursuers, mut episode, mut steps, mut captures) =
@@ -262,7 +276,7 @@ impl StageKind for EvaluateKind {
             ("vortex_penalty_steps", Arc::new(v_steps.finish())),
         ];
         let batch = RecordBatch::try_from_iter(cols).map_err(|e| e.to_string())?;
-        let path = ctx.out_dir.join("eval.parquet");
+        let path = ctx.out_dir.join(EVAL_TABLE.name);
         let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
         let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(|e| e.to_string())?;

@@ -4,15 +4,20 @@
 
 use std::path::Path;
 
-use mmots_pipeline::{DatasetOut, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{DatasetOut, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_sim::{obs_names, EndReason, Env, RewardConfig, Role, ScenarioConfig};
 use mmots_traj::{Row, TrajectoryWriter};
 use serde_json::{json, Map, Value};
 
 use crate::episode::{run_episode, Buffers, EpisodeSummary, StepRecord};
 use crate::game::{policy_name, Game};
-use crate::policy::{Model, PolicySet};
+use crate::policy::{ModelLoader, PolicySet};
 use crate::scenario::read_scenario;
+
+/// The games, one row a vehicle and step (`mmots_traj`'s schema).
+pub const DATA: OutputSpec = OutputSpec::file("data.parquet");
+/// Where the data came from: the policy, its training reward, seeds, the game.
+pub const DATASET_JSON: OutputSpec = OutputSpec::file("dataset.json");
 
 /// The Parquet key-value metadata of a trajectory file.
 pub fn metadata(
@@ -148,13 +153,25 @@ pub(crate) fn take(params: &Value, key: &str) -> Result<(Value, Option<Value>), 
     Ok((Value::Object(m), v))
 }
 
-/// The `rollout` kind.
-pub struct RolloutKind;
+/// The `rollout` kind; with a [`ModelLoader`] it plays trained policies here, without one
+/// their instances are isolated (they run in the worker, whose kind has one).
+#[derive(Default, Clone)]
+pub struct RolloutKind {
+    /// Opens the `model` input.
+    pub loader: Option<std::sync::Arc<dyn ModelLoader>>,
+}
 
 /// The policies of a game, with the `model` input when it has one.
-pub(crate) fn policy_set(ctx: &StageContext<'_>, game: &Game) -> Result<PolicySet, String> {
+pub(crate) fn policy_set(
+    ctx: &StageContext<'_>,
+    game: &Game,
+    loader: Option<&dyn ModelLoader>,
+) -> Result<PolicySet, String> {
     let model = match ctx.inputs.get("model") {
-        Some(_) => Some(Model::open(ctx.input("model")?)?),
+        Some(_) => {
+            let loader = loader.ok_or("this process cannot open a trained model (it runs in the worker)")?;
+            Some(loader.open(ctx.input("model")?)?)
+        }
         None if game.needs_model() => return Err(format!("policy '{}' needs a `model` input", game.policy.name())),
         None => None,
     };
@@ -190,6 +207,9 @@ impl StageKind for RolloutKind {
     fn name(&self) -> &'static str {
         "rollout"
     }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[DATA, DATASET_JSON]
+    }
     fn version(&self) -> u32 {
         // v2: the return_to_go column; v3: the final_obs column (each vehicle's observation
         // after its last step, which an offline-RL data set such as Minari's needs) and the
@@ -215,6 +235,9 @@ impl StageKind for RolloutKind {
         // A trained policy acts through libtorch.
         crate::policy::required_inputs(params).contains(&"model")
     }
+    fn isolated(&self, params: &Value) -> bool {
+        self.loader.is_none() && self.numeric(params)
+    }
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
     }
@@ -222,13 +245,13 @@ impl StageKind for RolloutKind {
         let (game, dataset) = parse(ctx.params).map_err(|e| e.message)?;
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut rows_by_ep = 0u64;
-        let set = policy_set(ctx, &game)?;
+        let set = policy_set(ctx, &game, self.loader.as_deref())?;
         let rows = write_rollout(
             &cfg,
             &set,
             game.episodes,
             ctx.seed,
-            &ctx.out_dir.join("data.parquet"),
+            &ctx.out_dir.join(DATA.name),
             |_, _| rows_by_ep += 1,
             |ep, s| {
                 if ctx.cancelled() {
@@ -246,18 +269,8 @@ impl StageKind for RolloutKind {
             .map(|f| json!({"name": f.name(), "type": f.data_type().to_string()}))
             .collect();
         // The policy's training reward, for the registry and the offline stages.
-        let training = match set.model.as_ref().and_then(|m| m.maisac()) {
-            Some(card) => {
-                let pick = |c: crate::policy::PolicyChoice| match c {
-                    crate::policy::PolicyChoice::Expert => Some(card.expert),
-                    crate::policy::PolicyChoice::Suboptimal => Some(card.suboptimal),
-                    _ => None,
-                };
-                match pick(game.policy) {
-                    Some((episode, reward)) => json!({"episode": episode, "pursuer_reward": reward}),
-                    None => Value::Null,
-                }
-            }
+        let training = match set.model.as_ref().and_then(|m| m.training(game.policy)) {
+            Some((episode, reward)) => json!({"episode": episode, "pursuer_reward": reward}),
             None => Value::Null,
         };
         let about = json!({
@@ -271,12 +284,12 @@ impl StageKind for RolloutKind {
             "stage": cfg.stage,
             "scenario": cfg.name,
         });
-        std::fs::write(ctx.out_dir.join("dataset.json"), serde_json::to_vec_pretty(&about).expect("serialisable"))
+        std::fs::write(ctx.out_dir.join(DATASET_JSON.name), serde_json::to_vec_pretty(&about).expect("serialisable"))
             .map_err(|e| e.to_string())?;
         let datasets = dataset
             .map(|name| DatasetOut {
                 name,
-                files: vec!["data.parquet".into(), "dataset.json".into()],
+                files: vec![DATA.name.into(), DATASET_JSON.name.into()],
                 rows,
                 episodes: game.episodes as u64,
                 schema: Value::Array(schema),

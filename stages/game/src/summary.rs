@@ -7,7 +7,7 @@ use std::fmt::Write;
 use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, UInt32Type};
 use arrow_array::Array;
-use mmots_pipeline::{InputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde_json::Value;
 
@@ -28,9 +28,20 @@ struct Group {
 
 use mmots_traj::stats::{iqm, wilson};
 
+/// The table over every evaluation, as CSV.
+pub const SUMMARY_CSV: OutputSpec = OutputSpec::file("summary.csv");
+/// The same table in Markdown (the binary prints it after a run).
+pub const SUMMARY_MD: OutputSpec = OutputSpec::file("summary.md");
+
 impl StageKind for SummaryKind {
     fn name(&self) -> &'static str {
         "summary"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[SUMMARY_CSV, SUMMARY_MD]
+    }
+    fn publish(&self) -> mmots_pipeline::Publish {
+        mmots_pipeline::Publish::Print(SUMMARY_MD.name)
     }
     fn version(&self) -> u32 {
         // 2: no capture writes "-" (Markdown) and an empty cell (CSV), not NaN.
@@ -49,7 +60,7 @@ impl StageKind for SummaryKind {
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
         let mut groups: BTreeMap<(String, String, String, u32), Group> = BTreeMap::new();
         for art in ctx.inputs.get("evals").map(Vec::as_slice).unwrap_or(&[]) {
-            let p = art.file("eval.parquet")?;
+            let p = art.file(crate::evaluate::EVAL_TABLE.name)?;
             let f = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
             let reader = ParquetRecordBatchReaderBuilder::try_new(f)
                 .and_then(|b| b.build())
@@ -150,8 +161,8 @@ impl StageKind for SummaryKind {
                 ps[1]
             );
         }
-        std::fs::write(ctx.out_dir.join("summary.csv"), csv).map_err(|e| e.to_string())?;
-        std::fs::write(ctx.out_dir.join("summary.md"), md).map_err(|e| e.to_string())?;
+        std::fs::write(ctx.out_dir.join(SUMMARY_CSV.name), csv).map_err(|e| e.to_string())?;
+        std::fs::write(ctx.out_dir.join(SUMMARY_MD.name), md).map_err(|e| e.to_string())?;
         ctx.progress.inc(1, "");
         Ok(StageOutput::default())
     }

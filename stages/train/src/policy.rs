@@ -1,6 +1,7 @@
-//! Which policy drives each vehicle of a rollout or an evaluation: a built-in one, a
-//! checkpoint of a MAISAC run (its expert or its suboptimal policy), or a model of an offline
-//! stage (MAIDT, BC or CQL).
+//! Trained policies for rollouts and evaluations: the `model` input of a game stage opened, a
+//! MAISAC run's checkpoint (its expert or its suboptimal policy) or an offline stage's model
+//! (MAIDT, BC or CQL), as the game crate's [`TrainedModel`]; [`Loader`] is the
+//! [`ModelLoader`] the worker's game kinds get.
 //!
 //! A trained model has one actor per trained vehicle. Vehicle k of a role uses the actor of
 //! trained vehicle k mod n of that role, so four pursuers can run from a model trained with two
@@ -9,6 +10,8 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+use mmots_game::policy::{ModelLoader, PolicyChoice, TrainedModel};
+use mmots_kinds::offline::Algo;
 use mmots_learn::bc::Bc;
 use mmots_learn::dt::{DecisionTransformer, DtRow, DtState};
 use mmots_learn::maisac::{to_command, SacPolicy};
@@ -16,66 +19,50 @@ use mmots_learn::offline::Normaliser;
 use mmots_learn::sac::Actor;
 use mmots_pipeline::InputArtifact;
 use mmots_sim::policy::Policy;
-use mmots_sim::{Action, BuiltinPolicy, Env, Role};
+use mmots_sim::{Action, Env, Role};
 
-use crate::offline::{Algo, OfflineCard};
+use crate::offline::OfflineCard;
 use serde::{Deserialize, Serialize};
 
-/// A policy for one role.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PolicyChoice {
-    /// The scripted pursuer or evader.
-    Scripted,
-    /// Uniform random commands.
-    Random,
-    /// The best checkpoint of the `model` input (highest total pursuer reward).
-    Expert,
-    /// The early checkpoint of the `model` input.
-    Suboptimal,
-    /// The Decision Transformers of an `offline` model input with `algo: maidt`.
-    Maidt,
-    /// The behaviour-cloning networks of an `offline` model input.
-    Bc,
-    /// The CQL actors of an `offline` model input.
-    Cql,
+/// The offline learner a policy names, if any.
+pub fn algo_of(p: PolicyChoice) -> Option<Algo> {
+    match p {
+        PolicyChoice::Maidt => Some(Algo::Maidt),
+        PolicyChoice::Bc => Some(Algo::Bc),
+        PolicyChoice::Cql => Some(Algo::Cql),
+        _ => None,
+    }
 }
 
-impl PolicyChoice {
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            PolicyChoice::Scripted => "scripted",
-            PolicyChoice::Random => "random",
-            PolicyChoice::Expert => "expert",
-            PolicyChoice::Suboptimal => "suboptimal",
-            PolicyChoice::Maidt => "maidt",
-            PolicyChoice::Bc => "bc",
-            PolicyChoice::Cql => "cql",
-        }
-    }
+/// Opens `model` inputs as [`Model`]s.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Loader;
 
-    /// Whether it needs a trained model.
-    pub fn needs_model(self) -> bool {
-        !matches!(self, PolicyChoice::Scripted | PolicyChoice::Random)
+impl ModelLoader for Loader {
+    fn open(&self, art: &InputArtifact) -> Result<Arc<dyn TrainedModel>, String> {
+        Ok(Arc::new(Model::open(art)?))
     }
+}
 
-    /// The offline learner it names, if any.
-    pub fn algo(self) -> Option<Algo> {
-        match self {
-            PolicyChoice::Maidt => Some(Algo::Maidt),
-            PolicyChoice::Bc => Some(Algo::Bc),
-            PolicyChoice::Cql => Some(Algo::Cql),
+impl TrainedModel for Model {
+    fn policy(
+        &self,
+        which: PolicyChoice,
+        role: Role,
+        k: usize,
+        obs_dim: usize,
+    ) -> Result<Box<dyn Policy + Send>, String> {
+        Model::policy(self, which, role, k, obs_dim)
+    }
+    fn flush(&self) {
+        Model::flush(self)
+    }
+    fn training(&self, which: PolicyChoice) -> Option<(u32, f64)> {
+        let card = self.maisac()?;
+        match which {
+            PolicyChoice::Expert => Some(card.expert),
+            PolicyChoice::Suboptimal => Some(card.suboptimal),
             _ => None,
-        }
-    }
-}
-
-impl From<BuiltinPolicy> for PolicyChoice {
-    fn from(p: BuiltinPolicy) -> Self {
-        match p {
-            BuiltinPolicy::Scripted => PolicyChoice::Scripted,
-            BuiltinPolicy::Random => PolicyChoice::Random,
         }
     }
 }
@@ -165,7 +152,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 impl Model {
     /// Read the card of a model artifact.
     pub fn open(art: &InputArtifact) -> Result<Self, String> {
-        let p = art.file("model.json")?;
+        let p = art.file(mmots_kinds::maisac::MODEL_CARD.name)?;
         let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
         let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
         let card = if v.get("algo").is_some() {
@@ -229,7 +216,7 @@ impl Model {
         obs_dim: usize,
     ) -> Result<Box<dyn Policy + Send>, String> {
         let t = self.pick(role, k, obs_dim)?;
-        match (&self.card, which.algo()) {
+        match (&self.card, algo_of(which)) {
             (Card::Maisac(c), None) => {
                 let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
                 let actor =
@@ -340,75 +327,5 @@ impl Policy for NormalisedSac {
         let mut o = env.obs(agent).to_vec();
         self.norm.apply(&mut o);
         to_command(&self.actor.act(&o), env.limits(env.role(agent)))
-    }
-}
-
-/// The policies of both roles, and the model the trained ones come from.
-#[derive(Debug, Clone)]
-pub struct PolicySet {
-    /// The pursuers' policy.
-    pub pursuer: PolicyChoice,
-    /// The evaders' policy.
-    pub evader: PolicyChoice,
-    /// The trained model, when a choice needs one.
-    pub model: Option<Model>,
-}
-
-impl PolicySet {
-    /// Compute the queued requests of the batched policies (the model's Decision Transformers).
-    pub fn flush(&self) {
-        if let Some(m) = &self.model {
-            m.flush();
-        }
-    }
-
-    /// Built-in policies only.
-    pub fn builtin(pursuer: BuiltinPolicy, evader: BuiltinPolicy) -> Self {
-        Self { pursuer: pursuer.into(), evader: evader.into(), model: None }
-    }
-
-    /// One policy per vehicle of `env` for the episode with seed `seed`.
-    pub fn build(&self, env: &Env, seed: u64) -> Result<Vec<Box<dyn Policy + Send>>, String> {
-        let mut count = [0usize; 2];
-        (0..env.n_agents())
-            .map(|i| {
-                let role = env.role(i);
-                let r = usize::from(role == Role::Evader);
-                let k = count[r];
-                count[r] += 1;
-                let choice = if role == Role::Pursuer { self.pursuer } else { self.evader };
-                let built: Box<dyn Policy + Send> = match choice {
-                    PolicyChoice::Scripted => BuiltinPolicy::Scripted.build(role, 0),
-                    PolicyChoice::Random => BuiltinPolicy::Random.build(role, policy_seed(seed, i)),
-                    which => {
-                        let m = self
-                            .model
-                            .as_ref()
-                            .ok_or_else(|| format!("policy '{}' needs a `model` input", which.name()))?;
-                        m.policy(which, role, k, env.obs_size(role))?
-                    }
-                };
-                let mut built = built;
-                built.reset(seed);
-                Ok(built)
-            })
-            .collect()
-    }
-}
-
-/// Seed of agent `i`'s random policy in the episode with seed `s`.
-pub fn policy_seed(s: u64, i: usize) -> u64 {
-    s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(i as u64 + 1)
-}
-
-/// The inputs a game stage's resolved params need: `scenario`, and `model` when a role plays
-/// a trained policy.
-pub fn required_inputs(params: &serde_json::Value) -> Vec<&'static str> {
-    let trained = |v: &serde_json::Value| matches!(v.as_str(), Some("expert" | "suboptimal" | "maidt" | "bc" | "cql"));
-    let evader = if params["evader_policy"].is_null() { &params["policy"] } else { &params["evader_policy"] };
-    if trained(&params["policy"]) || trained(evader) {
-        vec!["scenario", "model"]
-    } else {
-        vec!["scenario"]
     }
 }

@@ -3,10 +3,13 @@
 //! stage may give its own block as params (`params: {base: complex}`), so that one spec can
 //! hold several scenarios.
 
-use mmots_pipeline::{ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{OutputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_sim::{Error as SimError, ScenarioConfig};
 use serde::Deserialize;
 use serde_json::Value;
+
+/// The resolved scenario, as JSON.
+pub const SCENARIO_JSON: OutputSpec = OutputSpec::file("scenario.json");
 
 /// The spec's `scenario:` block.
 #[derive(Debug, Deserialize)]
@@ -67,6 +70,9 @@ impl StageKind for ScenarioKind {
     fn name(&self) -> &'static str {
         "scenario"
     }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[SCENARIO_JSON]
+    }
     fn version(&self) -> u32 {
         1
     }
@@ -88,7 +94,7 @@ impl StageKind for ScenarioKind {
         let block = if own_block(ctx.params) { ctx.params } else { ctx.scenario };
         let c = resolve_block(block).map_err(|e| format!("{}: {}", e.path, e.message))?;
         let bytes = serde_json::to_vec_pretty(&c).map_err(|e| e.to_string())?;
-        std::fs::write(ctx.out_dir.join("scenario.json"), bytes).map_err(|e| e.to_string())?;
+        std::fs::write(ctx.out_dir.join(SCENARIO_JSON.name), bytes).map_err(|e| e.to_string())?;
         ctx.progress.inc(1, &c.name);
         Ok(StageOutput::default())
     }
@@ -101,7 +107,7 @@ pub fn read_scenario(ctx: &StageContext<'_>) -> Result<ScenarioConfig, String> {
 
 /// Read the `scenario.json` of the input `name`.
 pub fn read_scenario_from(ctx: &StageContext<'_>, name: &str) -> Result<ScenarioConfig, String> {
-    let p = ctx.input(name)?.file("scenario.json")?;
+    let p = ctx.input(name)?.file(SCENARIO_JSON.name)?;
     let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
 }

@@ -5,7 +5,8 @@
 //! read their choice from the environment at first use (`MKL_CBWR` for MKL's conditional
 //! numerical reproducibility, `ATEN_CPU_CAPABILITY` for ATen's vectorised kernels; libgomp
 //! reads `OMP_NUM_THREADS` when it is loaded, before `main`), so a mode is settled by starting
-//! the process with its variables set: [`settle`] re-executes the binary when they are not.
+//! the process with its variables set: the command line, which never loads libtorch, starts its
+//! worker process with them ([`Mode::variables`]).
 //!
 //! - [`Mode::Reproducible`] (the default): MKL's COMPATIBLE branch (the one fixed branch every
 //!   x86-64 processor accepts), ATen's `default` (baseline x86-64) kernels, one thread: the
@@ -14,15 +15,12 @@
 //!   thread: the same bytes only on the same kind of processor, so its stage keys carry the
 //!   processor and its kernel path.
 
-use std::ffi::{c_char, c_int, c_void, CStr, CString, OsString};
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
 /// Environment variable that names the mode (`reproducible` or `fast`).
 pub const MODE_ENV: &str = "MMOTS_NUMERIC";
-/// Set in the re-executed process, so that it never re-executes again.
-const SETTLED_ENV: &str = "MMOTS_NUMERIC_SETTLED";
 /// The libtorch version `tch` is built against (its build script checks it).
 pub const TORCH_VERSION: &str = "2.13.0";
 /// Threads of every libtorch and MKL pool, in both modes: the pipeline runs stages side by
@@ -97,16 +95,12 @@ impl Mode {
 
     /// What a stage key of a kind whose output depends on libtorch's kernels carries: the
     /// mode's fixed settings, and in the fast mode the processor and the kernel path it gets
-    /// (MKL's branch for it, ATen's widest kernels). Does no libtorch work (`mmots status`
-    /// computes keys too): MKL's branch is a look at the processor.
-    pub fn identity(self) -> Identity {
+    /// (MKL's branch for it, `mkl_auto_branch`, which only a process with libtorch can read,
+    /// and ATen's widest kernels). Does no libtorch work (`mmots status` computes keys too).
+    pub fn identity(self, mkl_auto_branch: Option<&str>) -> Identity {
         let (mkl, aten, cpu) = match self {
             Mode::Reproducible => ("COMPATIBLE".to_string(), "default".to_string(), None),
-            Mode::Fast => (
-                mkl_cbwr_auto().map_or_else(|| "unknown".to_string(), branch_name),
-                isa().to_string(),
-                Some(cpu_model()),
-            ),
+            Mode::Fast => (mkl_auto_branch.unwrap_or("unknown").to_string(), isa().to_string(), Some(cpu_model())),
         };
         Identity {
             mode: self,
@@ -117,63 +111,6 @@ impl Mode {
             cpu,
         }
     }
-
-    /// Check that the libraries compute as this mode says, reading back from inside the
-    /// process what they allow (MKL's branch, ATen's capability): the first libtorch work of a
-    /// process that trains. Returns the environment to record, or what is wrong.
-    pub fn check(self) -> Result<Environment, String> {
-        let env = Environment::read_back(self);
-        let want = self.identity();
-        let aten_ok = env.aten_capability.as_deref().is_none_or(|a| match self {
-            Mode::Reproducible => a.eq_ignore_ascii_case(&want.aten_capability),
-            // Fast: ATen's own pick. It can be below the best the processor has (no such build).
-            Mode::Fast => true,
-        });
-        let mkl_ok = match (self, env.mkl_cbwr.as_deref()) {
-            (Mode::Reproducible, Some(b)) => b == "COMPATIBLE",
-            _ => true,
-        };
-        if !aten_ok || !mkl_ok || env.threads != THREADS {
-            return Err(format!(
-                "numeric mode {self} is not in force in this process: MKL branch {}, ATen capability {}, {} thread(s) \
-                 (expected {}, {}, {THREADS}); start it through `mmots`, which sets them",
-                env.mkl_cbwr.as_deref().unwrap_or("unknown"),
-                env.aten_capability.as_deref().unwrap_or("unknown"),
-                env.threads,
-                want.mkl_cbwr,
-                want.aten_capability
-            ));
-        }
-        Ok(env)
-    }
-}
-
-/// Start this program again with `mode`'s variables unless they are set already; returns only
-/// when they are (or with the error of a failed `exec`). Call it first, before any libtorch
-/// call and before any thread starts.
-pub fn settle(mode: Mode) -> std::io::Result<()> {
-    if mode.in_force() {
-        return Ok(());
-    }
-    if std::env::var_os(SETTLED_ENV).is_some() {
-        return Err(std::io::Error::other(format!(
-            "numeric mode {mode}: the variables are still not set after re-executing (is something \
-             in the way, a wrapper that rewrites the environment?)"
-        )));
-    }
-    use std::os::unix::process::CommandExt;
-    let exe = std::env::current_exe()?;
-    let mut cmd = std::process::Command::new(exe);
-    let args: Vec<OsString> = std::env::args_os().skip(1).collect();
-    cmd.args(args);
-    for (k, v) in mode.variables() {
-        match v {
-            Some(v) => cmd.env(k, v),
-            None => cmd.env_remove(k),
-        };
-    }
-    cmd.env(SETTLED_ENV, mode.to_string());
-    Err(cmd.exec())
 }
 
 /// What the key of a libtorch-dependent stage carries (see [`Mode::identity`]).
@@ -219,24 +156,6 @@ pub struct Environment {
     pub isa: String,
 }
 
-impl Environment {
-    /// Read the libraries' settings back (this is a first use of MKL and ATen: call it only
-    /// once the mode is settled).
-    pub fn read_back(mode: Mode) -> Environment {
-        Environment {
-            mode,
-            torch: TORCH_VERSION.into(),
-            mkl: mkl_version(),
-            mkl_cbwr: mkl_cbwr_get(1).map(branch_name),
-            mkl_auto_branch: mkl_cbwr_auto().map(branch_name),
-            aten_capability: aten_capability(),
-            threads: tch::get_num_threads(),
-            cpu: cpu_model(),
-            isa: isa().into(),
-        }
-    }
-}
-
 /// The processor's model name (`/proc/cpuinfo`), or `unknown`.
 pub fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
@@ -269,36 +188,8 @@ pub fn isa() -> &'static str {
     "default"
 }
 
-fn symbol(name: &str) -> *mut c_void {
-    let c = CString::new(name).expect("no NUL");
-    // SAFETY: dlsym on the global namespace with a valid C string; libtorch is linked into
-    // the process, so its exported symbols are found there.
-    unsafe { libc::dlsym(libc::RTLD_DEFAULT, c.as_ptr()) }
-}
-
-/// `mkl_cbwr_get(what)` (exported by libtorch_cpu as `mkl_serv_cbwr_get`).
-fn mkl_cbwr_get(what: c_int) -> Option<c_int> {
-    let p = symbol("mkl_serv_cbwr_get");
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: the symbol is MKL's `int mkl_cbwr_get(int)`.
-    let f: extern "C" fn(c_int) -> c_int = unsafe { std::mem::transmute(p) };
-    Some(f(what))
-}
-
-fn mkl_cbwr_auto() -> Option<c_int> {
-    let p = symbol("mkl_serv_cbwr_get_auto_branch");
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: MKL's `int mkl_cbwr_get_auto_branch(void)`.
-    let f: extern "C" fn() -> c_int = unsafe { std::mem::transmute(p) };
-    Some(f())
-}
-
 /// MKL's branch constants (`mkl_cbwr.h`).
-fn branch_name(b: c_int) -> String {
+pub fn branch_name(b: i32) -> String {
     match b {
         0 => "OFF".into(),
         1 => "BRANCH_OFF".into(),
@@ -318,51 +209,6 @@ fn branch_name(b: c_int) -> String {
     }
 }
 
-fn mkl_version() -> Option<String> {
-    let p = symbol("MKL_Get_Version_String");
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: MKL's `void MKL_Get_Version_String(char* buf, int len)`; it writes a
-    // NUL-terminated string of at most `len` bytes.
-    let f: extern "C" fn(*mut c_char, c_int) = unsafe { std::mem::transmute(p) };
-    let mut buf = [0 as c_char; 256];
-    f(buf.as_mut_ptr(), buf.len() as c_int - 1);
-    // SAFETY: zero-initialised and written with a terminator within the buffer.
-    let s = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy().trim().to_string();
-    (!s.is_empty()).then_some(s)
-}
-
-/// libstdc++'s `std::string` (the C++11 ABI): pointer, length, then 16 bytes of inline buffer
-/// or the capacity.
-#[repr(C)]
-struct CxxString {
-    ptr: *const u8,
-    len: usize,
-    buf: [u8; 16],
-}
-
-/// ATen's `at::get_cpu_capability()`, which returns a `std::string` ("DEFAULT", "AVX2",
-/// "AVX512"). Its return value is built in memory the caller passes first (the Itanium ABI's
-/// hidden pointer), so it can be called as a C function of that pointer. The short strings it
-/// returns live in the inline buffer and need no freeing.
-fn aten_capability() -> Option<String> {
-    let p = symbol("_ZN2at18get_cpu_capabilityB5cxx11Ev");
-    if p.is_null() {
-        return None;
-    }
-    let mut out = std::mem::MaybeUninit::<CxxString>::uninit();
-    // SAFETY: see above; the function writes a valid std::string into `out`.
-    let f: extern "C" fn(*mut CxxString) = unsafe { std::mem::transmute(p) };
-    f(out.as_mut_ptr());
-    // SAFETY: initialised by the call.
-    let s = unsafe { out.assume_init_ref() };
-    // SAFETY: `ptr` points at `len` initialised bytes (the inline buffer for these short
-    // strings; a heap one, never seen, would be read and leaked, not freed).
-    let bytes = unsafe { std::slice::from_raw_parts(s.ptr, s.len) };
-    Some(String::from_utf8_lossy(bytes).into_owned())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -377,14 +223,14 @@ mod tests {
 
     #[test]
     fn the_fast_identity_names_the_processor_and_the_reproducible_one_does_not() {
-        let r = Mode::Reproducible.identity();
+        let r = Mode::Reproducible.identity(Some("AVX2"));
         assert_eq!(
             (r.mkl_cbwr.as_str(), r.aten_capability.as_str(), r.cpu.as_deref()),
             ("COMPATIBLE", "default", None)
         );
-        let f = Mode::Fast.identity();
+        let f = Mode::Fast.identity(Some("AVX2"));
         assert_eq!(f.cpu, Some(cpu_model()));
-        assert_eq!(f.aten_capability, isa());
+        assert_eq!((f.aten_capability.as_str(), f.mkl_cbwr.as_str()), (isa(), "AVX2"));
         assert_ne!(r, f);
     }
 }

@@ -1,0 +1,212 @@
+//! A worker process for the kinds that must not run in the process that plans: a kind whose
+//! code links a heavy native library (libtorch) declares [`StageKind::isolated`], and the
+//! runner hands its instances to the program set with [`Kinds::with_worker`], one process per
+//! instance. The planning process then never loads that library, and the worker starts with the
+//! environment the library reads at load time (its numeric settings) instead of re-executing.
+//!
+//! The protocol is private to the two ends, both built from this module: the runner writes a
+//! [`Request`] as one JSON document on the worker's stdin and closes it; the worker answers on
+//! the stdout it was started with, one JSON object a line (`{"progress": [units, message]}`, then
+//! one `{"output": ...}` or `{"error": ...}`), and sends whatever the stage prints to stderr.
+//! A cancelled run sends the worker SIGTERM (the stage sees its cancel flag and stops); a
+//! runner that dies takes its worker with it (SIGKILL on the parent's death), as an in-process
+//! stage would die, so a rerun never finds a worker still writing its scratch folder.
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader, Write};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::progress::StageProgress;
+use crate::stage::{InputArtifact, Kinds, StageContext, StageOutput};
+
+/// The program that runs isolated instances, and the environment it starts with.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Worker {
+    /// The executable.
+    pub program: PathBuf,
+    /// Arguments before the request (e.g. a subcommand).
+    pub args: Vec<String>,
+    /// Variables set (`Some`) or removed (`None`) in its environment.
+    pub env: Vec<(String, Option<String>)>,
+}
+
+/// One instance to run, as the worker receives it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// The kind's name.
+    pub kind: String,
+    /// The instance id.
+    pub instance: String,
+    /// Resolved parameters.
+    pub params: Value,
+    /// The instance's seed.
+    pub seed: u64,
+    /// The spec's scenario block (`Null` for kinds that do not use it).
+    pub scenario: Value,
+    /// Inputs by name.
+    pub inputs: BTreeMap<String, Vec<InputArtifact>>,
+    /// Where the outputs go.
+    pub out_dir: PathBuf,
+    /// The instance's checkpoint folder.
+    pub checkpoint: PathBuf,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum Reply {
+    Progress(u64, String),
+    Output(StageOutput),
+    Error(String),
+}
+
+impl Worker {
+    /// Run `req` in a fresh worker process, reporting its progress to `progress` and sending it
+    /// SIGTERM once `cancel` is set.
+    pub fn run(&self, req: &Request, progress: &dyn StageProgress, cancel: &AtomicBool) -> Result<StageOutput, String> {
+        let mut cmd = Command::new(&self.program);
+        cmd.args(&self.args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
+        for (k, v) in &self.env {
+            match v {
+                Some(v) => cmd.env(k, v),
+                None => cmd.env_remove(k),
+            };
+        }
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::unix::process::CommandExt;
+            // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
+            unsafe {
+                cmd.pre_exec(|| {
+                    if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+        }
+        let what = self.program.display().to_string();
+        let mut child = cmd.spawn().map_err(|e| format!("cannot start the worker {what}: {e}"))?;
+        let mut stdin = child.stdin.take().expect("piped");
+        let body = serde_json::to_vec(req).expect("serialisable");
+        let wrote = stdin.write_all(&body).and_then(|()| stdin.flush());
+        drop(stdin);
+        let stdout = child.stdout.take().expect("piped");
+        let (tx, rx) = std::sync::mpsc::channel::<std::io::Result<String>>();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let end = line.is_err();
+                if tx.send(line).is_err() || end {
+                    return;
+                }
+            }
+        });
+        let mut result: Option<Result<StageOutput, String>> = None;
+        let mut signalled = false;
+        loop {
+            if cancel.load(Ordering::Relaxed) && !signalled {
+                signalled = true;
+                // SAFETY: kill on our own child's pid.
+                unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            }
+            match rx.recv_timeout(Duration::from_millis(100)) {
+                Ok(Ok(line)) => match serde_json::from_str::<Reply>(&line) {
+                    Ok(Reply::Progress(n, msg)) => progress.inc(n, &msg),
+                    Ok(Reply::Output(o)) => result = Some(Ok(o)),
+                    Ok(Reply::Error(e)) => result = Some(Err(e)),
+                    Err(e) => result = Some(Err(format!("the worker {what} answered '{line}': {e}"))),
+                },
+                Ok(Err(e)) => {
+                    result.get_or_insert(Err(format!("reading the worker {what}: {e}")));
+                    break;
+                }
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+        let status = child.wait().map_err(|e| format!("waiting for the worker {what}: {e}"))?;
+        if let Err(e) = wrote {
+            result.get_or_insert(Err(format!("sending the request to the worker {what}: {e}")));
+        }
+        match result {
+            Some(r) => r,
+            None if signalled => Err("cancelled".into()),
+            None => Err(format!("the worker {what} ended ({status}) without an answer")),
+        }
+    }
+}
+
+struct Reporter<'a>(&'a std::sync::Mutex<std::fs::File>);
+
+impl StageProgress for Reporter<'_> {
+    fn inc(&self, n: u64, msg: &str) {
+        send(self.0, &Reply::Progress(n, msg.to_string()));
+    }
+}
+
+fn send(out: &std::sync::Mutex<std::fs::File>, r: &Reply) {
+    let mut line = serde_json::to_vec(r).expect("serialisable");
+    line.push(b'\n');
+    let mut f = out.lock().unwrap_or_else(|e| e.into_inner());
+    let _ = f.write_all(&line).and_then(|()| f.flush());
+}
+
+/// The worker's side, when it cannot run anything: answer the runner with `why`.
+pub fn refuse(why: &str) {
+    let mut line = serde_json::to_vec(&Reply::Error(why.to_string())).expect("serialisable");
+    line.push(b'\n');
+    let mut out = std::io::stdout();
+    let _ = out.write_all(&line).and_then(|()| out.flush());
+}
+
+/// The worker's side: read one [`Request`] from stdin, run it with `kinds` (which must hold the
+/// real implementation of its kind), answer on stdout. Whatever the stage writes to stdout goes
+/// to stderr instead, so it cannot break the protocol. `cancel` is the flag the worker's signal
+/// handler sets. Returns whether the stage succeeded.
+pub fn serve(kinds: &Kinds, cancel: &AtomicBool) -> bool {
+    use std::os::fd::FromRawFd;
+    // SAFETY: duplicate stdout for the protocol, then point fd 1 at stderr; both fds are ours.
+    let proto = unsafe {
+        let fd = libc::dup(1);
+        if fd < 0 || libc::dup2(2, 1) < 0 {
+            eprintln!("worker: cannot set up its output: {}", std::io::Error::last_os_error());
+            return false;
+        }
+        std::fs::File::from_raw_fd(fd)
+    };
+    let out = std::sync::Mutex::new(proto);
+    let mut body = String::new();
+    let result = std::io::Read::read_to_string(&mut std::io::stdin(), &mut body)
+        .map_err(|e| format!("worker: reading the request: {e}"))
+        .and_then(|_| serde_json::from_str::<Request>(&body).map_err(|e| format!("worker: the request: {e}")))
+        .and_then(|req| {
+            let kind = kinds.get(&req.kind).ok_or_else(|| format!("worker: no kind named '{}'", req.kind))?;
+            let reporter = Reporter(&out);
+            let ctx = StageContext {
+                instance: &req.instance,
+                params: &req.params,
+                seed: req.seed,
+                scenario: &req.scenario,
+                inputs: req.inputs.clone(),
+                out_dir: &req.out_dir,
+                progress: &reporter,
+                cancel,
+                checkpoint: &req.checkpoint,
+            };
+            kind.run(&ctx)
+        });
+    let ok = result.is_ok();
+    send(
+        &out,
+        &match result {
+            Ok(o) => Reply::Output(o),
+            Err(e) => Reply::Error(e),
+        },
+    );
+    ok
+}

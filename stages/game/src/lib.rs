@@ -1,0 +1,32 @@
+//! The pursuit-evasion game's stages for the pipeline, without libtorch: `scenario` (the
+//! spec's scenario block resolved), `rollout` (a policy's games to a registered Parquet data
+//! set), `evaluate` (per-episode results with fixed evaluation seeds) and `summary` (one table
+//! over every evaluation). Also the episode runner and the built-in policies that `mmots sim`
+//! shares. Trained policies come in through [`policy::ModelLoader`], which the training crate
+//! provides in the worker process.
+
+pub mod episode;
+pub mod evaluate;
+pub mod game;
+pub mod policy;
+pub mod rollout;
+pub mod scenario;
+pub mod summary;
+
+/// The kinds of this crate as the planning process has them: rollouts and evaluations of
+/// trained policies are isolated (they run in the worker, whose kinds have a loader).
+pub fn kinds(code_identity: &str) -> mmots_pipeline::Kinds {
+    with_loader(code_identity, None)
+}
+
+/// The kinds of this crate, trained policies opened by `loader`.
+pub fn with_loader(
+    code_identity: &str,
+    loader: Option<std::sync::Arc<dyn policy::ModelLoader>>,
+) -> mmots_pipeline::Kinds {
+    mmots_pipeline::Kinds::new(code_identity)
+        .with(scenario::ScenarioKind)
+        .with(rollout::RolloutKind { loader: loader.clone() })
+        .with(evaluate::EvaluateKind { loader })
+        .with(summary::SummaryKind)
+}

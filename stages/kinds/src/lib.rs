@@ -1,0 +1,47 @@
+//! The training stages as the pipeline sees them, without libtorch: `maisac`, `ippo` and
+//! `offline` with their parameters (parsed and checked once, in [`maisac::parse`] and the
+//! like), inputs, versions and resources, and the numeric modes libtorch computes in. The
+//! command line plans, keys and shows every stage with these; the trainings themselves are
+//! `mmots_train`'s, in the worker process, which gives each contract its `run`.
+
+pub mod maisac;
+pub mod numeric;
+pub mod offline;
+
+/// The code identity in every key: the name of the crate these stages came from before the
+/// game and the trainings were split (`mmots-flow`), kept so that the split did not change a
+/// key.
+pub const CODE_IDENTITY: &str = concat!("mmots-flow ", env!("CARGO_PKG_VERSION"));
+
+/// Every stage kind of the game and the trainings, as the planning process has them: the
+/// trainings, and rollouts and evaluations of trained policies, are isolated (they run in
+/// the worker).
+pub fn contracts() -> mmots_pipeline::Kinds {
+    mmots_game::kinds(CODE_IDENTITY)
+        .with(maisac::MaisacKind::default())
+        .with(maisac::IppoKind::default())
+        .with(offline::OfflineKind::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::{json, Value};
+
+    #[test]
+    fn the_planning_side_has_every_kind_and_isolates_the_trainings() {
+        let k = super::contracts();
+        assert_eq!(k.names(), ["evaluate", "ippo", "maisac", "offline", "rollout", "scenario", "summary"]);
+        for name in ["maisac", "ippo", "offline"] {
+            let kd = k.get(name).unwrap();
+            assert!(kd.isolated(&Value::Null) && kd.numeric(&Value::Null), "{name}");
+            assert!(!kd.outputs().is_empty(), "{name} declares its files");
+        }
+        let offline = k.get("offline").unwrap();
+        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "context": 5}), &Value::Null).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("context", "not a setting of bc"));
+        let e = k.get("maisac").unwrap().resolve(&json!({"episodes": 2, "shaping": {"safety": -1}}), &Value::Null);
+        assert_eq!(e.unwrap_err().path, "shaping.safety");
+        let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2}), &Value::Null).unwrap();
+        assert_eq!((ok["batch"].as_u64(), ok["hidden"].as_i64()), (Some(256), Some(256)), "defaults filled in: {ok}");
+    }
+}

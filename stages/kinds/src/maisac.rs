@@ -1,0 +1,445 @@
+//! The `maisac` stage (paper section V-B, Algorithm 1 lines 1-17): one SAC per vehicle in the
+//! stage-1 game (by default 2 pursuers each chasing its own slow evader, which respawns on
+//! capture). Writes the per-episode rewards (`history.csv`, for Figs 3-6), the expert
+//! checkpoint (the episode with the highest total pursuer reward, as in the paper), the
+//! suboptimal one (the checkpoint after episode floor(suboptimal_at x (episodes - 1)), early in
+//! training; default 20 %), one safetensors file per vehicle each, and `model.json`.
+//!
+//! With `select`, the expert is instead the candidate checkpoint (every `every`-th episode,
+//! and every episode that sets a new training record) with the highest mean pursuer reward
+//! over `episodes` games of the data-collection game for each number of pursuers in
+//! `pursuers` (the `selection` input's scenario against the scripted evader), played on seeds
+//! of their own; `selection.csv` lists the candidates.
+//!
+//! This is the kind's contract, without libtorch: its parameters (parsed and checked once
+//! here), inputs, version and resources. The training itself is the `run` function the
+//! training crate gives it (`mmots_train`), in the worker process; without one its instances
+//! are isolated.
+
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_sim::shaping::Shaping;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// The reward of every training episode (Figs 3-6), one row an episode.
+pub const HISTORY: OutputSpec = OutputSpec::file("history.csv");
+/// The model card: the trained vehicles, their observation sizes, the expert's and the
+/// suboptimal checkpoint's episodes and rewards.
+pub const MODEL_CARD: OutputSpec = OutputSpec::file("model.json");
+/// The expert's actor, one file a trained vehicle.
+pub const EXPERT: OutputSpec = OutputSpec::file("expert-*.safetensors");
+/// The suboptimal checkpoint's actor, one file a trained vehicle.
+pub const SUBOPTIMAL: OutputSpec = OutputSpec::file("suboptimal-*.safetensors");
+/// The candidates played when the expert is picked by playing (`select`).
+pub const SELECTION_CSV: OutputSpec = OutputSpec::optional("selection.csv");
+/// IPPO's final weights, one file a vehicle.
+pub const PPO: OutputSpec = OutputSpec::file("ppo-*.safetensors");
+
+/// What runs a kind's instance once its params are parsed: the training crate's code.
+pub type Run<P> = fn(&P, &StageContext<'_>) -> Result<StageOutput, String>;
+
+/// Parameters of a MAISAC run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaisacParams {
+    /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
+    /// x replicate), so a sweep over it gives independent runs that one report can gather
+    /// (a sweep over `seed` gives each its own report).
+    #[serde(default)]
+    pub replicate: u32,
+    /// Training episodes (Table I: 140).
+    pub episodes: u32,
+    /// Random-action steps before learning starts.
+    #[serde(default = "d_warmup")]
+    pub warmup: usize,
+    /// Batch size (Table I: 256).
+    #[serde(default = "d_batch")]
+    pub batch: usize,
+    /// Replay capacity per vehicle (Table I: 5e5).
+    #[serde(default = "d_replay")]
+    pub replay: usize,
+    /// Hidden width (Table I: 256).
+    #[serde(default = "d_hidden")]
+    pub hidden: i64,
+    /// Learning rate (Table I: 3e-4).
+    #[serde(default = "d_lr")]
+    pub lr: f64,
+    /// Reward multiplier before the replay buffer.
+    #[serde(default = "d_scale")]
+    pub reward_scale: f64,
+    /// Pursuers, each with its own evader in stage 1 (Table I: 2).
+    #[serde(default = "d_pursuers")]
+    pub pursuers: usize,
+    /// Stage of the game (default 1).
+    #[serde(default = "d_stage")]
+    pub stage: u8,
+    /// Step limit (default: the scenario's; Table I: 6000).
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+    /// Largest evader speed (stage 1's evaders are slow; default 1 m/s).
+    #[serde(default = "d_evader")]
+    pub evader_v_max: f64,
+    /// Where in training the suboptimal checkpoint is taken, as a fraction of the episodes.
+    #[serde(default = "d_sub")]
+    pub suboptimal_at: f64,
+    /// Whether the evaders learn too (default, as in the paper); when false they play the
+    /// scripted evader and the model holds the pursuers only.
+    #[serde(default = "d_true")]
+    pub learn_evaders: bool,
+    /// Pick the expert by playing candidate checkpoints (default: by training reward, as in
+    /// the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub select: Option<Selection>,
+    /// Games played side by side with one actor pass (default 1, the paper's).
+    #[serde(default = "d_games", skip_serializing_if = "is_one")]
+    pub games: usize,
+    /// Updates of every vehicle per environment step of one game (default 1, the paper's).
+    #[serde(default = "d_utd", skip_serializing_if = "is_one_f")]
+    pub utd: f64,
+    /// How many of the `games` are stage-2 games of the training scenario (all pursuers on one
+    /// evader of `stage2_evader_v_max`; default 0). Needs `learn_evaders: false`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub stage2_games: usize,
+    /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
+    #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
+    pub stage2_evader_v_max: f64,
+    /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
+    /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
+    #[serde(default, skip_serializing_if = "Shaping::is_default")]
+    pub shaping: Shaping,
+}
+
+fn d_games() -> usize {
+    1
+}
+fn d_utd() -> f64 {
+    1.0
+}
+fn d_evader2() -> f64 {
+    2.0
+}
+fn is_two(v: &f64) -> bool {
+    *v == 2.0
+}
+fn is_zero(v: &usize) -> bool {
+    *v == 0
+}
+fn is_one(v: &usize) -> bool {
+    *v == 1
+}
+fn is_one_f(v: &f64) -> bool {
+    *v == 1.0
+}
+
+/// How the expert is picked when it is picked by playing (the `select` parameter).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Selection {
+    /// Every `every`-th episode's checkpoint is a candidate (besides every training record).
+    pub every: u32,
+    /// Games each candidate plays.
+    pub episodes: u32,
+    /// Numbers of pursuers: each candidate plays `episodes` games with each (default [2], the
+    /// data sets' number); the score is the mean pursuer reward over all of them.
+    #[serde(default = "d_select_pursuers")]
+    pub pursuers: Vec<usize>,
+    /// Step limit of those games (default: the scenario's).
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+}
+
+/// Seeds of the selection games: game i uses the stage seed + this + i, apart from the
+/// evaluations' (`evaluate::SEED_OFFSET`) and the rollouts' (from 0).
+pub const SELECTION_SEED_OFFSET: u64 = 2_000_000;
+
+fn d_warmup() -> usize {
+    1000
+}
+fn d_batch() -> usize {
+    256
+}
+fn d_replay() -> usize {
+    500_000
+}
+fn d_hidden() -> i64 {
+    256
+}
+fn d_lr() -> f64 {
+    3e-4
+}
+fn d_scale() -> f64 {
+    0.01
+}
+fn d_pursuers() -> usize {
+    2
+}
+fn d_select_pursuers() -> Vec<usize> {
+    vec![2]
+}
+fn d_stage() -> u8 {
+    1
+}
+fn d_evader() -> f64 {
+    1.0
+}
+fn d_sub() -> f64 {
+    0.2
+}
+fn d_true() -> bool {
+    true
+}
+
+/// The checks that MAISAC and IPPO share: the game they train in and the common settings.
+#[allow(clippy::too_many_arguments)]
+fn check_training(
+    episodes: u32,
+    hidden: i64,
+    lr: f64,
+    reward_scale: f64,
+    pursuers: usize,
+    stage: u8,
+    evader_v_max: f64,
+) -> Result<(), ParamError> {
+    let checks: [(&str, bool, String); 7] = [
+        ("episodes", (1..=100_000).contains(&episodes), format!("expected 1..=100000, found {episodes}")),
+        ("hidden", (1..=4096).contains(&hidden), format!("expected 1..=4096, found {hidden}")),
+        ("lr", lr.is_finite() && lr > 0.0 && lr < 1.0, format!("expected 0 < lr < 1, found {lr}")),
+        (
+            "reward_scale",
+            reward_scale.is_finite() && reward_scale > 0.0,
+            format!("expected a positive number, found {reward_scale}"),
+        ),
+        ("pursuers", (1..=16).contains(&pursuers), format!("expected 1..=16, found {pursuers}")),
+        ("stage", (1..=2).contains(&stage), format!("expected 1 or 2, found {stage}")),
+        (
+            "evader_v_max",
+            evader_v_max.is_finite() && evader_v_max > 0.0 && evader_v_max <= 20.0,
+            format!("expected 0 < v <= 20 m/s, found {evader_v_max}"),
+        ),
+    ];
+    first_failure(checks)
+}
+
+/// The first failed check as an error naming its key.
+fn first_failure<const N: usize>(checks: [(&str, bool, String); N]) -> Result<(), ParamError> {
+    match checks.into_iter().find(|c| !c.1) {
+        Some((k, _, msg)) => Err(ParamError::new(k, msg)),
+        None => Ok(()),
+    }
+}
+
+/// Parse and check a `maisac` stage's params; errors name the key below `params`.
+pub fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
+    let p: MaisacParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    check_training(p.episodes, p.hidden, p.lr, p.reward_scale, p.pursuers, p.stage, p.evader_v_max)?;
+    first_failure([
+        ("batch", (1..=65_536).contains(&p.batch), format!("expected 1..=65536, found {}", p.batch)),
+        ("replay", p.replay >= p.batch && p.replay <= 50_000_000, format!("expected batch..=5e7, found {}", p.replay)),
+        ("suboptimal_at", (0.0..=1.0).contains(&p.suboptimal_at), format!("expected 0..=1, found {}", p.suboptimal_at)),
+        ("games", (1..=256).contains(&p.games), format!("expected 1..=256, found {}", p.games)),
+        ("utd", p.utd.is_finite() && p.utd > 0.0 && p.utd <= 64.0, format!("expected 0 < utd <= 64, found {}", p.utd)),
+    ])?;
+    p.shaping.check().map_err(|(k, m)| ParamError::new(format!("shaping.{k}"), m))?;
+    first_failure([
+        (
+            "stage2_games",
+            p.stage2_games <= p.games && (p.stage2_games == 0 || !p.learn_evaders),
+            format!("expected at most `games` ({}), with learn_evaders: false; found {}", p.games, p.stage2_games),
+        ),
+        (
+            "stage2_evader_v_max",
+            p.stage2_evader_v_max.is_finite() && p.stage2_evader_v_max > 0.0 && p.stage2_evader_v_max <= 20.0,
+            format!("expected 0 < v <= 20 m/s, found {}", p.stage2_evader_v_max),
+        ),
+    ])?;
+    if let Some(sel) = &p.select {
+        first_failure([
+            ("select.every", (1..=100_000).contains(&sel.every), format!("expected 1..=100000, found {}", sel.every)),
+            (
+                "select.episodes",
+                (1..=10_000).contains(&sel.episodes),
+                format!("expected 1..=10000, found {}", sel.episodes),
+            ),
+            (
+                "select.pursuers",
+                !sel.pursuers.is_empty() && sel.pursuers.iter().all(|n| (1..=16).contains(n)),
+                format!("expected a list of numbers in 1..=16, found {:?}", sel.pursuers),
+            ),
+            ("select.max_steps", sel.max_steps != Some(0), "expected at least 1".to_string()),
+        ])?;
+    }
+    Ok(p)
+}
+
+/// The `maisac` kind.
+#[derive(Clone, Copy, Default)]
+pub struct MaisacKind {
+    /// The training (none: isolated, it runs in the worker).
+    pub run: Option<Run<MaisacParams>>,
+}
+
+impl StageKind for MaisacKind {
+    /// A training: Table I's scale runs for hours (the `paper` profile sets its own).
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        mmots_pipeline::resources::Resources::sized(1, "4G", "24h")
+    }
+    fn name(&self) -> &'static str {
+        "maisac"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[HISTORY, MODEL_CARD, EXPERT, SUBOPTIMAL, SELECTION_CSV]
+    }
+    fn version(&self) -> u32 {
+        // 2: one actor pass over (s, s') per update and the soft update as a lerp.
+        // 3: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
+        // 4: the vehicles of a role as one batched ensemble, every one updated every step.
+        // 5: the fused Adam (`mmots_learn::optim`); `select.pursuers` a list.
+        // 6: history.csv has captures, penalty steps, contact ends and the reward by term;
+        //    `games`, `utd` and `shaping`.
+        // 7: history.csv says the stage of each game (`stage2_games`).
+        // 8: with several games, the step runs beside the updates, which draw before it.
+        8
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[
+            InputSpec { name: "scenario", all: false, optional: false },
+            InputSpec { name: "selection", all: false, optional: true },
+        ]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+    }
+    fn numeric(&self, _: &Value) -> bool {
+        true
+    }
+    fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
+        if params.get("select").is_some_and(|v| !v.is_null()) {
+            vec!["scenario", "selection"]
+        } else {
+            vec!["scenario"]
+        }
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        params["episodes"].as_u64().unwrap_or(1)
+    }
+    fn isolated(&self, _: &Value) -> bool {
+        self.run.is_none()
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let run = self.run.ok_or("maisac runs in the worker process (this one has no libtorch)")?;
+        let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        run(&p, ctx)
+    }
+}
+
+/// Parameters of an IPPO run (the baseline of Fig 3): the game of a MAISAC run and PPO's own
+/// settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IppoParams {
+    /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
+    /// x replicate), so a sweep over it gives independent runs that one report can gather
+    /// (a sweep over `seed` gives each its own report).
+    #[serde(default)]
+    pub replicate: u32,
+    /// Training episodes.
+    pub episodes: u32,
+    /// Hidden width.
+    #[serde(default = "d_hidden")]
+    pub hidden: i64,
+    /// Learning rate.
+    #[serde(default = "d_lr")]
+    pub lr: f64,
+    /// Reward multiplier.
+    #[serde(default = "d_scale")]
+    pub reward_scale: f64,
+    /// Steps of one vehicle per rollout.
+    #[serde(default = "d_horizon")]
+    pub horizon: usize,
+    /// Epochs per rollout.
+    #[serde(default = "d_epochs")]
+    pub epochs: usize,
+    /// Minibatch size.
+    #[serde(default = "d_minibatch")]
+    pub minibatch: usize,
+    /// Pursuers (stage 1: each with its own evader).
+    #[serde(default = "d_pursuers")]
+    pub pursuers: usize,
+    /// Stage of the game.
+    #[serde(default = "d_stage")]
+    pub stage: u8,
+    /// Step limit.
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+    /// Largest evader speed.
+    #[serde(default = "d_evader")]
+    pub evader_v_max: f64,
+}
+
+fn d_horizon() -> usize {
+    2048
+}
+fn d_epochs() -> usize {
+    10
+}
+fn d_minibatch() -> usize {
+    64
+}
+
+/// Parse and check an `ippo` stage's params.
+pub fn parse_ippo(params: &Value) -> Result<IppoParams, ParamError> {
+    let p: IppoParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    check_training(p.episodes, p.hidden, p.lr, p.reward_scale, p.pursuers, p.stage, p.evader_v_max)?;
+    first_failure([
+        ("horizon", (1..=1_000_000).contains(&p.horizon), format!("expected 1..=1000000, found {}", p.horizon)),
+        ("epochs", (1..=1000).contains(&p.epochs), format!("expected 1..=1000, found {}", p.epochs)),
+        ("minibatch", (1..=65_536).contains(&p.minibatch), format!("expected 1..=65536, found {}", p.minibatch)),
+    ])?;
+    Ok(p)
+}
+
+/// The `ippo` kind: one PPO per vehicle in the game of a MAISAC run; writes `history.csv` in
+/// the same format as `maisac` (for Fig 3) and the final weights per vehicle.
+#[derive(Clone, Copy, Default)]
+pub struct IppoKind {
+    /// The training (none: isolated, it runs in the worker).
+    pub run: Option<Run<IppoParams>>,
+}
+
+impl StageKind for IppoKind {
+    /// A training, like MAISAC's.
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        mmots_pipeline::resources::Resources::sized(1, "4G", "24h")
+    }
+    fn name(&self) -> &'static str {
+        "ippo"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[HISTORY, PPO]
+    }
+    fn version(&self) -> u32 {
+        // 2: torch's draws seeded per draw (`mmots_learn::draw`).
+        // 3: history.csv has captures, penalty steps, contact ends and the reward by term.
+        3
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[InputSpec { name: "scenario", all: false, optional: false }]
+    }
+    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+        Ok(serde_json::to_value(parse_ippo(params)?).expect("serialisable"))
+    }
+    fn numeric(&self, _: &Value) -> bool {
+        true
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        params["episodes"].as_u64().unwrap_or(1)
+    }
+    fn isolated(&self, _: &Value) -> bool {
+        self.run.is_none()
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+        let run = self.run.ok_or("ippo runs in the worker process (this one has no libtorch)")?;
+        let p = parse_ippo(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        run(&p, ctx)
+    }
+}

@@ -1,0 +1,22 @@
+//! The training stages on libtorch: the `run` of each training contract of `mmots_kinds`
+//! (MAISAC and IPPO online, MAIDT, BC and CQL offline), trained policies for the game's
+//! rollouts and evaluations ([`policy::Loader`]), and the numeric environment read back. The
+//! worker process runs stages with [`kinds`]; the command line never links this crate.
+
+pub mod maisac;
+pub mod numeric;
+pub mod offline;
+pub mod policy;
+
+use std::sync::Arc;
+
+use mmots_kinds::maisac::{IppoKind, MaisacKind};
+use mmots_kinds::offline::OfflineKind;
+
+/// Every kind of the game and the trainings with its implementation: what the worker runs.
+pub fn kinds() -> mmots_pipeline::Kinds {
+    mmots_game::with_loader(mmots_kinds::CODE_IDENTITY, Some(Arc::new(policy::Loader)))
+        .with(MaisacKind { run: Some(maisac::run_maisac) })
+        .with(IppoKind { run: Some(maisac::run_ippo) })
+        .with(OfflineKind { run: Some(offline::run_offline) })
+}

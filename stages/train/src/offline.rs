@@ -1,0 +1,281 @@
+//! The `offline` stage (paper section V-C, Algorithm 1 lines 18-30): one model per vehicle of
+//! a rollout's data set, trained by MAIDT (a Decision Transformer per vehicle, eqs 34-37),
+//! behaviour cloning or CQL. Every vehicle's model learns from that vehicle's rows only
+//! (decentralised). Writes `<algo>-<vehicle>.safetensors` per vehicle, `model.json` (the
+//! card: settings, observation statistics, target returns) and `loss.csv` (Fig 8: the loss of
+//! every vehicle every 50 updates).
+//!
+//! The training itself; the kind's contract (params, input, version) is
+//! `mmots_kinds::offline`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+use mmots_kinds::offline::{self, Algo, OfflineParams};
+use mmots_learn::bc::{Bc, BcConfig};
+use mmots_learn::cql::{Cql, CqlConfig};
+use mmots_learn::dt::{DecisionTransformer, DtConfig};
+use mmots_learn::maisac::from_command;
+use mmots_learn::offline::{LossCurve, Normaliser, OfflineData, Trajectory};
+use mmots_pipeline::{StageContext, StageOutput};
+use mmots_sim::{Action, Role, ScenarioConfig};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// What `model.json` of an offline stage holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OfflineCard {
+    /// The learner.
+    pub algo: Algo,
+    /// Trained vehicles in order: name and role.
+    pub agents: Vec<(String, Role)>,
+    /// Observation size per vehicle.
+    pub obs_dims: Vec<usize>,
+    /// Observation statistics per vehicle.
+    pub norms: Vec<Normaliser>,
+    /// Best episode return per vehicle in the data.
+    pub best_returns: Vec<f64>,
+    /// MAIDT: the target return per vehicle.
+    pub target_returns: Vec<f64>,
+    /// MAIDT settings.
+    pub dt: Option<DtConfig>,
+    /// BC settings.
+    pub bc: Option<BcConfig>,
+    /// CQL settings.
+    pub cql: Option<CqlConfig>,
+    /// Where the data came from (the rollout's `dataset.json`).
+    pub data: Value,
+}
+/// The DT settings, with `max_timestep` from the data's step limit.
+pub fn dt_config(p: &OfflineParams, max_timestep: i64) -> DtConfig {
+    let d = DtConfig::default();
+    DtConfig {
+        context: p.context.unwrap_or(d.context),
+        width: p.width.unwrap_or(d.width),
+        layers: p.layers.unwrap_or(d.layers),
+        heads: p.heads.unwrap_or(d.heads),
+        dropout: p.dropout.unwrap_or(d.dropout),
+        lr: p.lr.unwrap_or(d.lr),
+        weight_decay: p.weight_decay.unwrap_or(d.weight_decay),
+        warmup: p.warmup.unwrap_or((p.steps / 10).clamp(1, 1000)),
+        clip: p.clip.unwrap_or(d.clip),
+        batch: p.batch.unwrap_or(d.batch),
+        steps: p.steps,
+        rtg_scale: p.rtg_scale.unwrap_or(d.rtg_scale),
+        max_timestep,
+    }
+}
+
+/// The BC settings.
+pub fn bc_config(p: &OfflineParams) -> BcConfig {
+    let d = BcConfig::default();
+    BcConfig {
+        hidden: p.hidden.unwrap_or(d.hidden),
+        lr: p.lr.unwrap_or(d.lr),
+        batch: p.batch.unwrap_or(d.batch),
+        steps: p.steps,
+    }
+}
+
+/// The CQL settings.
+pub fn cql_config(p: &OfflineParams) -> CqlConfig {
+    let d = CqlConfig::default();
+    CqlConfig {
+        hidden: p.hidden.unwrap_or(d.hidden),
+        policy_lr: p.policy_lr.unwrap_or(d.policy_lr),
+        q_lr: p.q_lr.unwrap_or(d.q_lr),
+        weight: p.cql_weight.unwrap_or(d.weight),
+        samples: p.samples.unwrap_or(d.samples),
+        batch: p.batch.unwrap_or(d.batch),
+        steps: p.steps,
+        reward_scale: p.reward_scale.unwrap_or(d.reward_scale),
+        ..d
+    }
+}
+
+/// A rollout's data set split by vehicle: names and roles, and each vehicle's trajectories
+/// with actions mapped back to [-1, 1] by its role's limits.
+pub struct VehicleData {
+    /// Vehicle names and roles, in agent order.
+    pub agents: Vec<(String, Role)>,
+    /// Each vehicle's data.
+    pub data: Vec<OfflineData>,
+    /// The scenario the data was recorded in.
+    pub scenario: ScenarioConfig,
+}
+
+/// Read a trajectory file into per-vehicle data.
+pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
+    let t = mmots_traj::read(path).map_err(|e| e.to_string())?;
+    let meta: BTreeMap<&str, &str> = t.metadata.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    let scenario: ScenarioConfig = serde_json::from_str(
+        meta.get("mmots.scenario").ok_or_else(|| format!("{}: no mmots.scenario metadata", path.display()))?,
+    )
+    .map_err(|e| format!("{}: mmots.scenario: {e}", path.display()))?;
+    let n = t.agent.iter().map(|&a| a as usize + 1).max().unwrap_or(0);
+    if n == 0 {
+        return Err(format!("{}: no rows", path.display()));
+    }
+    let np = scenario.pursuers;
+    let mut agents = Vec::with_capacity(n);
+    let mut data = Vec::with_capacity(n);
+    for i in 0..n {
+        let role = if i < np { Role::Pursuer } else { Role::Evader };
+        let name = if i < np { format!("pursuer_{i}") } else { format!("evader_{}", i - np) };
+        agents.push((name, role));
+        data.push(OfflineData { obs_dim: 0, act_dim: 2, trajectories: Vec::new() });
+    }
+    // Rows are in step order within an episode; one open trajectory per vehicle.
+    let mut open: Vec<Option<(u32, Trajectory)>> = vec![None; n];
+    for r in 0..t.step.len() {
+        let i = t.agent[r] as usize;
+        let role = agents[i].1;
+        if t.role[r] != role.as_str() {
+            return Err(format!(
+                "{}: row {r}: agent {i} is a {}, the scenario says {}",
+                path.display(),
+                t.role[r],
+                role.as_str()
+            ));
+        }
+        let limits = if role == Role::Pursuer { &scenario.pursuer } else { &scenario.evader };
+        let ep = t.episode[r];
+        if open[i].as_ref().is_some_and(|(e, _)| *e != ep) {
+            let (_, tr) = open[i].take().expect("checked");
+            data[i].trajectories.push(tr);
+        }
+        let (_, tr) = open[i].get_or_insert_with(|| (ep, Trajectory::default()));
+        let obs = &t.obs[r];
+        if data[i].obs_dim == 0 {
+            data[i].obs_dim = obs.len();
+        } else if data[i].obs_dim != obs.len() {
+            return Err(format!(
+                "{}: row {r}: observation of {} values, earlier {}",
+                path.display(),
+                obs.len(),
+                data[i].obs_dim
+            ));
+        }
+        tr.obs.extend_from_slice(obs);
+        let a = from_command(Action::new(t.action_v[r], t.action_w[r]), limits);
+        tr.act.extend(a.iter().map(|x| x.clamp(-1.0, 1.0)));
+        tr.rew.push(t.reward[r] as f32);
+        tr.rtg.push(t.return_to_go[r] as f32);
+        tr.terminated = t.terminated[r];
+    }
+    for (i, o) in open.into_iter().enumerate() {
+        if let Some((_, tr)) = o {
+            data[i].trajectories.push(tr);
+        }
+    }
+    Ok(VehicleData { agents, data, scenario })
+}
+/// Train an `offline` instance.
+pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    let input = ctx.input("data")?;
+    let mut vd = read_vehicle_data(input.file(mmots_game::rollout::DATA.name)?)?;
+    if let Some(roles) = &p.roles {
+        let keep: Vec<bool> = vd.agents.iter().map(|(_, r)| roles.contains(r)).collect();
+        let mut k = keep.iter();
+        vd.agents.retain(|_| *k.next().expect("one flag per vehicle"));
+        let mut k = keep.iter();
+        vd.data.retain(|_| *k.next().expect("one flag per vehicle"));
+        if vd.agents.is_empty() {
+            return Err(format!("roles {roles:?}: the data set has no vehicle of these roles"));
+        }
+    }
+    let data_info: Value = match input.files.get(mmots_game::rollout::DATASET_JSON.name) {
+        Some(f) => serde_json::from_slice(&std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?)
+            .map_err(|e| format!("{}: {e}", f.display()))?,
+        None => Value::Null,
+    };
+    let out = ctx.out_dir;
+    let algo = p.algo;
+    let n = vd.agents.len();
+    let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
+    let mut target_returns = Vec::new();
+    let max_t = vd.scenario.max_steps as i64;
+    // The bar has steps/50 units for the whole stage: vehicle i's step s is at
+    // (i * steps + s) / (50 n) of it.
+    let total_units = (p.steps as u64).div_ceil(50);
+    let done = std::cell::Cell::new(0u64);
+    let advance = |i: usize, s: u64, msg: &str| {
+        let at = ((i as u64 * p.steps as u64 + s) * total_units) / (p.steps as u64 * n as u64);
+        if at > done.get() {
+            ctx.progress.inc(at - done.get(), msg);
+            done.set(at);
+        }
+    };
+    for (i, ((name, _), data)) in vd.agents.iter().zip(&vd.data).enumerate() {
+        if data.steps() == 0 {
+            return Err(format!("{name} has no step in the data set"));
+        }
+        // Each vehicle's seed differs, so that two vehicles with the same data still differ.
+        let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
+        let file = out.join(format!("{}-{name}.safetensors", algo.name()));
+        let curve = match algo {
+            Algo::Maidt => {
+                let cfg = dt_config(p, max_t);
+                let (dt, curve) = DecisionTransformer::train(data, &cfg, seed, |step, loss| {
+                    if ctx.cancelled() {
+                        return Err("cancelled".into());
+                    }
+                    advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
+                    Ok(())
+                })?;
+                dt.save(&file).map_err(|e| e.to_string())?;
+                target_returns.push(p.target_return.unwrap_or_else(|| data.best_return()));
+                curve
+            }
+            Algo::Bc => {
+                let (bc, curve) = Bc::train(data, &bc_config(p), seed).map_err(|e| e.to_string())?;
+                bc.save(&file).map_err(|e| e.to_string())?;
+                curve
+            }
+            Algo::Cql => {
+                let (cql, curve) = Cql::train(data, &cql_config(p), seed).map_err(|e| e.to_string())?;
+                cql.save_actor(&file).map_err(|e| e.to_string())?;
+                curve
+            }
+        };
+        if algo != Algo::Maidt {
+            let units = (p.steps as u64).div_ceil(50);
+            ctx.progress
+                .inc(units, &format!("{name}: {} steps, loss {:.4}", p.steps, curve.loss.last().unwrap_or(&f64::NAN)));
+        }
+        if ctx.cancelled() {
+            return Err("cancelled".into());
+        }
+        curves.push(curve);
+    }
+    let mut csv = String::from("step");
+    for (name, _) in &vd.agents {
+        let _ = write!(csv, ",{name}");
+    }
+    csv.push('\n');
+    let rows = curves.iter().map(|c| c.step.len()).min().unwrap_or(0);
+    for r in 0..rows {
+        let _ = write!(csv, "{}", curves[0].step[r]);
+        for c in &curves {
+            let _ = write!(csv, ",{:.6}", c.loss[r]);
+        }
+        csv.push('\n');
+    }
+    let card = OfflineCard {
+        algo,
+        agents: vd.agents.clone(),
+        obs_dims: vd.data.iter().map(|d| d.obs_dim).collect(),
+        norms: vd.data.iter().map(OfflineData::normaliser).collect(),
+        best_returns: vd.data.iter().map(OfflineData::best_return).collect(),
+        target_returns,
+        dt: (algo == Algo::Maidt).then(|| dt_config(p, max_t)),
+        bc: (algo == Algo::Bc).then(|| bc_config(p)),
+        cql: (algo == Algo::Cql).then(|| cql_config(p)),
+        data: data_info,
+    };
+    std::fs::write(out.join(offline::LOSS.name), csv).map_err(|e| e.to_string())?;
+    std::fs::write(out.join(offline::MODEL_CARD.name), serde_json::to_vec_pretty(&card).expect("serialisable"))
+        .map_err(|e| e.to_string())?;
+    Ok(StageOutput::default())
+}
