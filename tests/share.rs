@@ -434,14 +434,14 @@ for role in ("pursuer", "evader"):
     let printed = String::from_utf8_lossy(&o.stdout);
     assert!(printed.contains("pursuer ") && printed.contains("evader "), "{printed}");
 
-    // The README's lines, on this data set.
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    // The guide's lines, on this data set.
+    let readme = std::fs::read_to_string(root().join("docs/guide.md")).unwrap();
     let block = readme
         .split("```python\n")
         .skip(1)
         .map(|b| b.split("```").next().unwrap())
         .find(|b| b.contains("minari.load_dataset"))
-        .expect("the README shows how to load a Minari export")
+        .expect("the guide shows how to load a Minari export")
         .replace("quick-expert", "smoke-scripted");
     assert_eq!(block.lines().count(), 3, "three lines:\n{block}");
     let check = format!("{block}assert len(obs) == len(act) == len(rew) == len(term) == len(trunc) == {}\n", {
@@ -459,7 +459,7 @@ for role in ("pursuer", "evader"):
         pursuer_rows
     });
     let o = Command::new(&python).args(["-c", &check]).env("MINARI_DATASETS_PATH", ws.path("minari")).output().unwrap();
-    assert!(o.status.success(), "the README's lines failed:\n{check}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "the guide's lines failed:\n{check}\n{}", String::from_utf8_lossy(&o.stderr));
 
     // Back into a fresh registry: the same content, so the same data set.
     let b = places("b", "reg-b");
