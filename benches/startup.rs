@@ -3,7 +3,7 @@
 //! every process that computes with libtorch does). `cargo bench --bench startup`.
 //!
 //! - `--help`
-//! - `status` of experiments/smoke.yaml against an empty store (plans and keys 16 instances)
+//! - `status` of experiments/smoke.yaml against an empty store (plans and keys 10 instances)
 //! - `scenario` (the simple preset, resolved, as JSON)
 //! - `sim`: one 1-step episode to Parquet
 //! - `datasets list` of an empty registry
