@@ -5,6 +5,7 @@
 
 pub mod error;
 pub mod executor;
+pub mod gc;
 pub mod key;
 pub mod lockfile;
 pub mod plan;

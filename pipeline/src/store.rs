@@ -416,22 +416,10 @@ impl Store {
         Ok(r)
     }
 
-    /// Remove every manifest and blob that the recorded lockfiles and registries (plus
-    /// `extra_keys` and `extra_blobs`) do not reach. Stale scratch folders go too.
-    pub fn gc(&self, extra_keys: &BTreeSet<String>, extra_blobs: &BTreeSet<String>) -> Result<GcReport> {
-        let mut keys = extra_keys.clone();
-        let mut blobs = extra_blobs.clone();
-        let roots = self.roots()?;
-        for l in &roots.lockfiles {
-            if let Ok(lf) = crate::lockfile::Lockfile::read(l) {
-                keys.extend(lf.instances.iter().map(|i| i.key.clone()));
-            }
-        }
-        for reg in &roots.registries {
-            if let Ok(r) = crate::registry::Registry::open(reg) {
-                blobs.extend(r.all_blobs());
-            }
-        }
+    /// Remove every manifest whose key is not in `keys`, then every blob that neither `blobs`
+    /// nor a kept manifest names. What to keep is decided above the store ([`crate::gc`]).
+    pub fn sweep(&self, keys: &BTreeSet<String>, blobs: &BTreeSet<String>) -> Result<GcReport> {
+        let mut blobs = blobs.clone();
         let mut rep = GcReport::default();
         for m in self.all_manifests() {
             let stem = m.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
