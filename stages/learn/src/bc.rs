@@ -84,12 +84,7 @@ impl Bc {
         })
     }
 
-    /// Save the weights (safetensors).
-    pub fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
-        self.vs.save(path)
-    }
-
-    /// Load weights saved by [`Bc::save`] into a network of the given sizes.
+    /// Load weights saved by [`Network::save`](crate::Network::save) into a network of the given sizes.
     pub fn load(
         path: &std::path::Path,
         obs_dim: usize,
@@ -98,12 +93,16 @@ impl Bc {
         norm: Normaliser,
     ) -> Result<Self, tch::TchError> {
         let mut bc = Self::build(obs_dim, act_dim, hidden, norm, true);
-        crate::load_safetensors(&mut bc.vs, path)?;
+        crate::Network::fill_from(&mut bc, path)?;
         Ok(bc)
     }
+}
 
-    /// Every weight, sorted by name.
-    pub fn weights(&self) -> Vec<f32> {
-        crate::flat_weights(&[&self.vs])
+impl crate::Network for Bc {
+    fn var_store(&self) -> &nn::VarStore {
+        &self.vs
+    }
+    fn var_store_mut(&mut self) -> &mut nn::VarStore {
+        &mut self.vs
     }
 }

@@ -287,12 +287,7 @@ impl DecisionTransformer {
         crate::optim::Adam::adamw(&self.vs, self.cfg.lr, self.cfg.weight_decay)
     }
 
-    /// Save the weights (safetensors).
-    pub fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
-        self.vs.save(path)
-    }
-
-    /// Load weights saved by [`DecisionTransformer::save`].
+    /// Load weights saved by [`Network::save`](crate::Network::save).
     pub fn load(
         path: &std::path::Path,
         obs_dim: usize,
@@ -301,13 +296,8 @@ impl DecisionTransformer {
         norm: Normaliser,
     ) -> Result<Self, tch::TchError> {
         let mut dt = Self::build(obs_dim, act_dim, cfg, norm, true);
-        crate::load_safetensors(&mut dt.vs, path)?;
+        crate::Network::fill_from(&mut dt, path)?;
         Ok(dt)
-    }
-
-    /// Every weight, sorted by name.
-    pub fn weights(&self) -> Vec<f32> {
-        crate::flat_weights(&[&self.vs])
     }
 }
 
@@ -506,5 +496,14 @@ impl DecisionTransformer {
         let last = out.select(1, k - 1).contiguous();
         let flat: Vec<f32> = Vec::try_from(last.view([-1])).expect("float tensor");
         flat.chunks(a as usize).map(<[f32]>::to_vec).collect()
+    }
+}
+
+impl crate::Network for DecisionTransformer {
+    fn var_store(&self) -> &nn::VarStore {
+        &self.vs
+    }
+    fn var_store_mut(&mut self) -> &mut nn::VarStore {
+        &mut self.vs
     }
 }

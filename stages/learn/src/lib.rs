@@ -127,6 +127,29 @@ pub fn mse(net: &impl Module, x: &tch::Tensor, y: &tch::Tensor) -> tch::Tensor {
     (net.forward(x) - y).pow_tensor_scalar(2).mean(tch::Kind::Float)
 }
 
+/// A network that keeps its weights in one [`nn::VarStore`] and is saved as one safetensors
+/// file: the Decision Transformer, BC. Saving, loading back and comparing weights are the same
+/// for every such network.
+pub trait Network {
+    /// Its weights.
+    fn var_store(&self) -> &nn::VarStore;
+    /// Its weights, to fill.
+    fn var_store_mut(&mut self) -> &mut nn::VarStore;
+    /// Write the weights to `path` (safetensors).
+    fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.var_store().save(path)
+    }
+    /// Fill the weights from a file written by [`Network::save`] into a network of the same
+    /// sizes, checking every name and shape.
+    fn fill_from(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        load_safetensors(self.var_store_mut(), path)
+    }
+    /// Every weight, sorted by name.
+    fn weights(&self) -> Vec<f32> {
+        flat_weights(&[self.var_store()])
+    }
+}
+
 /// Copy the tensors of a safetensors file into `vs`, checking every name and shape.
 pub fn load_safetensors(vs: &mut nn::VarStore, path: &std::path::Path) -> Result<(), tch::TchError> {
     let saved: std::collections::HashMap<String, tch::Tensor> =

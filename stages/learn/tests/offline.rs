@@ -8,6 +8,7 @@ use mmots_learn::cql::{Cql, CqlConfig};
 use mmots_learn::dt::{DecisionTransformer, DtActor, DtConfig, SegmentSampler};
 use mmots_learn::offline::{OfflineData, Trajectory};
 use mmots_learn::sac::{Sac, SacConfig};
+use mmots_learn::Network;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tch::{Kind, Tensor};

@@ -18,6 +18,7 @@ use mmots_learn::cql::{Cql, CqlConfig};
 use mmots_learn::dt::{DecisionTransformer, DtConfig};
 use mmots_learn::maisac::from_command;
 use mmots_learn::offline::{LossCurve, Normaliser, OfflineData, Trajectory};
+use mmots_learn::Network;
 use mmots_pipeline::{StageContext, StageOutput};
 use mmots_sim::{Action, Role, ScenarioConfig};
 use serde::{Deserialize, Serialize};
