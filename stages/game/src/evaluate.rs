@@ -7,21 +7,17 @@
 
 use std::sync::{Arc, Mutex};
 
-use arrow_array::builder::{BooleanBuilder, Float64Builder, ListBuilder, StringBuilder, UInt32Builder, UInt64Builder};
-use arrow_array::{ArrayRef, RecordBatch};
 use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
 use mmots_safety::{FilterConfig, FilterStats, Filtered};
 use mmots_sim::policy::Policy;
 use mmots_sim::{EndReason, Env, Role};
-use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
-use parquet::file::properties::WriterProperties;
 use serde_json::{json, Value};
 
 use crate::episode::run_episodes;
 use crate::game::{policy_name, Game};
 use crate::rollout::{policy_set, take};
 use crate::scenario::read_scenario;
+use crate::table::EvalRecord;
 
 /// One row an episode (the evaluation table).
 pub const EVAL_TABLE: OutputSpec = OutputSpec::file("eval.parquet");
@@ -149,22 +145,7 @@ impl StageKind for EvaluateKind {
         let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
         let set = policy_set(ctx, &game, self.loader.as_deref())?;
         let np = cfg.pursuers;
-        let (mut scen, mut pol, mut epol) = (StringBuilder::new(), StringBuilder::new(), StringBuilder::new());
-        let (mut pursuers, mut episode, mut steps, mut captures) =
-            (UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new());
-        let (mut collisions, mut boundary, mut ventries, mut vends) =
-            (UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new(), UInt32Builder::new());
-        let mut seed_col = UInt64Builder::new();
-        let (mut preward, mut ereward, mut first) =
-            (Float64Builder::new(), Float64Builder::new(), Float64Builder::new());
-        let mut vehicle_rewards = ListBuilder::new(Float64Builder::new());
-        let mut captured = BooleanBuilder::new();
-        let mut end = StringBuilder::new();
-        let mut filtered = BooleanBuilder::new();
-        let (mut f_steps, mut f_solved, mut f_relaxed, mut f_failed) =
-            (UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new(), UInt64Builder::new());
-        let mut term_cols: [Float64Builder; 4] = std::array::from_fn(|_| Float64Builder::new());
-        let (mut c_steps, mut v_steps) = (UInt32Builder::new(), UInt32Builder::new());
+        let mut rows = Vec::with_capacity(game.episodes as usize);
         // Games side by side, BATCH at a time: a Decision Transformer computes all its
         // vehicles of all of them in one pass (other policies act one vehicle at a time).
         let mut done = Vec::with_capacity(game.episodes as usize);
@@ -200,29 +181,6 @@ impl StageKind for EvaluateKind {
             let pr: f64 = s.rewards[..np].iter().sum();
             let count = |f: &dyn Fn(EndReason) -> bool| s.ends[..np].iter().flatten().filter(|e| f(**e)).count() as u32;
             let caught: u32 = s.captures[..np].iter().sum();
-            scen.append_value(&cfg.name);
-            pol.append_value(&policy_label);
-            epol.append_value(policy_name(game.evader()));
-            pursuers.append_value(np as u32);
-            episode.append_value(ep);
-            seed_col.append_value(seed);
-            preward.append_value(pr);
-            ereward.append_value(s.rewards[np..].iter().sum());
-            vehicle_rewards.values().append_slice(&s.rewards);
-            vehicle_rewards.append(true);
-            captures.append_value(caught);
-            captured.append_value(caught > 0);
-            first.append_option(s.first_capture.map(|t| t as f64 * cfg.dt));
-            collisions.append_value(count(&|e| e == EndReason::Collision));
-            boundary.append_value(count(&|e| e == EndReason::Boundary));
-            ventries.append_value(s.vortex_entries[..np].iter().sum());
-            vends.append_value(count(&|e| e == EndReason::Vortex));
-            steps.append_value(s.steps);
-            for (k, col) in term_cols.iter_mut().enumerate() {
-                col.append_value(s.terms[..np].iter().map(|t| t[k]).sum());
-            }
-            c_steps.append_value(s.collision_steps[..np].iter().sum());
-            v_steps.append_value(s.vortex_steps[..np].iter().sum());
             let why = if caught > 0 {
                 "captured"
             } else if s.steps >= cfg.max_steps {
@@ -234,54 +192,34 @@ impl StageKind for EvaluateKind {
             } else {
                 "pursuers-lost"
             };
-            end.append_value(why);
             let st = *stats.lock().unwrap_or_else(|e| e.into_inner());
-            filtered.append_value(filter.is_some());
-            f_steps.append_value(st.steps);
-            f_solved.append_value(st.solved);
-            f_relaxed.append_value(st.relaxed);
-            f_failed.append_value(st.failed);
+            rows.push(EvalRecord {
+                scenario: cfg.name.clone(),
+                policy: policy_label.clone(),
+                evader_policy: policy_name(game.evader()).into(),
+                pursuers: np as u32,
+                episode: ep,
+                seed,
+                pursuer_reward: pr,
+                evader_reward: s.rewards[np..].iter().sum(),
+                vehicle_rewards: s.rewards.clone(),
+                captures: caught,
+                captured: caught > 0,
+                first_capture_s: s.first_capture.map(|t| t as f64 * cfg.dt),
+                collisions: count(&|e| e == EndReason::Collision),
+                boundary: count(&|e| e == EndReason::Boundary),
+                vortex_entries: s.vortex_entries[..np].iter().sum(),
+                vortex_ends: count(&|e| e == EndReason::Vortex),
+                steps: s.steps,
+                end: why.into(),
+                filtered: filter.is_some(),
+                filter: [st.steps, st.solved, st.relaxed, st.failed],
+                terms: std::array::from_fn(|k| s.terms[..np].iter().map(|t| t[k]).sum()),
+                penalty_steps: [s.collision_steps[..np].iter().sum(), s.vortex_steps[..np].iter().sum()],
+            });
             ctx.progress.inc(1, &format!("episode {ep}: pursuer reward {pr:.1}"));
         }
-        let [mut t_c, mut t_e1, mut t_e2, mut t_t] = term_cols;
-        let cols: Vec<(&str, ArrayRef)> = vec![
-            ("scenario", Arc::new(scen.finish())),
-            ("policy", Arc::new(pol.finish())),
-            ("evader_policy", Arc::new(epol.finish())),
-            ("pursuers", Arc::new(pursuers.finish())),
-            ("episode", Arc::new(episode.finish())),
-            ("seed", Arc::new(seed_col.finish())),
-            ("pursuer_reward", Arc::new(preward.finish())),
-            ("evader_reward", Arc::new(ereward.finish())),
-            ("vehicle_rewards", Arc::new(vehicle_rewards.finish())),
-            ("captures", Arc::new(captures.finish())),
-            ("captured", Arc::new(captured.finish())),
-            ("first_capture_s", Arc::new(first.finish())),
-            ("collisions", Arc::new(collisions.finish())),
-            ("boundary", Arc::new(boundary.finish())),
-            ("vortex_entries", Arc::new(ventries.finish())),
-            ("vortex_ends", Arc::new(vends.finish())),
-            ("steps", Arc::new(steps.finish())),
-            ("end", Arc::new(end.finish())),
-            ("filtered", Arc::new(filtered.finish())),
-            ("filter_steps", Arc::new(f_steps.finish())),
-            ("filter_solved", Arc::new(f_solved.finish())),
-            ("filter_relaxed", Arc::new(f_relaxed.finish())),
-            ("filter_failed", Arc::new(f_failed.finish())),
-            ("pursuer_r_collision", Arc::new(t_c.finish())),
-            ("pursuer_r_approach", Arc::new(t_e1.finish())),
-            ("pursuer_r_capture", Arc::new(t_e2.finish())),
-            ("pursuer_r_vortex", Arc::new(t_t.finish())),
-            ("collision_penalty_steps", Arc::new(c_steps.finish())),
-            ("vortex_penalty_steps", Arc::new(v_steps.finish())),
-        ];
-        let batch = RecordBatch::try_from_iter(cols).map_err(|e| e.to_string())?;
-        let path = ctx.out_dir.join(EVAL_TABLE.name);
-        let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
-        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
-        w.write(&batch).map_err(|e| e.to_string())?;
-        w.close().map_err(|e| e.to_string())?;
+        crate::table::write(&ctx.out_dir.join(EVAL_TABLE.name), &rows)?;
         Ok(StageOutput::default())
     }
 }

@@ -12,6 +12,7 @@ pub mod policy;
 pub mod rollout;
 pub mod scenario;
 pub mod summary;
+pub mod table;
 
 /// The kinds of this crate as the planning process has them: rollouts and evaluations of
 /// trained policies are isolated (they run in the worker, whose kinds have a loader).

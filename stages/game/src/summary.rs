@@ -4,11 +4,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use arrow_array::cast::AsArray;
-use arrow_array::types::{Float64Type, UInt32Type};
-use arrow_array::Array;
 use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde_json::Value;
 
 /// The `summary` kind.
@@ -61,54 +57,21 @@ impl StageKind for SummaryKind {
         let mut groups: BTreeMap<(String, String, String, u32), Group> = BTreeMap::new();
         for art in ctx.inputs.get("evals").map(Vec::as_slice).unwrap_or(&[]) {
             let p = art.file(crate::evaluate::EVAL_TABLE.name)?;
-            let f = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
-                .and_then(|b| b.build())
-                .map_err(|e| format!("{}: {e}", p.display()))?;
-            for batch in reader {
-                let b = batch.map_err(|e| format!("{}: {e}", p.display()))?;
-                let col = |n: &str| b.column_by_name(n).ok_or_else(|| format!("{}: no column {n}", p.display()));
-                let (scen, pol, epol) = (
-                    col("scenario")?.as_string::<i32>(),
-                    col("policy")?.as_string::<i32>(),
-                    col("evader_policy")?.as_string::<i32>(),
-                );
-                let np = col("pursuers")?.as_primitive::<UInt32Type>();
-                let rew = col("pursuer_reward")?.as_primitive::<Float64Type>();
-                let cap = col("captured")?.as_boolean();
-                let first = col("first_capture_s")?.as_primitive::<Float64Type>();
-                let coll = col("collisions")?.as_primitive::<UInt32Type>();
-                let bound = col("boundary")?.as_primitive::<UInt32Type>();
-                let vort = col("vortex_entries")?.as_primitive::<UInt32Type>();
-                let vends = col("vortex_ends")?.as_primitive::<UInt32Type>();
-                let terms = [
-                    col("pursuer_r_collision")?.as_primitive::<Float64Type>(),
-                    col("pursuer_r_approach")?.as_primitive::<Float64Type>(),
-                    col("pursuer_r_capture")?.as_primitive::<Float64Type>(),
-                    col("pursuer_r_vortex")?.as_primitive::<Float64Type>(),
-                ];
-                let psteps = [
-                    col("collision_penalty_steps")?.as_primitive::<UInt32Type>(),
-                    col("vortex_penalty_steps")?.as_primitive::<UInt32Type>(),
-                ];
-                for r in 0..b.num_rows() {
-                    let g = groups
-                        .entry((scen.value(r).into(), pol.value(r).into(), epol.value(r).into(), np.value(r)))
-                        .or_default();
-                    g.rewards.push(rew.value(r));
-                    g.captured += cap.value(r) as u32;
-                    if first.is_valid(r) {
-                        g.first_capture.push(first.value(r));
-                    }
-                    g.collisions += coll.value(r) + bound.value(r);
-                    g.vortex_entries += vort.value(r);
-                    g.contact_ends += coll.value(r) + bound.value(r) + vends.value(r);
-                    for (acc, t) in g.terms.iter_mut().zip(&terms) {
-                        *acc += t.value(r);
-                    }
-                    for (acc, t) in g.penalty_steps.iter_mut().zip(&psteps) {
-                        *acc += t.value(r) as u64;
-                    }
+            for r in crate::table::read(p)? {
+                let g = groups.entry((r.scenario, r.policy, r.evader_policy, r.pursuers)).or_default();
+                g.rewards.push(r.pursuer_reward);
+                g.captured += r.captured as u32;
+                if let Some(t) = r.first_capture_s {
+                    g.first_capture.push(t);
+                }
+                g.collisions += r.collisions + r.boundary;
+                g.vortex_entries += r.vortex_entries;
+                g.contact_ends += r.collisions + r.boundary + r.vortex_ends;
+                for (acc, t) in g.terms.iter_mut().zip(r.terms) {
+                    *acc += t;
+                }
+                for (acc, t) in g.penalty_steps.iter_mut().zip(r.penalty_steps) {
+                    *acc += t as u64;
                 }
             }
         }

@@ -1,5 +1,5 @@
 //! The `report` stage: the paper's figures (PNG and SVG, drawn with plotters and the bundled
-//! font), tables computed with polars from the evaluation Parquet files, and `report.md`, which
+//! font), tables computed from the evaluation Parquet files, and `report.md`, which
 //! embeds the figures, names the stage keys and data sets each came from, and sets the results
 //! beside the paper's. Everything is a function of the inputs' bytes, so a warm re-run gives
 //! the same files.

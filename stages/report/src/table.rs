@@ -1,6 +1,7 @@
-//! The evaluation table (polars over every evaluation's Parquet file) and Fig 13: mean and
-//! variance of the pursuers' total reward per policy, scenario and number of pursuers, with
-//! the interquartile mean and its 95 % stratified-bootstrap interval (Agarwal et al. 2021).
+//! The evaluation table (every evaluation's Parquet file, read with `mmots_game::table`) and
+//! Fig 13: mean and variance of the pursuers' total reward per policy, scenario and number of
+//! pursuers, with the interquartile mean and its 95 % stratified-bootstrap interval (Agarwal et
+//! al. 2021).
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -8,7 +9,6 @@ use std::path::Path;
 
 use mmots_pipeline::InputArtifact;
 use mmots_plot::lines::{draw_lines, Chart, Series};
-use polars::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -48,17 +48,6 @@ pub struct EvalRow {
     pub penalty_steps: [f64; 2],
 }
 
-/// Columns of an evaluation summed per cell: the weighted terms, penalty steps, contact ends.
-const SUMS: [&str; 7] = [
-    "pursuer_r_collision",
-    "pursuer_r_approach",
-    "pursuer_r_capture",
-    "pursuer_r_vortex",
-    "collision_penalty_steps",
-    "vortex_penalty_steps",
-    "contact_ends",
-];
-
 pub use mmots_traj::stats::{iqm, wilson};
 
 /// The 95 % percentile interval of the IQM over `reps` stratified resamples: each stratum is
@@ -81,73 +70,45 @@ pub fn stratified_bootstrap_iqm(strata: &[Vec<f64>], reps: usize, seed: u64) -> 
     (at(0.025), at(0.975))
 }
 
-fn pl(e: PolarsError) -> String {
-    format!("polars: {e}")
-}
-
-/// Read every evaluation with polars and summarise it.
+/// Read every evaluation (`mmots_game::table`) and summarise it: one row per scenario, policy
+/// and number of pursuers, the evaluations of one cell (several seeds of a spec) pooled and
+/// kept apart as the bootstrap's strata, in the order of their instance ids.
 pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<EvalRow>, String> {
-    let mut frames = Vec::with_capacity(arts.len());
+    // Per (scenario, policy, pursuers, instance): the rewards in episode order, the captures,
+    // collisions, and the sums of the weighted terms, penalty steps and contact ends.
+    type Group = (Vec<f64>, f64, f64, [f64; 7]);
+    let mut groups: BTreeMap<(String, String, u32, String), Group> = BTreeMap::new();
     for a in arts {
-        let path = a.file(mmots_game::evaluate::EVAL_TABLE.name)?;
-        let pl_path = PlRefPath::try_from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let lf = LazyFrame::scan_parquet(pl_path, ScanArgsParquet::default())
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .select([
-                col("scenario"),
-                col("policy"),
-                col("pursuers").cast(DataType::UInt32),
-                col("pursuer_reward"),
-                col("captured").cast(DataType::Float64),
-                col("collisions").cast(DataType::Float64),
-                col("pursuer_r_collision"),
-                col("pursuer_r_approach"),
-                col("pursuer_r_capture"),
-                col("pursuer_r_vortex"),
-                col("collision_penalty_steps").cast(DataType::Float64),
-                col("vortex_penalty_steps").cast(DataType::Float64),
-                (col("collisions").cast(DataType::Float64)
-                    + col("boundary").cast(DataType::Float64)
-                    + col("vortex_ends").cast(DataType::Float64))
-                .alias("contact_ends"),
-            ])
-            .with_column(lit(a.instance.clone()).alias("instance"));
-        frames.push(lf);
+        for r in mmots_game::table::read(a.file(mmots_game::evaluate::EVAL_TABLE.name)?)? {
+            let g = groups.entry((r.scenario, r.policy, r.pursuers, a.instance.clone())).or_default();
+            g.0.push(r.pursuer_reward);
+            g.1 += f64::from(u8::from(r.captured));
+            g.2 += f64::from(r.collisions);
+            let contact = f64::from(r.collisions) + f64::from(r.boundary) + f64::from(r.vortex_ends);
+            let row = [
+                r.terms[0],
+                r.terms[1],
+                r.terms[2],
+                r.terms[3],
+                f64::from(r.penalty_steps[0]),
+                f64::from(r.penalty_steps[1]),
+                contact,
+            ];
+            for (acc, v) in g.3.iter_mut().zip(row) {
+                *acc += v;
+            }
+        }
     }
-    let df = concat(frames, UnionArgs::default())
-        .map_err(pl)?
-        .group_by([col("scenario"), col("policy"), col("pursuers"), col("instance")])
-        .agg(
-            [col("pursuer_reward").alias("rewards"), col("captured").sum(), col("collisions").sum()]
-                .into_iter()
-                .chain(SUMS.iter().map(|c| col(*c).sum()))
-                .collect::<Vec<_>>(),
-        )
-        .sort(["scenario", "policy", "pursuers", "instance"], SortMultipleOptions::default())
-        .collect()
-        .map_err(pl)?;
-    // Pool the instances of one cell (several seeds of a spec), keeping them as strata.
+    // Pool the instances of one cell, keeping them as strata.
     type Cell = (Vec<Vec<f64>>, f64, f64, [f64; 7]);
     let mut cells: BTreeMap<(String, String, u32), Cell> = BTreeMap::new();
-    let s = |n: &str| df.column(n).map_err(pl);
-    let (sc, po, pu) =
-        (s("scenario")?.str().map_err(pl)?, s("policy")?.str().map_err(pl)?, s("pursuers")?.u32().map_err(pl)?);
-    let (rw, ca, co) =
-        (s("rewards")?.list().map_err(pl)?, s("captured")?.f64().map_err(pl)?, s("collisions")?.f64().map_err(pl)?);
-    let sums: Vec<_> =
-        SUMS.iter().map(|c| s(c).and_then(|x| x.f64().map_err(pl).cloned())).collect::<Result<_, _>>()?;
-    for i in 0..df.height() {
-        let key = (sc.get(i).unwrap_or("").to_string(), po.get(i).unwrap_or("").to_string(), pu.get(i).unwrap_or(0));
-        let rewards: Vec<f64> = match rw.get_as_series(i) {
-            Some(series) => series.f64().map_err(pl)?.iter().flatten().collect(),
-            None => Vec::new(),
-        };
-        let e = cells.entry(key).or_insert((Vec::new(), 0.0, 0.0, [0.0; 7]));
+    for ((scenario, policy, pursuers, _), (rewards, caps, cols, sums)) in groups {
+        let e = cells.entry((scenario, policy, pursuers)).or_insert((Vec::new(), 0.0, 0.0, [0.0; 7]));
         e.0.push(rewards);
-        e.1 += ca.get(i).unwrap_or(0.0);
-        e.2 += co.get(i).unwrap_or(0.0);
-        for (acc, c) in e.3.iter_mut().zip(&sums) {
-            *acc += c.get(i).unwrap_or(0.0);
+        e.1 += caps;
+        e.2 += cols;
+        for (acc, c) in e.3.iter_mut().zip(sums) {
+            *acc += c;
         }
     }
     let mut rows = Vec::new();
