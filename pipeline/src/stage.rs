@@ -321,12 +321,6 @@ impl Kinds {
         self.worker.as_ref()
     }
 
-    /// Add every kind of `other` (its code identity and settings are not taken).
-    pub fn merge(mut self, other: Kinds) -> Self {
-        self.kinds.extend(other.kinds);
-        self
-    }
-
     /// Add a kind.
     pub fn with(mut self, k: impl StageKind + 'static) -> Self {
         self.kinds.insert(k.name(), Box::new(k));

@@ -66,17 +66,23 @@ enum Reply {
 }
 
 impl Worker {
-    /// Run `req` in a fresh worker process, reporting its progress to `progress` and sending it
-    /// SIGTERM once `cancel` is set.
-    pub fn run(&self, req: &Request, progress: &dyn StageProgress, cancel: &AtomicBool) -> Result<StageOutput, String> {
+    /// The program with its environment (no arguments yet), for any command of the worker.
+    pub fn command(&self) -> Command {
         let mut cmd = Command::new(&self.program);
-        cmd.args(&self.args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
         for (k, v) in &self.env {
             match v {
                 Some(v) => cmd.env(k, v),
                 None => cmd.env_remove(k),
             };
         }
+        cmd
+    }
+
+    /// Run `req` in a fresh worker process, reporting its progress to `progress` and sending it
+    /// SIGTERM once `cancel` is set.
+    pub fn run(&self, req: &Request, progress: &dyn StageProgress, cancel: &AtomicBool) -> Result<StageOutput, String> {
+        let mut cmd = self.command();
+        cmd.args(&self.args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
         #[cfg(target_os = "linux")]
         {
             use std::os::unix::process::CommandExt;

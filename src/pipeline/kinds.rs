@@ -43,15 +43,9 @@ pub(crate) fn worker(mode: Mode) -> mmots_pipeline::Worker {
 /// identity keys carry (one start of the worker, which loads libtorch: about a second).
 pub fn worker_numeric(mode: Mode) -> Result<(numeric::Environment, numeric::Identity)> {
     let w = worker(mode);
-    let mut cmd = std::process::Command::new(&w.program);
-    cmd.args(["numeric", "--numeric", &mode.to_string()]);
-    for (k, v) in &w.env {
-        match v {
-            Some(v) => cmd.env(k, v),
-            None => cmd.env_remove(k),
-        };
-    }
-    let out = cmd
+    let out = w
+        .command()
+        .args(["numeric", "--numeric", &mode.to_string()])
         .stderr(std::process::Stdio::inherit())
         .output()
         .with_context(|| format!("cannot start the worker {}", w.program.display()))?;

@@ -88,11 +88,6 @@ impl Mode {
         v
     }
 
-    /// Whether this process was started with the mode's variables.
-    pub fn in_force(self) -> bool {
-        self.variables().iter().all(|(k, want)| std::env::var(k).ok().as_deref() == *want)
-    }
-
     /// What a stage key of a kind whose output depends on libtorch's kernels carries: the
     /// mode's fixed settings, and in the fast mode the processor and the kernel path it gets
     /// (MKL's branch for it, `mkl_auto_branch`, which only a process with libtorch can read,
