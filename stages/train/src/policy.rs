@@ -45,6 +45,7 @@ impl ModelLoader for Loader {
 }
 
 impl TrainedModel for Model {
+    /// The policy `which` for vehicle k of `role`.
     fn policy(
         &self,
         which: PolicyChoice,
@@ -52,11 +53,67 @@ impl TrainedModel for Model {
         k: usize,
         obs_dim: usize,
     ) -> Result<Box<dyn Policy + Send>, String> {
-        Model::policy(self, which, role, k, obs_dim)
+        let t = self.pick(role, k, obs_dim)?;
+        match (&self.card, algo_of(which)) {
+            (Card::Maisac(c), None) => {
+                let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
+                let actor =
+                    Actor::load(self.path(&file)?, obs_dim as i64, 2, c.hidden).map_err(|e| format!("{file}: {e}"))?;
+                Ok(Box::new(SacPolicy::new(actor)))
+            }
+            (Card::Offline(c), Some(algo)) if algo == c.algo => {
+                let file = format!("{}-{}.safetensors", algo.name(), c.agents[t].0);
+                let path = self.path(&file)?;
+                let norm = c.norms[t].clone();
+                let e = |e: mmots_learn::TchError| format!("{file}: {e}");
+                Ok(match algo {
+                    Algo::Maidt => {
+                        let cfg = c.dt.ok_or("the MAIDT card has no settings")?;
+                        let mut dts = lock(&self.dts);
+                        let shared = match dts.get(&file) {
+                            Some(d) => d.clone(),
+                            None => {
+                                let dt = DecisionTransformer::load(path, obs_dim, 2, cfg, norm).map_err(e)?;
+                                let d = Arc::new(Mutex::new(DtBatch { dt, queue: Vec::new(), out: Vec::new() }));
+                                dts.insert(file.clone(), d.clone());
+                                d
+                            }
+                        };
+                        let state = DtState::new(&lock(&shared).dt, c.target_returns[t]);
+                        Box::new(DtPolicy { shared, state, slot: None })
+                    }
+                    Algo::Bc => {
+                        let cfg = c.bc.ok_or("the BC card has no settings")?;
+                        Box::new(BcPolicy(Bc::load(path, obs_dim, 2, cfg.hidden, norm).map_err(e)?))
+                    }
+                    Algo::Cql => {
+                        let cfg = c.cql.ok_or("the CQL card has no settings")?;
+                        let actor = Actor::load(path, obs_dim as i64, 2, cfg.hidden).map_err(e)?;
+                        Box::new(NormalisedSac { actor, norm })
+                    }
+                })
+            }
+            (Card::Maisac(_), Some(_)) => Err(format!(
+                "policy '{}' needs an offline model; model {} is a MAISAC run",
+                which.name(),
+                self.instance
+            )),
+            (Card::Offline(c), _) => Err(format!(
+                "policy '{}' does not fit model {}, an offline model trained by {}",
+                which.name(),
+                self.instance,
+                c.algo.name()
+            )),
+        }
     }
+
+    /// Compute every queued request of every Decision Transformer of this model.
     fn flush(&self) {
-        Model::flush(self)
+        for dt in lock(&self.dts).values() {
+            lock(dt).flush();
+        }
     }
+
     fn training(&self, which: PolicyChoice) -> Option<(u32, f64)> {
         let card = self.maisac()?;
         match which {
@@ -126,7 +183,7 @@ impl std::fmt::Debug for Model {
 }
 
 /// A Decision Transformer that vehicles of several games act with, one forward pass for all
-/// their queued requests ([`Policy::request`], then [`Model::flush`]).
+/// their queued requests ([`Policy::request`], then [`TrainedModel::flush`]).
 pub type SharedDt = Arc<Mutex<DtBatch>>;
 
 /// A Decision Transformer and its queue of requests.
@@ -161,13 +218,6 @@ impl Model {
             Card::Maisac(serde_json::from_value(v).map_err(|e| format!("{}: {e}", p.display()))?)
         };
         Ok(Self { card, instance: art.instance.clone(), files: art.files.clone(), dts: Default::default() })
-    }
-
-    /// Compute every queued request of every Decision Transformer of this model.
-    pub fn flush(&self) {
-        for dt in lock(&self.dts).values() {
-            lock(dt).flush();
-        }
     }
 
     /// The card.
@@ -205,68 +255,6 @@ impl Model {
 
     fn path(&self, file: &str) -> Result<&std::path::Path, String> {
         self.files.get(file).map(PathBuf::as_path).ok_or_else(|| format!("model {} has no file {file}", self.instance))
-    }
-
-    /// The policy `which` for vehicle k of `role`.
-    fn policy(
-        &self,
-        which: PolicyChoice,
-        role: Role,
-        k: usize,
-        obs_dim: usize,
-    ) -> Result<Box<dyn Policy + Send>, String> {
-        let t = self.pick(role, k, obs_dim)?;
-        match (&self.card, algo_of(which)) {
-            (Card::Maisac(c), None) => {
-                let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
-                let actor =
-                    Actor::load(self.path(&file)?, obs_dim as i64, 2, c.hidden).map_err(|e| format!("{file}: {e}"))?;
-                Ok(Box::new(SacPolicy::new(actor)))
-            }
-            (Card::Offline(c), Some(algo)) if algo == c.algo => {
-                let file = format!("{}-{}.safetensors", algo.name(), c.agents[t].0);
-                let path = self.path(&file)?;
-                let norm = c.norms[t].clone();
-                let e = |e: mmots_learn::TchError| format!("{file}: {e}");
-                Ok(match algo {
-                    Algo::Maidt => {
-                        let cfg = c.dt.ok_or("the MAIDT card has no settings")?;
-                        let mut dts = lock(&self.dts);
-                        let shared = match dts.get(&file) {
-                            Some(d) => d.clone(),
-                            None => {
-                                let dt = DecisionTransformer::load(path, obs_dim, 2, cfg, norm).map_err(e)?;
-                                let d = Arc::new(Mutex::new(DtBatch { dt, queue: Vec::new(), out: Vec::new() }));
-                                dts.insert(file.clone(), d.clone());
-                                d
-                            }
-                        };
-                        let state = DtState::new(&lock(&shared).dt, c.target_returns[t]);
-                        Box::new(DtPolicy { shared, state, slot: None })
-                    }
-                    Algo::Bc => {
-                        let cfg = c.bc.ok_or("the BC card has no settings")?;
-                        Box::new(BcPolicy(Bc::load(path, obs_dim, 2, cfg.hidden, norm).map_err(e)?))
-                    }
-                    Algo::Cql => {
-                        let cfg = c.cql.ok_or("the CQL card has no settings")?;
-                        let actor = Actor::load(path, obs_dim as i64, 2, cfg.hidden).map_err(e)?;
-                        Box::new(NormalisedSac { actor, norm })
-                    }
-                })
-            }
-            (Card::Maisac(_), Some(_)) => Err(format!(
-                "policy '{}' needs an offline model; model {} is a MAISAC run",
-                which.name(),
-                self.instance
-            )),
-            (Card::Offline(c), _) => Err(format!(
-                "policy '{}' does not fit model {}, an offline model trained by {}",
-                which.name(),
-                self.instance,
-                c.algo.name()
-            )),
-        }
     }
 }
 
