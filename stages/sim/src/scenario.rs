@@ -104,12 +104,23 @@ pub enum Observation {
     /// own position, the goal distance on a 100 m scale and the nearest teammate
     /// (docs/model.md, "Observation").
     Extended,
+    /// The extended observation followed by the nearest vortex's danger region (where the
+    /// current alone reaches the safe current): the signed distance to its edge on a 100 m
+    /// scale and the sine and cosine of the bearing to its centre. Section III's HADCP
+    /// long-range profile reveals the vortex centres, as the scripted policies use them
+    /// (docs/model.md, "Observation").
+    ExtendedVortex,
 }
 
 impl Observation {
     /// Whether it is the paper's.
     pub fn is_paper(&self) -> bool {
         *self == Observation::Paper
+    }
+
+    /// Whether it has the extended entries.
+    pub fn is_extended(&self) -> bool {
+        matches!(self, Observation::Extended | Observation::ExtendedVortex)
     }
 }
 

@@ -316,3 +316,34 @@ mod invariants {
         }
     }
 }
+
+#[test]
+fn extended_vortex_observation_points_at_the_nearest_danger_region() {
+    use mmots_sim::Observation;
+    let mut cfg = scenario(2, 2, DynamicsMode::Kinematic);
+    cfg.observation = Observation::ExtendedVortex;
+    let mut env = Env::new(cfg.clone()).unwrap();
+    env.reset(3).unwrap();
+    let v = env.current_field().vortices[0];
+    let r = env.danger_radius(0);
+    // Pursuer 0 40 m due west of the first vortex's danger edge, heading north: the vortex
+    // lies to its right (bearing -pi/2).
+    park(&mut env);
+    env.place(0, v.x - r - 40.0, v.y, std::f64::consts::FRAC_PI_2);
+    let o = env.obs(0);
+    let n = o.len();
+    assert_eq!(n, env.obs_size(Role::Pursuer));
+    let names = mmots_sim::obs_names(Role::Pursuer, cfg.sonar.beams, cfg.observation);
+    assert_eq!(names.len(), n);
+    assert_eq!(names[n - 3], "vortex_danger_edge_distance/100m");
+    assert!((o[n - 3] - 0.4).abs() < 0.02, "edge distance {}", o[n - 3]);
+    assert!((o[n - 2] + 1.0).abs() < 0.02, "sin bearing {}", o[n - 2]);
+    assert!(o[n - 1].abs() < 0.05, "cos bearing {}", o[n - 1]);
+    // Inside the region the distance is negative.
+    env.place(0, v.x - r + 10.0, v.y, 0.0);
+    let o = env.obs(0);
+    assert!(o[n - 3] < 0.0, "inside: {}", o[n - 3]);
+    // The extended observation is the same without the last three entries.
+    cfg.observation = Observation::Extended;
+    assert_eq!(env.obs_size(Role::Pursuer), Env::new(cfg).unwrap().obs_size(Role::Pursuer) + 3);
+}

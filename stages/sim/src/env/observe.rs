@@ -77,7 +77,7 @@ impl Env {
             out[at + 1] = (b / pi) as f32;
             at += 2;
         }
-        if self.cfg.observation == Observation::Extended {
+        if self.cfg.observation.is_extended() {
             let lim = match a.role {
                 Role::Pursuer => &self.cfg.pursuer,
                 Role::Evader => &self.cfg.evader,
@@ -120,12 +120,35 @@ impl Env {
             for (slot, v) in out[at..at + EXTENDED].iter_mut().zip(extra) {
                 *slot = v as f32;
             }
+            at += EXTENDED;
+        }
+        if self.cfg.observation == Observation::ExtendedVortex {
+            // The vortex whose danger region's edge is nearest (inside counts negative).
+            let nearest = self
+                .field
+                .vortices
+                .iter()
+                .zip(&self.danger_radius)
+                .map(|(v, r)| {
+                    let (d, b) = bearing_to(Vector2::new(v.x, v.y));
+                    (d - r, b)
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            let (edge, b) = nearest.unwrap_or((NEAR_SCALE, 0.0));
+            let (sb, cb) = if nearest.is_some() { b.sin_cos() } else { (0.0, 0.0) };
+            let extra = [(edge / NEAR_SCALE).clamp(-1.0, 1.0), sb, cb];
+            for (slot, v) in out[at..at + VORTEX].iter_mut().zip(extra) {
+                *slot = v as f32;
+            }
         }
     }
 }
 
 /// Entries the extended observation appends.
 pub(super) const EXTENDED: usize = 15;
+
+/// Entries the extended-vortex observation appends to the extended one.
+pub(super) const VORTEX: usize = 3;
 
 /// The scale of the extended observation's goal distance (m): 1 at 100 m and beyond, so the
 /// capture distance (25 m) reads 0.25 rather than eq 14's 0.044 of the diagonal.
@@ -141,6 +164,7 @@ pub fn obs_size(role: Role, k: usize, kind: Observation) -> usize {
     match kind {
         Observation::Paper => paper,
         Observation::Extended => paper + EXTENDED,
+        Observation::ExtendedVortex => paper + EXTENDED + VORTEX,
     }
 }
 
@@ -164,7 +188,7 @@ pub fn obs_names(role: Role, k: usize, kind: Observation) -> Vec<String> {
         v.push("target_distance/diagonal".into());
         v.push("target_bearing/pi".into());
     }
-    if kind == Observation::Extended {
+    if kind.is_extended() {
         for n in [
             "surge_velocity/v_max",
             "sway_velocity/v_max",
@@ -182,6 +206,11 @@ pub fn obs_names(role: Role, k: usize, kind: Observation) -> Vec<String> {
             "sin_nearest_teammate_bearing",
             "cos_nearest_teammate_bearing",
         ] {
+            v.push(n.into());
+        }
+    }
+    if kind == Observation::ExtendedVortex {
+        for n in ["vortex_danger_edge_distance/100m", "sin_vortex_bearing", "cos_vortex_bearing"] {
             v.push(n.into());
         }
     }
