@@ -1,8 +1,8 @@
 //! MAISAC training at the quick profile's network size (hidden 64, batch 64; two pursuers of
 //! the stage-1 game with the extended observation in an open square, 8 episodes of 250
 //! steps: 2000 steps of all games together), one thread: the paper's loop (one game, one
-//! update of every vehicle per step) against 8 games side by side with one update per 4 and
-//! per 8 steps of a game (the quick profile's). Each iteration is a whole training, so its
+//! update of every vehicle per step) against 8 games side by side with one update per 4, per
+//! 8 and per 16 steps of a game (the quick profile's). Each iteration is a whole training, so its
 //! time gives both rates: environment steps per second (2000 / time) and updates per second
 //! ((2000 - 64) x utd / time, the first 64 steps being the warm-up).
 //! `scripts/bench-learn collect` runs it.
@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
     scen.vortices.clear();
     let mut g = c.benchmark_group("collect");
     g.sample_size(10);
-    for (games, utd) in [(1usize, 1.0f64), (8, 0.25), (8, 0.125)] {
+    for (games, utd) in [(1usize, 1.0f64), (8, 0.25), (8, 0.125), (8, 0.0625)] {
         let cfg = MaisacConfig {
             sac: SacConfig { hidden: 64, ..SacConfig::default() },
             episodes: 8,
