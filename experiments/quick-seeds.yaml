@@ -6,7 +6,7 @@
 # per seed (`mmots outputs experiments/quick-seeds.yaml` lists them).
 name: quick-seeds
 seed: 0
-scenario: {base: simple, overrides: {observation: extended}}
+scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
   scenario: {kind: scenario}
   training-scenario:
@@ -14,14 +14,14 @@ stages:
     params:
       base: simple
       overrides:
-        observation: extended
+        observation: extended-vortex
         spawn: {min_separation: 40}
         reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
   train:
     kind: maisac
     inputs: {scenario: training-scenario, selection: scenario}
     params:
-      episodes: 1600
+      episodes: 3200
       max_steps: 500
       hidden: 64
       batch: 64
@@ -29,10 +29,10 @@ stages:
       replay: 100000
       learn_evaders: false
       games: 8
-      utd: 0.125
+      utd: 0.0625
       stage2_games: 2
-      shaping: {safety: 400, safety_range: 30, current: 300}
-      select: {every: 80, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
@@ -44,11 +44,11 @@ stages:
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}

@@ -2,7 +2,7 @@
 # default; README says how long it takes cold):
 #   stage 1: MAISAC trains one SAC per pursuer (2 pursuers; 8 games side by side, 6 of them
 #   stage-1 games where each pursuer chases its own slow scripted evader and 2 the stage-2
-#   game with both on one evader; one update of each pursuer per 8 game steps, 1600 episodes
+#   game with both on one evader; one update of each pursuer per 16 game steps, 3200 episodes
 #   of 500 steps); the expert is the candidate checkpoint that scores best in stage-2 games,
 #   10 with each of 1 to 4 pursuers (`select`), the suboptimal one the checkpoint 20 % into
 #   training; each rolls out a data set of 40 games with 2 pursuers and 1 evader;
@@ -12,18 +12,19 @@
 #   intervals are in the report), in the simple and the complex scenario, with the safety
 #   filter, and in 2000-step games where the evader respawns after each capture (`long`).
 # The training levers (docs/model.md, "Training levers"; experiments/levers.yaml measures
-# them one at a time): every vehicle observes eq 14 and 15 more entries (`observation:
-# extended`); the training game pays the approach term 20x (delta_E1 20) and the penalties
+# them one at a time; experiments/safety.yaml the vortex observation and what followed it):
+# every vehicle observes eq 14, 15 more entries and the nearest vortex's danger region
+# (`observation: extended-vortex`); the training game pays the approach term 20x (delta_E1 20) and the penalties
 # 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
-# potential-based shaping on clearance and current (`shaping`). Evaluations, data sets and
+# potential-based shaping on clearance and current (`shaping`, current 1000). Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
-# blocks, 1500 steps at lr 1e-3) and CQL 2000 steps at hidden 64. The `report` stage draws Figs 8
+# blocks, 3000 steps at lr 1e-3) and CQL 2000 steps at hidden 64. The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
 name: quick
 seed: 0
-scenario: {base: simple, overrides: {observation: extended}}
+scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
   scenario: {kind: scenario}
   training-scenario:
@@ -31,20 +32,20 @@ stages:
     params:
       base: simple
       overrides:
-        observation: extended
+        observation: extended-vortex
         spawn: {min_separation: 40}
         reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
   complex:
     kind: scenario
-    params: {base: complex, overrides: {observation: extended}}
+    params: {base: complex, overrides: {observation: extended-vortex}}
   long:
     kind: scenario
-    params: {base: simple, overrides: {name: simple-long, observation: extended, on_capture: respawn}}
+    params: {base: simple, overrides: {name: simple-long, observation: extended-vortex, on_capture: respawn}}
   train:
     kind: maisac
     inputs: {scenario: training-scenario, selection: scenario}
     params:
-      episodes: 1600
+      episodes: 3200
       max_steps: 500
       hidden: 64
       batch: 64
@@ -52,10 +53,10 @@ stages:
       replay: 100000
       learn_evaders: false
       games: 8
-      utd: 0.125
+      utd: 0.0625
       stage2_games: 2
-      shaping: {safety: 400, safety_range: 30, current: 300}
-      select: {every: 80, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
@@ -67,11 +68,11 @@ stages:
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 1500, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}

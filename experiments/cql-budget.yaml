@@ -1,0 +1,43 @@
+# CQL at twice the quick profile's budget (docs/model.md, "The quick profile", CQL): the
+# quick profile's training and expert data set (the same keys, so they come from quick.yaml's
+# cache) and CQL with 4000 steps and the critics at 1e-4 instead of 2000 at 3e-4, to see
+# whether its critic loss levels off (the criterion of issue 13: it moves by less than 10 %
+# over the last fifth of its steps). `mmots run experiments/cql-budget.yaml`; `mmots outputs
+# experiments/cql-budget.yaml` gives its loss.csv.
+name: cql-budget
+seed: 0
+scenario: {base: simple, overrides: {observation: extended-vortex}}
+stages:
+  scenario: {kind: scenario}
+  training-scenario:
+    kind: scenario
+    params:
+      base: simple
+      overrides:
+        observation: extended-vortex
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
+  train:
+    kind: maisac
+    inputs: {scenario: training-scenario, selection: scenario}
+    params:
+      episodes: 3200
+      max_steps: 500
+      hidden: 64
+      batch: 64
+      warmup: 2000
+      replay: 100000
+      learn_evaders: false
+      games: 8
+      utd: 0.0625
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  expert-data:
+    kind: rollout
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
+  cql-4000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, q_lr: 0.0001, roles: [pursuer]}
