@@ -14,6 +14,7 @@ use tch::{Kind, Tensor};
 use crate::offline::{LossCurve, Normaliser, OfflineData};
 use crate::replay::Batch;
 use crate::sac::{squashed_sample, TwinCritic};
+use crate::sac_core::{CoreShape, SacCore};
 
 /// Settings of CQL.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -60,18 +61,7 @@ impl Default for CqlConfig {
 /// A CQL learner: actor, twin critics and their targets, temperature.
 pub struct Cql {
     cfg: CqlConfig,
-    act_dim: i64,
-    actor_vs: nn::VarStore,
-    actor: nn::Sequential,
-    critic_vs: nn::VarStore,
-    critic: TwinCritic,
-    target_vs: nn::VarStore,
-    target: TwinCritic,
-    alpha_vs: nn::VarStore,
-    log_alpha: Tensor,
-    actor_opt: crate::optim::Adam,
-    critic_opt: crate::optim::Adam,
-    alpha_opt: crate::optim::Adam,
+    core: SacCore<nn::Sequential>,
     /// Observation normaliser.
     pub norm: Normaliser,
 }
@@ -95,38 +85,18 @@ impl Cql {
 
     fn build(obs_dim: usize, act_dim: usize, cfg: CqlConfig, norm: Normaliser) -> Result<Self, tch::TchError> {
         let (o, a, h) = (obs_dim as i64, act_dim as i64, cfg.hidden);
-        let dev = tch::Device::Cpu;
-        let actor_vs = nn::VarStore::new(dev);
-        let actor = crate::mlp(&(actor_vs.root() / "actor"), &[o, h, h, 2 * a]);
-        let critic_vs = nn::VarStore::new(dev);
-        let critic = TwinCritic::new(&(critic_vs.root() / "twin"), 2, &[o + a, h, h, h, 1]);
-        let mut target_vs = nn::VarStore::new(dev);
-        let target = TwinCritic::new(&(target_vs.root() / "twin"), 2, &[o + a, h, h, h, 1]);
-        target_vs.copy(&critic_vs)?;
-        target_vs.freeze();
-        let alpha_vs = nn::VarStore::new(dev);
-        let log_alpha = alpha_vs.root().var("log_alpha", &[1], nn::Init::Const(0.0));
         // The crate's Adam, as SAC and MAIDT use: libtorch's gave other bytes on another
         // processor in the reproducible mode (docs/model.md, "Optimiser").
-        let actor_opt = crate::optim::Adam::new(&actor_vs, cfg.policy_lr)?;
-        let critic_opt = crate::optim::Adam::new(&critic_vs, cfg.q_lr)?;
-        let alpha_opt = crate::optim::Adam::new(&alpha_vs, cfg.policy_lr)?;
-        Ok(Self {
-            cfg,
+        let shape = CoreShape {
             act_dim: a,
-            actor_vs,
-            actor,
-            critic_vs,
-            critic,
-            target_vs,
-            target,
-            alpha_vs,
-            log_alpha,
-            actor_opt,
-            critic_opt,
-            alpha_opt,
-            norm,
-        })
+            critic_members: 2,
+            critic_sizes: &[o + a, h, h, h, 1],
+            alpha_shape: &[1],
+            log_alpha: 0.0,
+            lr: (cfg.policy_lr, cfg.q_lr, cfg.policy_lr),
+        };
+        let core = SacCore::build(&shape, |p| crate::mlp(p, &[o, h, h, 2 * a]))?;
+        Ok(Self { cfg, core, norm })
     }
 
     /// Train on `data`; returns the learner and the curve of its critic loss (TD plus the
@@ -165,53 +135,54 @@ impl Cql {
     fn sample_many(&self, obs: &Tensor, n: i64) -> (Tensor, Tensor) {
         let b = obs.size()[0];
         let o = obs.unsqueeze(1).expand([b, n, -1], false).reshape([b * n, -1]);
-        let (a, logp) = squashed_sample(&self.actor, self.act_dim, &o);
+        let (a, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &o);
         (a.view([b, n, -1]), logp.view([b, n]))
     }
 
     /// One update on a batch whose observations are already normalised.
     pub fn update(&mut self, b: &Batch) -> CqlLosses {
-        let alpha = self.log_alpha.exp().detach();
+        let alpha = self.core.log_alpha.exp().detach();
         let y: Tensor = tch::no_grad(|| {
-            let (a2, logp2) = squashed_sample(&self.actor, self.act_dim, &b.next);
-            let qt = self.target.forward(&Tensor::cat(&[&b.next, &a2], 1)).amin([0i64].as_slice(), false);
+            let (a2, logp2) = squashed_sample(&self.core.actor, self.core.act_dim, &b.next);
+            let qt = self.core.target.forward(&Tensor::cat(&[&b.next, &a2], 1)).amin([0i64].as_slice(), false);
             &b.rew + (1.0 - &b.term) * self.cfg.gamma * (qt - &alpha * logp2)
         });
-        let q_data = self.critic.forward(&Tensor::cat(&[&b.obs, &b.act], 1)); // [2, B, 1]
+        let q_data = self.core.critic.forward(&Tensor::cat(&[&b.obs, &b.act], 1)); // [2, B, 1]
         let td = (&q_data - y.unsqueeze(0)).pow_tensor_scalar(2).mean(Kind::Float);
         // The conservative term: log-sum-exp over uniform and policy actions.
         let n = self.cfg.samples;
         let bs = b.obs.size()[0];
-        let uniform = crate::draw(|| Tensor::rand([bs, n, self.act_dim], (Kind::Float, tch::Device::Cpu))) * 2.0 - 1.0;
-        let log_uniform = (self.act_dim as f64) * 0.5f64.ln();
+        let uniform =
+            crate::draw(|| Tensor::rand([bs, n, self.core.act_dim], (Kind::Float, tch::Device::Cpu))) * 2.0 - 1.0;
+        let log_uniform = (self.core.act_dim as f64) * 0.5f64.ln();
         let (a_cur, logp_cur, a_next, logp_next) = tch::no_grad(|| {
             let (a, l) = self.sample_many(&b.obs, n);
             let (a2, l2) = self.sample_many(&b.next, n);
             (a, l, a2, l2)
         });
-        let q_rand = Self::q_many(&self.critic, &b.obs, &uniform) - log_uniform;
-        let q_cur = Self::q_many(&self.critic, &b.obs, &a_cur) - logp_cur.unsqueeze(0);
-        let q_next = Self::q_many(&self.critic, &b.obs, &a_next) - logp_next.unsqueeze(0);
+        let q_rand = Self::q_many(&self.core.critic, &b.obs, &uniform) - log_uniform;
+        let q_cur = Self::q_many(&self.core.critic, &b.obs, &a_cur) - logp_cur.unsqueeze(0);
+        let q_next = Self::q_many(&self.core.critic, &b.obs, &a_next) - logp_next.unsqueeze(0);
         let cat = Tensor::cat(&[q_rand, q_cur, q_next], 2); // [2, B, 3N]
         let lse = cat.logsumexp([2i64].as_slice(), false); // [2, B]
         let conservative = (lse - q_data.squeeze_dim(2)).mean(Kind::Float);
         let critic_loss = &td + self.cfg.weight * &conservative;
-        self.critic_opt.backward_step(&critic_loss);
+        self.core.critic_opt.backward_step(&critic_loss);
         // Actor and temperature, as in SAC (eqs 30, 32).
-        self.critic_vs.freeze();
-        let (a_new, logp) = squashed_sample(&self.actor, self.act_dim, &b.obs);
-        let q_new = self.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
+        self.core.critic_vs.freeze();
+        let (a_new, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &b.obs);
+        let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
         let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
-        self.actor_opt.backward_step(&actor_loss);
-        self.critic_vs.unfreeze();
-        let alpha_loss = -(&self.log_alpha * (logp.detach() - self.act_dim as f64)).mean(Kind::Float);
-        self.alpha_opt.backward_step(&alpha_loss);
+        self.core.actor_opt.backward_step(&actor_loss);
+        self.core.critic_vs.unfreeze();
+        let alpha_loss = -(&self.core.log_alpha * (logp.detach() - self.core.act_dim as f64)).mean(Kind::Float);
+        self.core.alpha_opt.backward_step(&alpha_loss);
         tch::no_grad(|| {
             let tau = self.cfg.tau;
-            let pairs =
-                crate::sac::sorted_vars(&self.target_vs).into_iter().zip(crate::sac::sorted_vars(&self.critic_vs));
-            for ((_, mut t), (_, s)) in pairs {
-                let blended = &s * tau + &t * (1.0 - tau);
+            // tau critic + (1 - tau) target as two products and a sum, not SAC's lerp: the
+            // bytes CQL's lockfiles hold.
+            for (t, s) in self.core.pairs.iter_mut() {
+                let blended = &*s * tau + &*t * (1.0 - tau);
                 t.copy_(&blended);
             }
         });
@@ -225,7 +196,8 @@ impl Cql {
     /// The smaller critic value at raw observations `obs` [N, d] and actions `act` [N, A].
     pub fn value(&self, obs: &Tensor, act: &Tensor) -> Tensor {
         tch::no_grad(|| {
-            self.critic
+            self.core
+                .critic
                 .forward(&Tensor::cat(&[self.norm.tensor(obs), act.shallow_clone()], 1))
                 .amin([0i64].as_slice(), false)
         })
@@ -233,11 +205,11 @@ impl Cql {
 
     /// Save the actor (safetensors): what acting needs.
     pub fn save_actor(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
-        self.actor_vs.save(path)
+        self.core.actor_vs.save(path)
     }
 
     /// Every weight, sorted by name.
     pub fn weights(&self) -> Vec<f32> {
-        crate::flat_weights(&[&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs])
+        self.core.weights()
     }
 }

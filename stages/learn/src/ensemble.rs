@@ -8,29 +8,17 @@
 
 use std::path::Path;
 
-use tch::nn;
 use tch::{Kind, Tensor};
 
 use crate::replay::Batch;
 use crate::sac::{SacConfig, Stack};
+use crate::sac_core::{CoreShape, SacCore};
 
 /// The SACs of `vehicles` vehicles with the same observation and action sizes.
 pub struct SacEnsemble {
     cfg: SacConfig,
     vehicles: i64,
-    act_dim: i64,
-    actor_vs: nn::VarStore,
-    actor: Stack,
-    critic_vs: nn::VarStore,
-    critic: Stack,
-    target_vs: nn::VarStore,
-    target: Stack,
-    log_alpha: Tensor,
-    alpha_vs: nn::VarStore,
-    actor_opt: crate::optim::Adam,
-    critic_opt: crate::optim::Adam,
-    alpha_opt: crate::optim::Adam,
-    pairs: Vec<(Tensor, Tensor)>,
+    core: SacCore<Stack>,
 }
 
 impl SacEnsemble {
@@ -40,74 +28,28 @@ impl SacEnsemble {
     }
 
     fn build(vehicles: i64, obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
-        let dev = tch::Device::Cpu;
         let h = cfg.hidden;
-        let actor_vs = nn::VarStore::new(dev);
-        let actor = Stack::like_linear(&(actor_vs.root() / "actor"), vehicles, &[obs_dim, h, h, 2 * act_dim]);
-        let critic_vs = nn::VarStore::new(dev);
-        let critic = Stack::new(&(critic_vs.root() / "twin"), 2 * vehicles, &[obs_dim + act_dim, h, h, 1]);
-        let mut target_vs = nn::VarStore::new(dev);
-        let target = Stack::new(&(target_vs.root() / "twin"), 2 * vehicles, &[obs_dim + act_dim, h, h, 1]);
-        target_vs.copy(&critic_vs)?;
-        target_vs.freeze();
-        let alpha_vs = nn::VarStore::new(dev);
-        let log_alpha = alpha_vs.root().var("log_alpha", &[vehicles, 1, 1], nn::Init::Const(cfg.alpha.ln()));
-        let actor_opt = crate::optim::Adam::new(&actor_vs, cfg.lr)?;
-        let critic_opt = crate::optim::Adam::new(&critic_vs, cfg.lr)?;
-        let alpha_opt = crate::optim::Adam::new(&alpha_vs, cfg.lr)?;
-        let pairs = crate::sac::sorted_vars(&target_vs)
-            .into_iter()
-            .zip(crate::sac::sorted_vars(&critic_vs))
-            .map(|((_, t), (_, s))| (t, s))
-            .collect();
-        Ok(Self {
-            cfg,
-            vehicles,
+        let shape = CoreShape {
             act_dim,
-            actor_vs,
-            actor,
-            critic_vs,
-            critic,
-            target_vs,
-            target,
-            log_alpha,
-            alpha_vs,
-            actor_opt,
-            critic_opt,
-            alpha_opt,
-            pairs,
-        })
+            critic_members: 2 * vehicles,
+            critic_sizes: &[obs_dim + act_dim, h, h, 1],
+            alpha_shape: &[vehicles, 1, 1],
+            log_alpha: cfg.alpha.ln(),
+            lr: (cfg.lr, cfg.lr, cfg.lr),
+        };
+        let core = SacCore::build(&shape, |p| Stack::like_linear(p, vehicles, &[obs_dim, h, h, 2 * act_dim]))?;
+        Ok(Self { cfg, vehicles, core })
     }
 
     /// Write the networks (`PREFIX-{actor,critic,target,alpha}.safetensors`) and the
     /// optimisers (`PREFIX-adam.bin`) into `dir`.
     pub(crate) fn save_state(&self, dir: &Path, prefix: &str) -> Result<(), String> {
-        use crate::checkpoint::{save_vs, write, Writer};
-        save_vs(&self.actor_vs, &dir.join(format!("{prefix}-actor.safetensors")))?;
-        save_vs(&self.critic_vs, &dir.join(format!("{prefix}-critic.safetensors")))?;
-        save_vs(&self.target_vs, &dir.join(format!("{prefix}-target.safetensors")))?;
-        save_vs(&self.alpha_vs, &dir.join(format!("{prefix}-alpha.safetensors")))?;
-        let mut w = Writer::default();
-        self.actor_opt.put_state(&mut w);
-        self.critic_opt.put_state(&mut w);
-        self.alpha_opt.put_state(&mut w);
-        write(&dir.join(format!("{prefix}-adam.bin")), &w.0)
+        self.core.save_state(dir, prefix)
     }
 
     /// Read back what [`SacEnsemble::save_state`] wrote.
     pub(crate) fn load_state(&mut self, dir: &Path, prefix: &str) -> Result<(), String> {
-        use crate::checkpoint::{load_vs, read, Reader};
-        load_vs(&mut self.actor_vs, &dir.join(format!("{prefix}-actor.safetensors")))?;
-        load_vs(&mut self.critic_vs, &dir.join(format!("{prefix}-critic.safetensors")))?;
-        load_vs(&mut self.target_vs, &dir.join(format!("{prefix}-target.safetensors")))?;
-        load_vs(&mut self.alpha_vs, &dir.join(format!("{prefix}-alpha.safetensors")))?;
-        let path = dir.join(format!("{prefix}-adam.bin"));
-        let bytes = read(&path)?;
-        let mut r = Reader::new(&bytes, path.display().to_string());
-        self.actor_opt.get_state(&mut r)?;
-        self.critic_opt.get_state(&mut r)?;
-        self.alpha_opt.get_state(&mut r)?;
-        r.done()
+        self.core.load_state(dir, prefix)
     }
 
     /// Twin Q of every vehicle, [2V, B, 1] viewed as [V, 2, B, 1], from [V, B, obs + act].
@@ -122,50 +64,45 @@ impl SacEnsemble {
         let stack = |f: fn(&Batch) -> &Tensor| Tensor::stack(&batches.iter().map(f).collect::<Vec<_>>(), 0);
         let (obs, act, rew, next, term) =
             (stack(|b| &b.obs), stack(|b| &b.act), stack(|b| &b.rew), stack(|b| &b.next), stack(|b| &b.term));
-        let alpha = self.log_alpha.exp().detach();
+        let alpha = self.core.log_alpha.exp().detach();
         // As in `Sac::update`: the sample at s' under no_grad, apart from the one at s.
-        let (a_new, logp) = crate::sac::squash(&self.actor.forward(&obs), self.act_dim);
-        let (a2, logp2) = tch::no_grad(|| crate::sac::squash(&self.actor.forward(&next), self.act_dim));
+        let (a_new, logp) = crate::sac::squash(&self.core.actor.forward(&obs), self.core.act_dim);
+        let (a2, logp2) = tch::no_grad(|| crate::sac::squash(&self.core.actor.forward(&next), self.core.act_dim));
         let v = self.vehicles as f64;
         let y: Tensor = tch::no_grad(|| {
-            let qt =
-                Self::q(&self.target, &Tensor::cat(&[&next, &a2], 2)).amin([1i64].as_slice(), false) - &alpha * logp2;
+            let qt = Self::q(&self.core.target, &Tensor::cat(&[&next, &a2], 2)).amin([1i64].as_slice(), false)
+                - &alpha * logp2;
             &rew + (1.0 - &term) * self.cfg.gamma * qt
         });
         // The sum over vehicles of each one's mean over twins and batch.
-        let critic_loss = (Self::q(&self.critic, &Tensor::cat(&[&obs, &act], 2)) - y.unsqueeze(1))
+        let critic_loss = (Self::q(&self.core.critic, &Tensor::cat(&[&obs, &act], 2)) - y.unsqueeze(1))
             .pow_tensor_scalar(2)
             .mean(Kind::Float)
             * v;
-        self.critic_opt.backward_step(&critic_loss);
-        self.critic_vs.freeze();
-        let q_new = Self::q(&self.critic, &Tensor::cat(&[&obs, &a_new], 2)).amin([1i64].as_slice(), false);
+        self.core.critic_opt.backward_step(&critic_loss);
+        self.core.critic_vs.freeze();
+        let q_new = Self::q(&self.core.critic, &Tensor::cat(&[&obs, &a_new], 2)).amin([1i64].as_slice(), false);
         let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float) * v;
-        self.actor_opt.backward_step(&actor_loss);
-        self.critic_vs.unfreeze();
-        let target = -(self.act_dim as f64);
-        let alpha_loss = -(&self.log_alpha * (logp.detach() + target)).mean(Kind::Float) * v;
-        self.alpha_opt.backward_step(&alpha_loss);
-        let tau = self.cfg.tau;
-        tch::no_grad(|| {
-            for (t, s) in self.pairs.iter_mut() {
-                let _ = t.lerp_(s, tau);
-            }
-        });
+        self.core.actor_opt.backward_step(&actor_loss);
+        self.core.critic_vs.unfreeze();
+        let target = -(self.core.act_dim as f64);
+        let alpha_loss = -(&self.core.log_alpha * (logp.detach() + target)).mean(Kind::Float) * v;
+        self.core.alpha_opt.backward_step(&alpha_loss);
+        self.core.soft_update(self.cfg.tau);
     }
 
     /// Every vehicle's action for its observation (`obs[i]`), sampled or by the mean.
     pub fn act(&self, obs: &[&[f32]], deterministic: bool) -> Vec<Vec<f32>> {
-        let _ = &self.actor_vs;
+        let _ = &self.core.actor_vs;
         tch::no_grad(|| {
             let d = obs[0].len() as i64;
             let flat: Vec<f32> = obs.iter().flat_map(|o| o.iter().copied()).collect();
             let o = Tensor::from_slice(&flat).view([obs.len() as i64, 1, d]);
-            let out = self.actor.forward(&o);
+            let out = self.core.actor.forward(&o);
             let a = if deterministic {
-                out.split(self.act_dim, -1)[0].tanh()
+                out.split(self.core.act_dim, -1)[0].tanh()
             } else {
-                crate::sac::squash(&out, self.act_dim).0
+                crate::sac::squash(&out, self.core.act_dim).0
             };
             (0..obs.len() as i64)
                 .map(|i| Vec::<f32>::try_from(a.get(i).flatten(0, -1)).expect("float tensor"))
@@ -178,11 +115,11 @@ impl SacEnsemble {
     pub fn act_rows(&self, flat: &[f32], rows: i64, deterministic: bool) -> Vec<f32> {
         tch::no_grad(|| {
             let o = Tensor::from_slice(flat).view([self.vehicles, rows, -1]);
-            let out = self.actor.forward(&o);
+            let out = self.core.actor.forward(&o);
             let a = if deterministic {
-                out.split(self.act_dim, -1)[0].tanh()
+                out.split(self.core.act_dim, -1)[0].tanh()
             } else {
-                crate::sac::squash(&out, self.act_dim).0
+                crate::sac::squash(&out, self.core.act_dim).0
             };
             Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
         })
@@ -191,27 +128,27 @@ impl SacEnsemble {
     /// Vehicle `i`'s actor as a stand-alone [`crate::sac::Actor`]: the network that a saved
     /// and loaded actor is, so it acts bit for bit as the saved file will.
     pub fn actor(&self, i: i64) -> Result<crate::sac::Actor, tch::TchError> {
-        let t = self.actor.member_tensors(i, "actor");
+        let t = self.core.actor.member_tensors(i, "actor");
         let obs_dim = t[0].1.size()[1];
-        crate::sac::Actor::from_tensors(&t, obs_dim, self.act_dim, self.cfg.hidden)
+        crate::sac::Actor::from_tensors(&t, obs_dim, self.core.act_dim, self.cfg.hidden)
     }
 
     /// Save vehicle `i`'s actor in the layout of [`crate::sac::Sac::save_actor`], which
     /// [`crate::sac::Actor::load`] reads.
     pub fn save_actor(&self, i: i64, path: &std::path::Path) -> Result<(), tch::TchError> {
-        Tensor::write_safetensors(&self.actor.member_tensors(i, "actor"), path)
+        Tensor::write_safetensors(&self.core.actor.member_tensors(i, "actor"), path)
     }
 
     /// Every weight (actors, critics, targets, temperatures), sorted by name, flattened.
     pub fn weights(&self) -> Vec<f32> {
-        crate::flat_weights(&[&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs])
+        self.core.weights()
     }
 
     /// Vehicle `i`'s own weights, in the order of [`Self::weights`]: its slice of every
     /// stacked tensor (its two critics of the twin stacks).
     pub fn member_weights(&self, i: i64) -> Vec<f32> {
         let mut out = Vec::new();
-        for vs in [&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs] {
+        for vs in self.core.stores() {
             for (_, t) in crate::sac::sorted_vars(vs) {
                 let part = if t.size()[0] == 2 * self.vehicles { t.narrow(0, 2 * i, 2) } else { t.get(i) };
                 out.extend(Vec::<f32>::try_from(part.flatten(0, -1)).expect("float tensor"));

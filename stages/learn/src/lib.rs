@@ -18,6 +18,7 @@ pub mod optim;
 pub mod ppo;
 pub mod replay;
 pub mod sac;
+mod sac_core;
 
 use tch::nn::{self, Module};
 

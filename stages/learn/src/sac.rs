@@ -8,6 +8,7 @@ use tch::{Kind, Tensor};
 
 use crate::mlp;
 use crate::replay::Batch;
+use crate::sac_core::{CoreShape, SacCore};
 
 /// Hyper-parameters (Table I where it has them).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,20 +93,7 @@ impl Actor {
 /// One vehicle's SAC.
 pub struct Sac {
     cfg: SacConfig,
-    act_dim: i64,
-    actor_vs: nn::VarStore,
-    actor: nn::Sequential,
-    critic_vs: nn::VarStore,
-    critic: TwinCritic,
-    target_vs: nn::VarStore,
-    target: TwinCritic,
-    log_alpha: Tensor,
-    alpha_vs: nn::VarStore,
-    actor_opt: crate::optim::Adam,
-    critic_opt: crate::optim::Adam,
-    alpha_opt: crate::optim::Adam,
-    /// (target, critic) tensors in name order, for the soft update.
-    pairs: Vec<(Tensor, Tensor)>,
+    core: SacCore<nn::Sequential>,
 }
 
 /// Several MLPs of the same sizes as one ensemble: every layer is a batched matrix product
@@ -178,10 +166,6 @@ impl Stack {
     }
 }
 
-fn critics(p: &nn::Path, obs: i64, act: i64, h: i64) -> TwinCritic {
-    TwinCritic::new(&(p / "twin"), 2, &[obs + act, h, h, 1])
-}
-
 /// A tanh-squashed Gaussian sample from an actor whose output is (mean, log std), and its
 /// log-probability with the change-of-variables correction (eq 29).
 pub(crate) fn squashed_sample(actor: &nn::Sequential, act_dim: i64, obs: &Tensor) -> (Tensor, Tensor) {
@@ -221,43 +205,21 @@ impl Sac {
     }
 
     fn build(obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
-        let dev = tch::Device::Cpu;
-        let actor_vs = nn::VarStore::new(dev);
-        let actor = mlp(&(actor_vs.root() / "actor"), &[obs_dim, cfg.hidden, cfg.hidden, 2 * act_dim]);
-        let critic_vs = nn::VarStore::new(dev);
-        let critic = critics(&critic_vs.root(), obs_dim, act_dim, cfg.hidden);
-        let mut target_vs = nn::VarStore::new(dev);
-        let target = critics(&target_vs.root(), obs_dim, act_dim, cfg.hidden);
-        target_vs.copy(&critic_vs)?;
-        target_vs.freeze();
-        let alpha_vs = nn::VarStore::new(dev);
-        let log_alpha = alpha_vs.root().var("log_alpha", &[1], nn::Init::Const(cfg.alpha.ln()));
-        let actor_opt = crate::optim::Adam::new(&actor_vs, cfg.lr)?;
-        let critic_opt = crate::optim::Adam::new(&critic_vs, cfg.lr)?;
-        let alpha_opt = crate::optim::Adam::new(&alpha_vs, cfg.lr)?;
-        let pairs =
-            sorted_vars(&target_vs).into_iter().zip(sorted_vars(&critic_vs)).map(|((_, t), (_, s))| (t, s)).collect();
-        Ok(Self {
-            pairs,
-            cfg,
+        let shape = CoreShape {
             act_dim,
-            actor_vs,
-            actor,
-            critic_vs,
-            critic,
-            target_vs,
-            target,
-            log_alpha,
-            alpha_vs,
-            actor_opt,
-            critic_opt,
-            alpha_opt,
-        })
+            critic_members: 2,
+            critic_sizes: &[obs_dim + act_dim, cfg.hidden, cfg.hidden, 1],
+            alpha_shape: &[1],
+            log_alpha: cfg.alpha.ln(),
+            lr: (cfg.lr, cfg.lr, cfg.lr),
+        };
+        let core = SacCore::build(&shape, |p| mlp(p, &[obs_dim, cfg.hidden, cfg.hidden, 2 * act_dim]))?;
+        Ok(Self { cfg, core })
     }
 
     /// Squashed sample and its log-probability for a batch of observations.
     fn sample(&self, obs: &Tensor) -> (Tensor, Tensor) {
-        squashed_sample(&self.actor, self.act_dim, obs)
+        squashed_sample(&self.core.actor, self.core.act_dim, obs)
     }
 
     /// Both critics, [2, B, 1].
@@ -274,20 +236,23 @@ impl Sac {
     pub fn act(&self, obs: &[f32], deterministic: bool) -> Vec<f32> {
         tch::no_grad(|| {
             let o = Tensor::from_slice(obs).view([1, obs.len() as i64]);
-            let a =
-                if deterministic { self.actor.forward(&o).split(self.act_dim, 1)[0].tanh() } else { self.sample(&o).0 };
+            let a = if deterministic {
+                self.core.actor.forward(&o).split(self.core.act_dim, 1)[0].tanh()
+            } else {
+                self.sample(&o).0
+            };
             Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
         })
     }
 
     /// Current temperature alpha.
     pub fn alpha(&self) -> f64 {
-        self.log_alpha.exp().double_value(&[0])
+        self.core.log_alpha.exp().double_value(&[0])
     }
 
     /// One gradient step on every network from a batch, then the soft target update.
     pub fn update(&mut self, b: &Batch) -> SacLosses {
-        let alpha = self.log_alpha.exp().detach();
+        let alpha = self.core.log_alpha.exp().detach();
         // The sample at s' for the target needs no gradient: a pass of its own under no_grad
         // keeps the actor's backward to the batch at s (one pass over (s, s') would carry the
         // zero gradients of s' through every layer's backward, half of its work). The critic
@@ -296,25 +261,25 @@ impl Sac {
         let (a2, logp2) = tch::no_grad(|| self.sample(&b.next));
         // eqs 25-28: targets through the target critics, no bootstrap after a termination.
         let y: Tensor = tch::no_grad(|| {
-            let qt = Self::q_min(&self.target, &b.next, &a2) - &alpha * logp2;
+            let qt = Self::q_min(&self.core.target, &b.next, &a2) - &alpha * logp2;
             &b.rew + (1.0 - &b.term) * self.cfg.gamma * qt
         });
         // 0.5 mean (Q1 - y)^2 + 0.5 mean (Q2 - y)^2 is the mean over both twins.
         let critic_loss =
-            (Self::q(&self.critic, &b.obs, &b.act) - y.unsqueeze(0)).pow_tensor_scalar(2).mean(Kind::Float);
-        self.critic_opt.backward_step(&critic_loss);
+            (Self::q(&self.core.critic, &b.obs, &b.act) - y.unsqueeze(0)).pow_tensor_scalar(2).mean(Kind::Float);
+        self.core.critic_opt.backward_step(&critic_loss);
         // eq 30 with the reparameterised sample. The critics are frozen meanwhile: the actor's
         // loss needs gradients through them, not of their weights.
-        self.critic_vs.freeze();
-        let q_new = Self::q_min(&self.critic, &b.obs, &a_new);
+        self.core.critic_vs.freeze();
+        let q_new = Self::q_min(&self.core.critic, &b.obs, &a_new);
         let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
-        self.actor_opt.backward_step(&actor_loss);
-        self.critic_vs.unfreeze();
+        self.core.actor_opt.backward_step(&actor_loss);
+        self.core.critic_vs.unfreeze();
         // eq 32 with target entropy -|A|.
-        let target = -(self.act_dim as f64);
-        let alpha_loss = -(&self.log_alpha * (logp.detach() + target)).mean(Kind::Float);
-        self.alpha_opt.backward_step(&alpha_loss);
-        self.soft_update();
+        let target = -(self.core.act_dim as f64);
+        let alpha_loss = -(&self.core.log_alpha * (logp.detach() + target)).mean(Kind::Float);
+        self.core.alpha_opt.backward_step(&alpha_loss);
+        self.core.soft_update(self.cfg.tau);
         SacLosses {
             critic: critic_loss.double_value(&[]),
             actor: actor_loss.double_value(&[]),
@@ -323,34 +288,18 @@ impl Sac {
         }
     }
 
-    fn soft_update(&mut self) {
-        // Algorithm 1 line 15: target <- tau critic + (1 - tau) target, as one lerp per tensor.
-        let tau = self.cfg.tau;
-        tch::no_grad(|| {
-            for (t, s) in self.pairs.iter_mut() {
-                let _ = t.lerp_(s, tau);
-            }
-        });
-    }
-
     /// The critics' smaller value of actions `act` at observations `obs` (both [N, dim]).
     pub fn value(&self, obs: &Tensor, act: &Tensor) -> Tensor {
-        tch::no_grad(|| Self::q_min(&self.critic, obs, act))
+        tch::no_grad(|| Self::q_min(&self.core.critic, obs, act))
     }
 
     /// Save the actor's weights (safetensors when the name ends in `.safetensors`).
     pub fn save_actor(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
-        self.actor_vs.save(path)
+        self.core.actor_vs.save(path)
     }
 
     /// Every weight, sorted by name, flattened (for hashing and determinism checks).
     pub fn weights(&self) -> Vec<f32> {
-        let mut out = Vec::new();
-        for vs in [&self.actor_vs, &self.critic_vs, &self.target_vs, &self.alpha_vs] {
-            for (_, t) in sorted_vars(vs) {
-                out.extend(Vec::<f32>::try_from(t.flatten(0, -1)).expect("float tensor"));
-            }
-        }
-        out
+        self.core.weights()
     }
 }
