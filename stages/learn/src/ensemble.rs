@@ -93,7 +93,6 @@ impl SacEnsemble {
 
     /// Every vehicle's action for its observation (`obs[i]`), sampled or by the mean.
     pub fn act(&self, obs: &[&[f32]], deterministic: bool) -> Vec<Vec<f32>> {
-        let _ = &self.core.actor_vs;
         tch::no_grad(|| {
             let d = obs[0].len() as i64;
             let flat: Vec<f32> = obs.iter().flat_map(|o| o.iter().copied()).collect();
