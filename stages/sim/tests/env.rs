@@ -343,7 +343,7 @@ fn extended_vortex_observation_points_at_the_nearest_danger_region() {
     env.place(0, v.x - r + 10.0, v.y, 0.0);
     let o = env.obs(0);
     assert!(o[n - 3] < 0.0, "inside: {}", o[n - 3]);
-    // The extended observation is the same without the last three entries.
+    // The extended observation has three entries fewer.
     cfg.observation = Observation::Extended;
     assert_eq!(env.obs_size(Role::Pursuer), Env::new(cfg).unwrap().obs_size(Role::Pursuer) + 3);
 }

@@ -134,9 +134,11 @@ impl Env {
                     (d - r, b)
                 })
                 .min_by(|x, y| x.0.total_cmp(&y.0));
-            let (edge, b) = nearest.unwrap_or((NEAR_SCALE, 0.0));
-            let (sb, cb) = if nearest.is_some() { b.sin_cos() } else { (0.0, 0.0) };
-            let extra = [(edge / NEAR_SCALE).clamp(-1.0, 1.0), sb, cb];
+            let extra = match nearest {
+                Some((edge, b)) => [(edge / NEAR_SCALE).clamp(-1.0, 1.0), b.sin(), b.cos()],
+                // No vortex: as far as the scale goes, and no bearing.
+                None => [1.0, 0.0, 0.0],
+            };
             for (slot, v) in out[at..at + VORTEX].iter_mut().zip(extra) {
                 *slot = v as f32;
             }
