@@ -8,13 +8,15 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex};
 
+use crate::stage::StageError;
+
 /// How one task ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TaskState<T> {
     /// It ran (or was found done) and returned this.
     Done(T),
     /// It returned an error.
-    Failed(String),
+    Failed(StageError),
     /// A dependency did not finish.
     Skipped,
     /// The run was interrupted before it started.
@@ -29,7 +31,7 @@ pub trait Executor {
     fn execute<T: Send>(
         &self,
         deps: &[Vec<usize>],
-        work: &(dyn Fn(usize) -> Result<T, String> + Sync),
+        work: &(dyn Fn(usize) -> Result<T, StageError> + Sync),
         cancel: &AtomicBool,
     ) -> Vec<TaskState<T>>;
 }
@@ -51,7 +53,7 @@ impl Executor for LocalExecutor {
     fn execute<T: Send>(
         &self,
         deps: &[Vec<usize>],
-        work: &(dyn Fn(usize) -> Result<T, String> + Sync),
+        work: &(dyn Fn(usize) -> Result<T, StageError> + Sync),
         cancel: &AtomicBool,
     ) -> Vec<TaskState<T>> {
         let n = deps.len();
@@ -140,7 +142,7 @@ mod tests {
         let work = |i: usize| {
             order.lock().unwrap().push(i);
             if i == 2 {
-                Err("boom".to_string())
+                Err("boom".into())
             } else {
                 Ok(i * 10)
             }

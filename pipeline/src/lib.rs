@@ -30,7 +30,7 @@ pub use run::{InstanceReport, Outcome, RunOptions, RunReport, Runner, SecondStor
 pub use spec::{Spec, SpecFile};
 pub use stage::{
     check_outputs, DatasetOut, InputArtifact, InputSpec, Kinds, OutputSpec, ParamError, Publish, StageContext,
-    StageKind, StageOutput,
+    StageError, StageKind, StageOutput,
 };
 pub use store::{Manifest, Store};
 pub use worker::Worker;

@@ -16,7 +16,7 @@ use crate::lockfile::{LockedInstance, Lockfile, LOCK_FORMAT};
 use crate::plan::{Instance, Plan};
 use crate::progress::Progress;
 use crate::registry::{now_unix, DatasetFile, DatasetManifest, Producer, Registry, DATASET_FORMAT};
-use crate::stage::{InputArtifact, Kinds, StageContext};
+use crate::stage::{InputArtifact, Kinds, StageContext, StageError};
 use crate::store::{Manifest, Store};
 
 /// Options of a run.
@@ -38,8 +38,8 @@ pub enum Outcome {
     Ran,
     /// Found in the store.
     Cached,
-    /// Failed, with the message.
-    Failed(String),
+    /// Failed, with why (the file, line and key path where the stage knew them).
+    Failed(StageError),
     /// An input did not finish.
     Skipped,
     /// Interrupted before it finished.
@@ -216,7 +216,7 @@ impl Runner<'_> {
         inst: &Instance,
         inputs: &BTreeMap<String, Vec<&Manifest>>,
         force: bool,
-    ) -> std::result::Result<(Manifest, Outcome), String> {
+    ) -> std::result::Result<(Manifest, Outcome), StageError> {
         let mat = material(self.plan, inst, self.kinds, inputs);
         let key = mat.key();
         if !force {
@@ -306,13 +306,13 @@ impl Runner<'_> {
         crate::stage::check_outputs(kind.outputs(), entries.iter().map(|(n, _)| n.as_str())).map_err(refuse)?;
         for (name, path) in entries {
             if !path.is_file() {
-                return Err(format!("wrote '{name}', which is not a plain file"));
+                return Err(format!("wrote '{name}', which is not a plain file").into());
             }
             outputs.insert(name, self.store.ingest(&path).map_err(|e| e.to_string())?);
         }
         for d in &out.datasets {
             if let Some(f) = d.files.iter().find(|f| !outputs.contains_key(*f)) {
-                return Err(format!("data set {} names file '{f}', which the stage did not write", d.name));
+                return Err(format!("data set {} names file '{f}', which the stage did not write", d.name).into());
             }
         }
         let env = self.kinds.environment().cloned();
@@ -331,7 +331,7 @@ impl Runner<'_> {
         u: usize,
         manifests: &Mutex<Vec<Option<Manifest>>>,
         outcomes: &Mutex<Vec<Option<Outcome>>>,
-    ) -> std::result::Result<(), String> {
+    ) -> std::result::Result<(), StageError> {
         let inst = &self.plan.instances[u];
         let m = manifests.lock().unwrap_or_else(|e| e.into_inner())[u].clone().ok_or("not resolved")?;
         if self.store.cached(&m.key).is_some() {
@@ -419,7 +419,7 @@ impl Runner<'_> {
             })
             .collect();
         self.progress.begin(selected.iter().filter(|s| **s).count());
-        let work = |i: usize| -> std::result::Result<(), String> {
+        let work = |i: usize| -> std::result::Result<(), StageError> {
             if !selected[i] {
                 return Ok(());
             }
@@ -435,7 +435,7 @@ impl Runner<'_> {
                     .map(|&u| self.plan.instances[u].id.as_str())
                     .collect();
                 if !missing.is_empty() {
-                    return Err(format!("inputs not in the store: {}", missing.join(", ")));
+                    return Err(format!("inputs not in the store: {}", missing.join(", ")).into());
                 }
                 inst.inputs
                     .iter()
@@ -695,7 +695,7 @@ pub enum Verdict {
     /// An input it had to recompute did not match the lockfile, so it could not be compared.
     InputDiverged(String),
     /// It failed.
-    Failed(String),
+    Failed(StageError),
 }
 
 /// One instance `verify` recomputed.
@@ -770,7 +770,7 @@ impl Runner<'_> {
             })
             .collect();
         self.progress.begin(need.iter().filter(|x| **x).count());
-        let work = |i: usize| -> std::result::Result<(), String> {
+        let work = |i: usize| -> std::result::Result<(), StageError> {
             if !need[i] {
                 return Ok(());
             }

@@ -109,6 +109,90 @@ impl ParamError {
     }
 }
 
+/// Why a stage failed, as it crosses the boundary from the stage to the runner (and from the
+/// worker process to the runner, whole, as JSON): what went wrong and, where the kind knows
+/// them, the file it concerns, the 1-based line in it and the key path (e.g.
+/// `inputs.model` or `params.target_return`). A plain message converts into one with no
+/// location, so `?` on a `Result<_, String>` works inside a stage.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct StageError {
+    /// The file concerned, when known (a path a user can open).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// 1-based line in `file`, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// Dotted key path, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl StageError {
+    /// An error with no location yet.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self { message: message.into(), ..Self::default() }
+    }
+
+    /// The same, concerning `file`.
+    pub fn in_file(mut self, file: impl std::fmt::Display) -> Self {
+        self.file = Some(file.to_string());
+        self
+    }
+
+    /// The same, at 1-based `line` of its file.
+    pub fn at_line(mut self, line: usize) -> Self {
+        self.line = Some(line);
+        self
+    }
+
+    /// The same, at key path `path`.
+    pub fn at_path(mut self, path: impl Into<String>) -> Self {
+        self.path = Some(path.into());
+        self
+    }
+
+    /// A JSON file that does not parse or does not fit its type: the file, serde's line, and
+    /// its message.
+    pub fn json(file: impl std::fmt::Display, e: &serde_json::Error) -> Self {
+        let s = Self::new(e.to_string()).in_file(file);
+        if e.line() > 0 {
+            s.at_line(e.line())
+        } else {
+            s
+        }
+    }
+}
+
+impl std::fmt::Display for StageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (&self.file, self.line) {
+            (Some(file), Some(l)) => write!(f, "{file}:{l}: ")?,
+            (Some(file), None) => write!(f, "{file}: ")?,
+            _ => {}
+        }
+        if let Some(p) = &self.path {
+            write!(f, "{p}: ")?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for StageError {}
+
+impl From<String> for StageError {
+    fn from(message: String) -> Self {
+        Self::new(message)
+    }
+}
+
+impl From<&str> for StageError {
+    fn from(message: &str) -> Self {
+        Self::new(message)
+    }
+}
+
 /// A data set that a stage asks the registry to record.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DatasetOut {
@@ -152,14 +236,27 @@ pub struct InputArtifact {
 }
 
 impl InputArtifact {
-    /// Path of file `name`, or an error message naming what exists.
-    pub fn file(&self, name: &str) -> Result<&Path, String> {
+    /// Path of file `name`, or an error naming what exists.
+    pub fn file(&self, name: &str) -> Result<&Path, StageError> {
         self.files.get(name).map(PathBuf::as_path).ok_or_else(|| {
-            format!(
+            StageError::new(format!(
                 "input {} has no file '{name}' (has: {})",
                 self.instance,
                 self.files.keys().cloned().collect::<Vec<_>>().join(", ")
-            )
+            ))
+        })
+    }
+
+    /// Read file `name` as JSON of type `T`; an error names the file (its path in the store and
+    /// the instance that wrote it) and the line.
+    pub fn read_json<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T, StageError> {
+        let p = self.file(name)?;
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| StageError::new(format!("{name} of {}: {e}", self.instance)).in_file(p.display()))?;
+        serde_json::from_str(&text).map_err(|e| {
+            let mut s = StageError::json(p.display(), &e);
+            s.message = format!("{name} of {}: {}", self.instance, s.message);
+            s
         })
     }
 }
@@ -196,11 +293,12 @@ impl StageContext<'_> {
     }
 
     /// The single artifact of input `name`.
-    pub fn input(&self, name: &str) -> Result<&InputArtifact, String> {
+    pub fn input(&self, name: &str) -> Result<&InputArtifact, StageError> {
+        let path = format!("inputs.{name}");
         match self.inputs.get(name).map(Vec::as_slice) {
             Some([one]) => Ok(one),
-            Some(v) => Err(format!("input '{name}' has {} artifacts, expected one", v.len())),
-            None => Err(format!("no input named '{name}'")),
+            Some(v) => Err(StageError::new(format!("{} artifacts, expected one", v.len())).at_path(path)),
+            None => Err(StageError::new("no such input").at_path(path)),
         }
     }
 }
@@ -265,7 +363,7 @@ pub trait StageKind: Send + Sync {
         false
     }
     /// Run: read the inputs, write the outputs into `ctx.out_dir`.
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String>;
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError>;
 }
 
 /// The kinds a pipeline knows, by name.
@@ -340,5 +438,62 @@ impl Kinds {
     /// The code identity that enters every key.
     pub fn code_identity(&self) -> &str {
         &self.code_identity
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn artifact(files: &[(&str, &Path)]) -> InputArtifact {
+        InputArtifact {
+            instance: "train".into(),
+            stage: "train".into(),
+            axes: vec![],
+            key: "k".into(),
+            datasets: vec![],
+            files: files.iter().map(|(n, p)| (n.to_string(), p.to_path_buf())).collect(),
+        }
+    }
+
+    #[test]
+    fn a_json_input_that_does_not_parse_names_its_file_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("blob");
+        std::fs::write(&p, "{\n  \"a\": 1,\n  \"b\": oops\n}\n").unwrap();
+        let a = artifact(&[("model.json", &p)]);
+        let e = a.read_json::<Value>("model.json").unwrap_err();
+        assert_eq!(e.file.as_deref(), Some(p.display().to_string().as_str()));
+        assert_eq!(e.line, Some(3));
+        assert!(e.message.starts_with("model.json of train: "), "{e}");
+        assert!(e.to_string().starts_with(&format!("{}:3: model.json of train: ", p.display())), "{e}");
+        assert!(a.read_json::<Value>("history.csv").unwrap_err().message.contains("has no file 'history.csv'"));
+    }
+
+    #[test]
+    fn a_missing_input_names_its_key_path_and_the_error_survives_json() {
+        struct Silent;
+        impl StageProgress for Silent {
+            fn inc(&self, _: u64, _: &str) {}
+        }
+        let cancel = AtomicBool::new(false);
+        let ctx = StageContext {
+            instance: "eval",
+            params: &Value::Null,
+            seed: 0,
+            scenario: &Value::Null,
+            inputs: BTreeMap::new(),
+            out_dir: Path::new("/nonexistent"),
+            progress: &Silent,
+            cancel: &cancel,
+            checkpoint: Path::new("/nonexistent"),
+        };
+        let e = ctx.input("model").unwrap_err();
+        assert_eq!(e.path.as_deref(), Some("inputs.model"));
+        assert_eq!(e.to_string(), "inputs.model: no such input");
+        let back: StageError = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
+        assert_eq!(back, e);
+        // A plain message has no location, and reads as itself.
+        assert_eq!(StageError::from("boom").to_string(), "boom");
     }
 }

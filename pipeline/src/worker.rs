@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::progress::StageProgress;
-use crate::stage::{InputArtifact, Kinds, StageContext, StageOutput};
+use crate::stage::{InputArtifact, Kinds, StageContext, StageError, StageOutput};
 
 /// The program that runs isolated instances, and the environment it starts with.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -62,7 +62,7 @@ pub struct Request {
 enum Reply {
     Progress(u64, String),
     Output(StageOutput),
-    Error(String),
+    Error(StageError),
 }
 
 impl Worker {
@@ -80,7 +80,12 @@ impl Worker {
 
     /// Run `req` in a fresh worker process, reporting its progress to `progress` and sending it
     /// SIGTERM once `cancel` is set.
-    pub fn run(&self, req: &Request, progress: &dyn StageProgress, cancel: &AtomicBool) -> Result<StageOutput, String> {
+    pub fn run(
+        &self,
+        req: &Request,
+        progress: &dyn StageProgress,
+        cancel: &AtomicBool,
+    ) -> Result<StageOutput, StageError> {
         let mut cmd = self.command();
         cmd.args(&self.args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
         #[cfg(target_os = "linux")]
@@ -112,7 +117,7 @@ impl Worker {
                 }
             }
         });
-        let mut result: Option<Result<StageOutput, String>> = None;
+        let mut result: Option<Result<StageOutput, StageError>> = None;
         let mut signalled = false;
         loop {
             if cancel.load(Ordering::Relaxed) && !signalled {
@@ -125,10 +130,10 @@ impl Worker {
                     Ok(Reply::Progress(n, msg)) => progress.inc(n, &msg),
                     Ok(Reply::Output(o)) => result = Some(Ok(o)),
                     Ok(Reply::Error(e)) => result = Some(Err(e)),
-                    Err(e) => result = Some(Err(format!("the worker {what} answered '{line}': {e}"))),
+                    Err(e) => result = Some(Err(format!("the worker {what} answered '{line}': {e}").into())),
                 },
                 Ok(Err(e)) => {
-                    result.get_or_insert(Err(format!("reading the worker {what}: {e}")));
+                    result.get_or_insert(Err(format!("reading the worker {what}: {e}").into()));
                     break;
                 }
                 Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
@@ -137,12 +142,12 @@ impl Worker {
         }
         let status = child.wait().map_err(|e| format!("waiting for the worker {what}: {e}"))?;
         if let Err(e) = wrote {
-            result.get_or_insert(Err(format!("sending the request to the worker {what}: {e}")));
+            result.get_or_insert(Err(format!("sending the request to the worker {what}: {e}").into()));
         }
         match result {
             Some(r) => r,
             None if signalled => Err("cancelled".into()),
-            None => Err(format!("the worker {what} ended ({status}) without an answer")),
+            None => Err(format!("the worker {what} ended ({status}) without an answer").into()),
         }
     }
 }
@@ -164,7 +169,7 @@ fn send(out: &std::sync::Mutex<std::fs::File>, r: &Reply) {
 
 /// The worker's side, when it cannot run anything: answer the runner with `why`.
 pub fn refuse(why: &str) {
-    let mut line = serde_json::to_vec(&Reply::Error(why.to_string())).expect("serialisable");
+    let mut line = serde_json::to_vec(&Reply::Error(StageError::new(why))).expect("serialisable");
     line.push(b'\n');
     let mut out = std::io::stdout();
     let _ = out.write_all(&line).and_then(|()| out.flush());
@@ -188,10 +193,13 @@ pub fn serve(kinds: &Kinds, cancel: &AtomicBool) -> bool {
     let out = std::sync::Mutex::new(proto);
     let mut body = String::new();
     let result = std::io::Read::read_to_string(&mut std::io::stdin(), &mut body)
-        .map_err(|e| format!("worker: reading the request: {e}"))
-        .and_then(|_| serde_json::from_str::<Request>(&body).map_err(|e| format!("worker: the request: {e}")))
+        .map_err(|e| StageError::new(format!("worker: reading the request: {e}")))
+        .and_then(|_| {
+            serde_json::from_str::<Request>(&body).map_err(|e| StageError::new(format!("worker: the request: {e}")))
+        })
         .and_then(|req| {
-            let kind = kinds.get(&req.kind).ok_or_else(|| format!("worker: no kind named '{}'", req.kind))?;
+            let kind =
+                kinds.get(&req.kind).ok_or_else(|| StageError::new(format!("worker: no kind named '{}'", req.kind)))?;
             let reporter = Reporter(&out);
             let ctx = StageContext {
                 instance: &req.instance,

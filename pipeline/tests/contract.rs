@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use mmots_pipeline::progress::Quiet;
 use mmots_pipeline::{
     plan, InputSpec, Kinds, LocalExecutor, Outcome, OutputSpec, ParamError, Publish, RunOptions, RunReport, Runner,
-    SpecFile, StageContext, StageKind, StageOutput, Store, Worker,
+    SpecFile, StageContext, StageError, StageKind, StageOutput, Store, Worker,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -63,7 +63,7 @@ impl StageKind for Greet {
     fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(p)?).unwrap())
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let p = parse(ctx.params).map_err(|e| e.message)?;
         let w = |f: &str, s: String| std::fs::write(ctx.out_dir.join(f), s).map_err(|e| e.to_string());
         if !p.forget {
@@ -101,7 +101,7 @@ impl StageKind for Gather {
     fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let mut s = String::new();
         for a in &ctx.inputs["greetings"] {
             let text = std::fs::read_to_string(a.file(GREETING.name)?).map_err(|e| e.to_string())?;
@@ -132,7 +132,7 @@ impl StageKind for Remote {
     fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(p.clone())
     }
-    fn run(&self, _: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, _: &StageContext<'_>) -> Result<StageOutput, StageError> {
         Err("runs in the worker only".into())
     }
 }
@@ -154,6 +154,10 @@ fn kinds() -> Kinds {
 }
 
 fn failure(r: &RunReport, id: &str) -> String {
+    typed_failure(r, id).to_string()
+}
+
+fn typed_failure(r: &RunReport, id: &str) -> StageError {
     match &r.instances.iter().find(|i| i.id == id).unwrap().outcome {
         Outcome::Failed(e) => e.clone(),
         other => panic!("{id}: {other:?}"),
@@ -227,7 +231,7 @@ fn an_isolated_kind_runs_in_the_worker_and_a_worker_that_fails_is_reported() {
     let (r, _) = run(dir.path(), spec, &kinds());
     assert_eq!(failure(&r, "far"), "runs in the worker only");
     for (body, want) in [
-        ("cat >/dev/null; echo '{\"error\":\"no libtorch here\"}'", "no libtorch here".to_string()),
+        ("cat >/dev/null; echo '{\"error\":{\"message\":\"no libtorch here\"}}'", "no libtorch here".to_string()),
         ("cat >/dev/null; exit 3", "the worker sh ended (exit status: 3) without an answer".to_string()),
         ("cat >/dev/null; echo 'not json'", "the worker sh answered 'not json'".to_string()),
     ] {
@@ -237,6 +241,13 @@ fn an_isolated_kind_runs_in_the_worker_and_a_worker_that_fails_is_reported() {
         assert!(e.starts_with(&want), "{e}");
         assert_eq!(store.verify().unwrap().manifests, 0);
     }
+    // A typed error crosses the process boundary whole: file, line and key path as fields.
+    let body = r#"cat >/dev/null; echo '{"error":{"file":"in.json","line":3,"path":"params.x","message":"no"}}'"#;
+    let dir = tempfile::tempdir().unwrap();
+    let (r, _) = run(dir.path(), spec, &kinds().with_worker(script(body)));
+    let e = typed_failure(&r, "far");
+    assert_eq!(e, StageError::new("no").in_file("in.json").at_line(3).at_path("params.x"), "the fields, not a string");
+    assert_eq!(e.to_string(), "in.json:3: params.x: no");
     let missing = Worker { program: "/nonexistent/mmots-worker".into(), args: vec![], env: vec![] };
     let dir = tempfile::tempdir().unwrap();
     let (r, _) = run(dir.path(), spec, &kinds().with_worker(missing));

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use mmots_pipeline::progress::Quiet;
 use mmots_pipeline::{
     plan, InputSpec, Kinds, LocalExecutor, Outcome, ParamError, Plan, RunOptions, RunReport, Runner, SpecFile,
-    StageContext, StageKind, StageOutput, Store, Verdict, VerifyLine,
+    StageContext, StageError, StageKind, StageOutput, Store, Verdict, VerifyLine,
 };
 use serde_json::Value;
 
@@ -43,7 +43,7 @@ impl StageKind for Text {
         }
         Ok(serde_json::json!({"text": text, "n": n.unwrap_or(1), "tag": p.get("tag").cloned().unwrap_or(Value::Null)}))
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         *RUNS.lock().unwrap_or_else(|e| e.into_inner()).entry(format!("text:{}", ctx.params)).or_default() += 1;
         std::thread::sleep(std::time::Duration::from_millis(self.sleep_ms));
         if ctx.cancelled() {
@@ -71,7 +71,7 @@ impl StageKind for Len {
     fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let src = ctx.input("src")?;
         *RUNS.lock().unwrap_or_else(|e| e.into_inner()).entry(format!("len:{}", src.instance)).or_default() += 1;
         let n = std::fs::read(src.file("out.txt")?).map_err(|e| e.to_string())?.len();
@@ -96,7 +96,7 @@ impl StageKind for Join {
     fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let mut s = String::new();
         for a in &ctx.inputs["parts"] {
             s += &format!(
@@ -376,7 +376,7 @@ impl StageKind for Numeric {
     fn numeric(&self, p: &Value) -> bool {
         p["float"].as_bool().unwrap_or(false)
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         std::fs::write(ctx.out_dir.join("x.txt"), ctx.params.to_string()).map_err(|e| e.to_string())?;
         Ok(StageOutput::default())
     }

@@ -404,7 +404,7 @@ pub(crate) fn run_slurm(
         for (line, o) in report.instances.iter_mut().zip(&outcomes) {
             match o {
                 SlurmOutcome::Ran => line.outcome = Outcome::Ran,
-                SlurmOutcome::Failed(m) => line.outcome = Outcome::Failed(m.clone()),
+                SlurmOutcome::Failed(m) => line.outcome = Outcome::Failed(m.clone().into()),
                 SlurmOutcome::Skipped => line.outcome = Outcome::Skipped,
                 _ => {}
             }

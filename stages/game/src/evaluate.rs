@@ -7,7 +7,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_safety::{FilterConfig, FilterStats, Filtered};
 use mmots_sim::policy::Policy;
 use mmots_sim::{EndReason, Env, Role};
@@ -138,7 +138,7 @@ impl StageKind for EvaluateKind {
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let (game, off, filter, name) = parse(ctx.params).map_err(|e| e.message)?;
         let policy_label = label(&game, &filter, &name);
         let cfg = game.apply(read_scenario(ctx)?)?;

@@ -11,7 +11,7 @@
 
 use std::sync::Arc;
 
-use mmots_pipeline::InputArtifact;
+use mmots_pipeline::{InputArtifact, StageError};
 use mmots_sim::policy::Policy;
 use mmots_sim::{BuiltinPolicy, Env, Role};
 use serde::{Deserialize, Serialize};
@@ -38,7 +38,7 @@ pub trait TrainedModel: Send + Sync {
 /// Opens the `model` input of a stage.
 pub trait ModelLoader: Send + Sync {
     /// Open `art`.
-    fn open(&self, art: &InputArtifact) -> Result<Arc<dyn TrainedModel>, String>;
+    fn open(&self, art: &InputArtifact) -> Result<Arc<dyn TrainedModel>, StageError>;
 }
 
 impl std::fmt::Debug for PolicySet {

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use mmots_pipeline::{DatasetOut, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{DatasetOut, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_sim::{obs_names, EndReason, Env, RewardConfig, Role, ScenarioConfig};
 use mmots_traj::{Row, TrajectoryWriter};
 use serde_json::{json, Map, Value};
@@ -166,13 +166,16 @@ pub(crate) fn policy_set(
     ctx: &StageContext<'_>,
     game: &Game,
     loader: Option<&dyn ModelLoader>,
-) -> Result<PolicySet, String> {
+) -> Result<PolicySet, StageError> {
     let model = match ctx.inputs.get("model") {
         Some(_) => {
             let loader = loader.ok_or("this process cannot open a trained model (it runs in the worker)")?;
             Some(loader.open(ctx.input("model")?)?)
         }
-        None if game.needs_model() => return Err(format!("policy '{}' needs a `model` input", game.policy.name())),
+        None if game.needs_model() => {
+            return Err(StageError::new(format!("policy '{}' needs a `model` input", game.policy.name()))
+                .at_path("inputs.model"))
+        }
         None => None,
     };
     Ok(PolicySet { pursuer: game.policy, evader: game.evader(), model })
@@ -241,7 +244,7 @@ impl StageKind for RolloutKind {
     fn work_units(&self, params: &Value) -> u64 {
         params["episodes"].as_u64().unwrap_or(1)
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let (game, dataset) = parse(ctx.params).map_err(|e| e.message)?;
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut rows_by_ep = 0u64;

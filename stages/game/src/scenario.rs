@@ -3,7 +3,7 @@
 //! stage may give its own block as params (`params: {base: complex}`), so that one spec can
 //! hold several scenarios.
 
-use mmots_pipeline::{OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_sim::{Error as SimError, ScenarioConfig};
 use serde::Deserialize;
 use serde_json::Value;
@@ -90,7 +90,7 @@ impl StageKind for ScenarioKind {
         resolve_block(scenario)?;
         Ok(Value::Object(Default::default()))
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let block = if own_block(ctx.params) { ctx.params } else { ctx.scenario };
         let c = resolve_block(block).map_err(|e| format!("{}: {}", e.path, e.message))?;
         let bytes = serde_json::to_vec_pretty(&c).map_err(|e| e.to_string())?;
@@ -101,13 +101,11 @@ impl StageKind for ScenarioKind {
 }
 
 /// Read the `scenario.json` of the `scenario` input.
-pub fn read_scenario(ctx: &StageContext<'_>) -> Result<ScenarioConfig, String> {
+pub fn read_scenario(ctx: &StageContext<'_>) -> Result<ScenarioConfig, StageError> {
     read_scenario_from(ctx, "scenario")
 }
 
 /// Read the `scenario.json` of the input `name`.
-pub fn read_scenario_from(ctx: &StageContext<'_>, name: &str) -> Result<ScenarioConfig, String> {
-    let p = ctx.input(name)?.file(SCENARIO_JSON.name)?;
-    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+pub fn read_scenario_from(ctx: &StageContext<'_>, name: &str) -> Result<ScenarioConfig, StageError> {
+    ctx.input(name)?.read_json(SCENARIO_JSON.name)
 }

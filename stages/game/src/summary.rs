@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use serde_json::Value;
 
 /// The `summary` kind.
@@ -53,7 +53,7 @@ impl StageKind for SummaryKind {
         }
         Ok(Value::Object(Default::default()))
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let mut groups: BTreeMap<(String, String, String, u32), Group> = BTreeMap::new();
         for art in ctx.inputs.get("evals").map(Vec::as_slice).unwrap_or(&[]) {
             let p = art.file(crate::evaluate::EVAL_TABLE.name)?;

@@ -14,6 +14,8 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 
+use mmots_pipeline::StageError;
+
 /// One episode of an evaluation.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct EvalRecord {
@@ -189,8 +191,8 @@ pub fn write(path: &Path, rows: &[EvalRecord]) -> Result<(), String> {
 
 /// Read every row of an evaluation table. A file that is not Parquet, is truncated, or lacks a
 /// column (or has it with another type) is an error naming the path and the column.
-pub fn read(path: &Path) -> Result<Vec<EvalRecord>, String> {
-    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+pub fn read(path: &Path) -> Result<Vec<EvalRecord>, StageError> {
+    let at = |e: &dyn std::fmt::Display| StageError::new(e.to_string()).in_file(path.display());
     let f = std::fs::File::open(path).map_err(|e| at(&e))?;
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).and_then(|b| b.build()).map_err(|e| at(&e))?;
     let mut rows = Vec::new();
@@ -318,8 +320,10 @@ mod tests {
         w.write(&batch).unwrap();
         w.close().unwrap();
         let e = read(&q).unwrap_err();
-        assert!(e.contains("short.parquet") && e.contains("no column"), "{e}");
+        assert_eq!(e.file.as_deref(), Some(q.display().to_string().as_str()), "the file as a field");
+        assert!(e.message.contains("no column"), "{e}");
+        assert!(e.to_string().starts_with(&format!("{}: ", q.display())), "{e}");
         std::fs::write(&q, b"not parquet").unwrap();
-        assert!(read(&q).unwrap_err().contains("short.parquet"));
+        assert_eq!(read(&q).unwrap_err().file, Some(q.display().to_string()));
     }
 }

@@ -16,7 +16,7 @@
 //! training crate gives it (`mmots_train`), in the worker process; without one its instances
 //! are isolated.
 
-use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_sim::shaping::Shaping;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -36,7 +36,7 @@ pub const SELECTION_CSV: OutputSpec = OutputSpec::optional("selection.csv");
 pub const PPO: OutputSpec = OutputSpec::file("ppo-*.safetensors");
 
 /// What runs a kind's instance once its params are parsed: the training crate's code.
-pub type Run<P> = fn(&P, &StageContext<'_>) -> Result<StageOutput, String>;
+pub type Run<P> = fn(&P, &StageContext<'_>) -> Result<StageOutput, StageError>;
 
 /// Parameters of a MAISAC run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -325,7 +325,7 @@ impl StageKind for MaisacKind {
     fn isolated(&self, _: &Value) -> bool {
         self.run.is_none()
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let run = self.run.ok_or("maisac runs in the worker process (this one has no libtorch)")?;
         let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
         run(&p, ctx)
@@ -437,7 +437,7 @@ impl StageKind for IppoKind {
     fn isolated(&self, _: &Value) -> bool {
         self.run.is_none()
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let run = self.run.ok_or("ippo runs in the worker process (this one has no libtorch)")?;
         let p = parse_ippo(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
         run(&p, ctx)

@@ -9,7 +9,7 @@
 //! checked once here), the input, version and resources. The training is the `run` function
 //! the training crate gives it (`mmots_train::offline`), in the worker process.
 
-use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_sim::Role;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -267,7 +267,7 @@ impl StageKind for OfflineKind {
     fn isolated(&self, _: &Value) -> bool {
         self.run.is_none()
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let run = self.run.ok_or("offline runs in the worker process (this one has no libtorch)")?;
         let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
         run(&p, ctx)

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
-use mmots_pipeline::InputArtifact;
+use mmots_pipeline::{InputArtifact, StageError};
 use mmots_plot::lines::{draw_lines, Chart, Series};
 use mmots_plot::{draw_tracks, Track};
 use mmots_sim::{Role, ScenarioConfig};
@@ -14,7 +14,7 @@ use crate::{both, source, split_instance, Figure};
 
 /// A `history.csv`: per episode, the episode, the reward per pursuer and the pursuers'
 /// captures (NaN in histories without that column).
-fn read_history(a: &InputArtifact) -> Result<Vec<(f64, f64, f64)>, String> {
+fn read_history(a: &InputArtifact) -> Result<Vec<(f64, f64, f64)>, StageError> {
     let path = a.file(mmots_kinds::maisac::HISTORY.name)?;
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
@@ -68,7 +68,7 @@ pub(crate) fn learning(
     figures: &mut Vec<Figure>,
     md: &mut String,
     facts: &mut Facts,
-) -> Result<(), String> {
+) -> Result<(), StageError> {
     // Group the trainings by instance without the seed.
     let mut groups: BTreeMap<String, Vec<(Vec<f64>, &InputArtifact)>> = BTreeMap::new();
     let mut caught: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
@@ -151,7 +151,7 @@ pub(crate) fn learning(
     let sources: Vec<_> = arts.iter().map(source).collect();
     let chart =
         Chart { title: "Training reward per pursuer", x: "episode", y: "total reward per pursuer", log_y: false };
-    both(out, "learning", |p| draw_lines(p, &chart, &series).map_err(|e| e.to_string()))?;
+    both(out, "learning", |p| draw_lines(p, &chart, &series).map_err(|e| StageError::new(e.to_string())))?;
     let _ = writeln!(md, "![learning curves](learning.png)\n");
     figures.push(Figure {
         name: "learning".into(),
@@ -165,7 +165,7 @@ pub(crate) fn learning(
             y: "captures per episode",
             log_y: false,
         };
-        both(out, "captures", |p| draw_lines(p, &chart, &capture_series).map_err(|e| e.to_string()))?;
+        both(out, "captures", |p| draw_lines(p, &chart, &capture_series).map_err(|e| StageError::new(e.to_string())))?;
         let _ = writeln!(md, "![captures per training episode](captures.png)\n");
         figures.push(Figure {
             name: "captures".into(),
@@ -200,7 +200,9 @@ pub(crate) fn learning(
         };
         let title = format!("Final reward per pursuer against {axis}");
         let chart = Chart { title: &title, x: &axis, y: "reward per pursuer, last quarter", log_y: false };
-        both(out, &file, |p| draw_lines(p, &chart, std::slice::from_ref(&s)).map_err(|e| e.to_string()))?;
+        both(out, &file, |p| {
+            draw_lines(p, &chart, std::slice::from_ref(&s)).map_err(|e| StageError::new(e.to_string()))
+        })?;
         let _ = writeln!(md, "### {name}: final reward against `{axis}`\n");
         let _ = writeln!(md, "| {axis} | reward per pursuer (last quarter) |\n|---|---|");
         for p in &pts {
@@ -221,7 +223,7 @@ pub(crate) fn losses(
     figures: &mut Vec<Figure>,
     md: &mut String,
     facts: &mut Facts,
-) -> Result<(), String> {
+) -> Result<(), StageError> {
     let mut series = Vec::new();
     let _ = writeln!(md, "## Training losses\n");
     let _ = writeln!(md, "| model | vehicle | first | last |\n|---|---|---|---|");
@@ -243,7 +245,7 @@ pub(crate) fn losses(
     }
     md.push('\n');
     let chart = Chart { title: "Training loss per vehicle", x: "update", y: "loss", log_y: true };
-    both(out, "loss", |p| draw_lines(p, &chart, &series).map_err(|e| e.to_string()))?;
+    both(out, "loss", |p| draw_lines(p, &chart, &series).map_err(|e| StageError::new(e.to_string())))?;
     let _ = writeln!(md, "![losses](loss.png)\n");
     figures.push(Figure {
         name: "loss".into(),
@@ -259,7 +261,7 @@ pub(crate) fn tracks(
     arts: &[InputArtifact],
     figures: &mut Vec<Figure>,
     md: &mut String,
-) -> Result<(), String> {
+) -> Result<(), StageError> {
     let _ = writeln!(md, "## Trajectories\n");
     for a in arts {
         let path = a.file(mmots_game::rollout::DATA.name)?;
@@ -289,7 +291,7 @@ pub(crate) fn tracks(
             a.instance.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
         let file = format!("tracks-{safe}");
         let title = format!("{} (episode {ep}, {})", a.instance, sc.name);
-        both(out, &file, |p| draw_tracks(p, &sc, &tracks, &title).map_err(|e| e.to_string()))?;
+        both(out, &file, |p| draw_tracks(p, &sc, &tracks, &title).map_err(|e| StageError::new(e.to_string())))?;
         let _ = writeln!(md, "### {}\n\n![{file}]({file}.png)\n", a.instance);
         figures.push(Figure {
             name: file,

@@ -14,7 +14,9 @@ mod table;
 
 use std::fmt::Write;
 
-use mmots_pipeline::{InputArtifact, InputSpec, OutputSpec, ParamError, StageContext, StageKind, StageOutput};
+use mmots_pipeline::{
+    InputArtifact, InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput,
+};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -86,8 +88,8 @@ pub(crate) fn source(a: &InputArtifact) -> (String, String, Vec<String>) {
 pub(crate) fn both(
     out: &std::path::Path,
     name: &str,
-    draw: impl Fn(&std::path::Path) -> Result<(), String>,
-) -> Result<(), String> {
+    draw: impl Fn(&std::path::Path) -> Result<(), StageError>,
+) -> Result<(), StageError> {
     draw(&out.join(format!("{name}.png")))?;
     draw(&out.join(format!("{name}.svg")))
 }
@@ -122,7 +124,7 @@ impl StageKind for ReportKind {
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
-    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
         let out = ctx.out_dir;
         let get = |n: &str| ctx.inputs.get(n).cloned().unwrap_or_default();

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
-use mmots_pipeline::InputArtifact;
+use mmots_pipeline::{InputArtifact, StageError};
 use mmots_plot::lines::{draw_lines, Chart, Series};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -73,7 +73,7 @@ pub fn stratified_bootstrap_iqm(strata: &[Vec<f64>], reps: usize, seed: u64) -> 
 /// Read every evaluation (`mmots_game::table`) and summarise it: one row per scenario, policy
 /// and number of pursuers, the evaluations of one cell (several seeds of a spec) pooled and
 /// kept apart as the bootstrap's strata, in the order of their instance ids.
-pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<EvalRow>, String> {
+pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<EvalRow>, StageError> {
     // Per (scenario, policy, pursuers, instance): the rewards in episode order, the captures,
     // collisions, and the sums of the weighted terms, penalty steps and contact ends.
     type Group = (Vec<f64>, f64, f64, [f64; 7]);
@@ -150,7 +150,7 @@ pub(crate) fn evaluations(
     figures: &mut Vec<Figure>,
     md: &mut String,
     facts: &mut Facts,
-) -> Result<(), String> {
+) -> Result<(), StageError> {
     let rows = summarise(arts, reps, seed)?;
     let _ = writeln!(md, "## Evaluation\n");
     let _ = writeln!(
@@ -250,7 +250,9 @@ pub(crate) fn evaluations(
             y: "mean total reward",
             log_y: false,
         };
-        both(out, "reward-vs-pursuers", |p| draw_lines(p, &chart, &series).map_err(|e| e.to_string()))?;
+        both(out, "reward-vs-pursuers", |p| {
+            draw_lines(p, &chart, &series).map_err(|e| StageError::new(e.to_string()))
+        })?;
         let _ = writeln!(md, "![reward against pursuers](reward-vs-pursuers.png)\n");
         figures.push(Figure {
             name: "reward-vs-pursuers".into(),

@@ -21,14 +21,14 @@ use mmots_game::scenario::read_scenario;
 use mmots_kinds::maisac::{self, IppoParams, MaisacParams, Selection, SELECTION_SEED_OFFSET};
 use mmots_learn::maisac::{train_resumable, Learners, MaisacConfig};
 use mmots_learn::sac::SacConfig;
-use mmots_pipeline::{StageContext, StageOutput};
+use mmots_pipeline::{StageContext, StageError, StageOutput};
 use mmots_sim::{Env, Role};
 use serde_json::Value;
 
 use crate::policy::ModelCard;
 
 /// Train a `maisac` instance.
-pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
     let (cfg, mut env) = training_env(ctx, p.stage, p.pursuers, p.evader_v_max, p.max_steps)?;
     let names = env.agent_names();
     let np = cfg.pursuers;
@@ -315,7 +315,7 @@ struct Picker<'s> {
 }
 
 impl<'s> Picker<'s> {
-    fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, String> {
+    fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, StageError> {
         let base = mmots_game::scenario::read_scenario_from(ctx, "selection")?;
         let games = sel
             .pursuers
@@ -410,7 +410,7 @@ impl<'s> Picker<'s> {
 }
 
 /// Train an `ippo` instance.
-pub fn run_ippo(p: &IppoParams, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+pub fn run_ippo(p: &IppoParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
     let (cfg, mut env) = training_env(ctx, p.stage, p.pursuers, p.evader_v_max, p.max_steps)?;
     let names = env.agent_names();
     let pc = mmots_learn::ppo::PpoConfig {
@@ -488,7 +488,7 @@ fn training_env(
     pursuers: usize,
     evader_v_max: f64,
     max_steps: Option<u32>,
-) -> Result<(mmots_sim::ScenarioConfig, Env), String> {
+) -> Result<(mmots_sim::ScenarioConfig, Env), StageError> {
     let mut cfg = read_scenario(ctx)?;
     cfg.stage = stage;
     cfg.pursuers = pursuers;

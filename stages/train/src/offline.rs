@@ -19,7 +19,7 @@ use mmots_learn::dt::{DecisionTransformer, DtConfig};
 use mmots_learn::maisac::from_command;
 use mmots_learn::offline::{LossCurve, Normaliser, OfflineData, Trajectory};
 use mmots_learn::Network;
-use mmots_pipeline::{StageContext, StageOutput};
+use mmots_pipeline::{StageContext, StageError, StageOutput};
 use mmots_sim::{Action, Role, ScenarioConfig};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -173,7 +173,7 @@ pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
     Ok(VehicleData { agents, data, scenario })
 }
 /// Train an `offline` instance.
-pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOutput, String> {
+pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
     let input = ctx.input("data")?;
     let mut vd = read_vehicle_data(input.file(mmots_game::rollout::DATA.name)?)?;
     if let Some(roles) = &p.roles {
@@ -183,7 +183,9 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         let mut k = keep.iter();
         vd.data.retain(|_| *k.next().expect("one flag per vehicle"));
         if vd.agents.is_empty() {
-            return Err(format!("roles {roles:?}: the data set has no vehicle of these roles"));
+            return Err(
+                StageError::new(format!("the data set has no vehicle of the roles {roles:?}")).at_path("params.roles")
+            );
         }
     }
     let data_info: Value = match input.files.get(mmots_game::rollout::DATASET_JSON.name) {
@@ -210,7 +212,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
     };
     for (i, ((name, _), data)) in vd.agents.iter().zip(&vd.data).enumerate() {
         if data.steps() == 0 {
-            return Err(format!("{name} has no step in the data set"));
+            return Err(format!("{name} has no step in the data set").into());
         }
         // Each vehicle's seed differs, so that two vehicles with the same data still differ.
         let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);

@@ -17,7 +17,7 @@ use mmots_learn::dt::{DecisionTransformer, DtRow, DtState};
 use mmots_learn::maisac::{to_command, SacPolicy};
 use mmots_learn::offline::Normaliser;
 use mmots_learn::sac::Actor;
-use mmots_pipeline::InputArtifact;
+use mmots_pipeline::{InputArtifact, StageError};
 use mmots_sim::policy::Policy;
 use mmots_sim::{Action, Env, Role};
 
@@ -39,7 +39,7 @@ pub fn algo_of(p: PolicyChoice) -> Option<Algo> {
 pub struct Loader;
 
 impl ModelLoader for Loader {
-    fn open(&self, art: &InputArtifact) -> Result<Arc<dyn TrainedModel>, String> {
+    fn open(&self, art: &InputArtifact) -> Result<Arc<dyn TrainedModel>, StageError> {
         Ok(Arc::new(Model::open(art)?))
     }
 }
@@ -208,14 +208,15 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 
 impl Model {
     /// Read the card of a model artifact.
-    pub fn open(art: &InputArtifact) -> Result<Self, String> {
-        let p = art.file(mmots_kinds::maisac::MODEL_CARD.name)?;
-        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+    pub fn open(art: &InputArtifact) -> Result<Self, StageError> {
+        let name = mmots_kinds::maisac::MODEL_CARD.name;
+        let v: serde_json::Value = art.read_json(name)?;
+        let p = art.file(name)?.display();
+        let unfit = |e: serde_json::Error| StageError::new(format!("{name} of {}: {e}", art.instance)).in_file(&p);
         let card = if v.get("algo").is_some() {
-            Card::Offline(Box::new(serde_json::from_value(v).map_err(|e| format!("{}: {e}", p.display()))?))
+            Card::Offline(Box::new(serde_json::from_value(v).map_err(unfit)?))
         } else {
-            Card::Maisac(serde_json::from_value(v).map_err(|e| format!("{}: {e}", p.display()))?)
+            Card::Maisac(serde_json::from_value(v).map_err(unfit)?)
         };
         Ok(Self { card, instance: art.instance.clone(), files: art.files.clone(), dts: Default::default() })
     }
