@@ -187,6 +187,18 @@ impl From<String> for StageError {
     }
 }
 
+impl From<ParamError> for StageError {
+    /// A parameter problem found at run time: its path below `params`, as a key path.
+    fn from(e: ParamError) -> Self {
+        let s = Self::new(e.message);
+        if e.path.is_empty() {
+            s.at_path("params")
+        } else {
+            s.at_path(format!("params.{}", e.path))
+        }
+    }
+}
+
 impl From<&str> for StageError {
     fn from(message: &str) -> Self {
         Self::new(message)
@@ -493,6 +505,9 @@ mod tests {
         assert_eq!(e.to_string(), "inputs.model: no such input");
         let back: StageError = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
         assert_eq!(back, e);
+        // A params problem keeps its path below `params`.
+        let e = StageError::from(ParamError::new("episodes", "expected at least 1"));
+        assert_eq!(e.to_string(), "params.episodes: expected at least 1");
         // A plain message has no location, and reads as itself.
         assert_eq!(StageError::from("boom").to_string(), "boom");
     }

@@ -139,7 +139,7 @@ impl StageKind for EvaluateKind {
         params["episodes"].as_u64().unwrap_or(1)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
-        let (game, off, filter, name) = parse(ctx.params).map_err(|e| e.message)?;
+        let (game, off, filter, name) = parse(ctx.params)?;
         let policy_label = label(&game, &filter, &name);
         let cfg = game.apply(read_scenario(ctx)?)?;
         let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;

@@ -245,7 +245,7 @@ impl StageKind for RolloutKind {
         params["episodes"].as_u64().unwrap_or(1)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
-        let (game, dataset) = parse(ctx.params).map_err(|e| e.message)?;
+        let (game, dataset) = parse(ctx.params)?;
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut rows_by_ep = 0u64;
         let set = policy_set(ctx, &game, self.loader.as_deref())?;

@@ -92,7 +92,7 @@ impl StageKind for ScenarioKind {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let block = if own_block(ctx.params) { ctx.params } else { ctx.scenario };
-        let c = resolve_block(block).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let c = resolve_block(block).map_err(|e| StageError::new(e.message).at_path(e.path))?;
         let bytes = serde_json::to_vec_pretty(&c).map_err(|e| e.to_string())?;
         std::fs::write(ctx.out_dir.join(SCENARIO_JSON.name), bytes).map_err(|e| e.to_string())?;
         ctx.progress.inc(1, &c.name);

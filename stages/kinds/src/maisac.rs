@@ -327,7 +327,7 @@ impl StageKind for MaisacKind {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let run = self.run.ok_or("maisac runs in the worker process (this one has no libtorch)")?;
-        let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let p = parse(ctx.params)?;
         run(&p, ctx)
     }
 }
@@ -439,7 +439,7 @@ impl StageKind for IppoKind {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let run = self.run.ok_or("ippo runs in the worker process (this one has no libtorch)")?;
-        let p = parse_ippo(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let p = parse_ippo(ctx.params)?;
         run(&p, ctx)
     }
 }

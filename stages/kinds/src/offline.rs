@@ -269,7 +269,7 @@ impl StageKind for OfflineKind {
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
         let run = self.run.ok_or("offline runs in the worker process (this one has no libtorch)")?;
-        let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let p = parse(ctx.params)?;
         run(&p, ctx)
     }
 }

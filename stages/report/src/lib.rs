@@ -125,7 +125,7 @@ impl StageKind for ReportKind {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
-        let p = parse(ctx.params).map_err(|e| format!("{}: {}", e.path, e.message))?;
+        let p = parse(ctx.params)?;
         let out = ctx.out_dir;
         let get = |n: &str| ctx.inputs.get(n).cloned().unwrap_or_default();
         let mut figures = Vec::new();
