@@ -127,6 +127,8 @@ fn shaping_leaves_the_recorded_eq22_reward_untouched() {
         current: 300.0,
         contact: 10_000.0,
         penalty_ramp: 2,
+        penalty_late: 3.0,
+        penalty_late_from: 2,
     };
     for games in [1, 2] {
         let plain = run(Default::default(), games);
@@ -159,6 +161,7 @@ fn shaping_is_the_difference_of_potentials() {
         current: 300.0,
         contact: 7000.0,
         penalty_ramp: 0,
+        ..Default::default()
     };
     let mut phi: Vec<f64> = (0..2).map(|i| s.potential(&e, i)).collect();
     let mut pol: Vec<Box<dyn Policy + Send>> =

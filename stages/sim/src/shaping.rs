@@ -31,6 +31,22 @@ pub struct Shaping {
     /// Episodes over which eq 22's penalties (r_C, r_T) are ramped into the training reward:
     /// episode e counts them at min(1, e / penalty_ramp) of their weight (0: from the start).
     pub penalty_ramp: u32,
+    /// A last phase with heavier penalties: from episode `penalty_late_from` on, eq 22's
+    /// penalties count at `penalty_late` times their training weight (1: no such phase). Left
+    /// out of a spec's resolved params when 1, so trainings without it keep their keys.
+    #[serde(skip_serializing_if = "is_one")]
+    pub penalty_late: f64,
+    /// The first episode of the heavier-penalty phase.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub penalty_late_from: u32,
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 impl Default for Shaping {
@@ -44,6 +60,8 @@ impl Default for Shaping {
             current: 0.0,
             contact: 0.0,
             penalty_ramp: 0,
+            penalty_late: 1.0,
+            penalty_late_from: 0,
         }
     }
 }
@@ -65,6 +83,7 @@ impl Shaping {
             ("safety_range", range(self.safety_range), self.safety_range, "a positive distance"),
             ("current", scale(self.current), self.current, "a finite number >= 0"),
             ("contact", scale(self.contact), self.contact, "a finite number >= 0"),
+            ("penalty_late", range(self.penalty_late), self.penalty_late, "a positive multiplier"),
         ] {
             if !ok {
                 return Err((k, format!("expected {want}, found {v}")));
@@ -80,14 +99,17 @@ impl Shaping {
             && self.current == 0.0
             && self.contact == 0.0
             && self.penalty_ramp == 0
+            && self.penalty_late == 1.0
     }
 
-    /// The share of eq 22's penalties that episode `episode` trains with.
+    /// The share of eq 22's penalties that episode `episode` trains with: the ramp's, times
+    /// `penalty_late` in the last phase.
     pub fn penalty_share(&self, episode: u32) -> f64 {
-        if self.penalty_ramp == 0 {
-            1.0
+        let ramp = if self.penalty_ramp == 0 { 1.0 } else { (episode as f64 / self.penalty_ramp as f64).min(1.0) };
+        if episode >= self.penalty_late_from {
+            ramp * self.penalty_late
         } else {
-            (episode as f64 / self.penalty_ramp as f64).min(1.0)
+            ramp
         }
     }
 
@@ -116,7 +138,7 @@ impl Shaping {
         if self.is_none() {
             return (r, 0.0);
         }
-        if share < 1.0 {
+        if share != 1.0 {
             let w = env.config().reward.weighted(&env.infos()[i].terms);
             r -= (1.0 - share) * (w[0] + w[3]);
         }
@@ -128,5 +150,27 @@ impl Shaping {
         );
         let penalty = if contact { self.contact } else { 0.0 };
         (r + gamma * phi - phi_before - penalty, phi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_late_phase_multiplies_the_ramp_and_leaves_older_params_as_they_were() {
+        let s = Shaping { penalty_ramp: 100, penalty_late: 4.0, penalty_late_from: 300, ..Shaping::default() };
+        assert_eq!(s.penalty_share(50), 0.5);
+        assert_eq!(s.penalty_share(299), 1.0);
+        assert_eq!(s.penalty_share(300), 4.0);
+        assert!(!s.is_none());
+        assert!(s.check().is_ok());
+        assert_eq!(Shaping { penalty_late: 0.0, ..s }.check().unwrap_err().0, "penalty_late");
+        // Without the phase the serialised params (a training's key material) have no new field.
+        let old = Shaping { safety: 400.0, current: 1000.0, ..Shaping::default() };
+        let v = serde_json::to_value(old).unwrap();
+        assert!(v.get("penalty_late").is_none() && v.get("penalty_late_from").is_none(), "{v}");
+        let with = serde_json::to_value(s).unwrap();
+        assert_eq!((with["penalty_late"].as_f64(), with["penalty_late_from"].as_u64()), (Some(4.0), Some(300)));
     }
 }
