@@ -76,7 +76,113 @@ fn value_label(v: &Value) -> String {
 /// Expand and check `file` with `profile` against the known kinds.
 pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Plan, SpecError> {
     let spec: Spec = file.with_profile(profile)?;
-    // Kinds and inputs.
+    check_stages(file, &spec, kinds)?;
+    let order = topo_order(file, &spec)?;
+    check_sweeps(file, &spec)?;
+    let mut axes_of: BTreeMap<&str, BTreeSet<String>> = BTreeMap::new();
+    let mut instances: Vec<Instance> = Vec::new();
+    let mut index_of: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for name in &order {
+        let st = &spec.stages[name.as_str()];
+        let kind = kinds.get(&st.kind).expect("checked above");
+        let own_prefix = format!("stages.{name}.params.");
+        let request = spec.resources.for_stage(&kind.resources(), &st.kind, name).request().map_err(|(field, m)| {
+            let mut e = file.error(&spec.resources.origin(name, &st.kind, field), m);
+            if let Some(p) = profile {
+                e.message = format!("{} (with profile {p})", e.message);
+            }
+            e
+        })?;
+        let mut axes: BTreeSet<String> = spec
+            .sweeps
+            .keys()
+            .filter(|p| {
+                *p == "seed" || p.starts_with(&own_prefix) || (kind.uses_scenario() && p.starts_with("scenario."))
+            })
+            .cloned()
+            .collect();
+        for (input, ups) in &st.inputs {
+            let fan_in = kind.inputs().iter().any(|i| i.name == input && i.all);
+            if !fan_in {
+                for upstream in ups.stages() {
+                    axes.extend(axes_of[upstream].iter().cloned());
+                }
+            }
+        }
+        let combos = combinations(&spec.sweeps, &axes);
+        if combos.len() > 100_000 {
+            return Err(
+                file.error("sweeps", format!("stage '{name}' would have {} instances (limit 100000)", combos.len()))
+            );
+        }
+        let mut mine = Vec::new();
+        for assignment in combos {
+            let mut params = st.params.clone();
+            let mut scenario = if kind.uses_scenario() { spec.scenario.clone() } else { Value::Null };
+            let mut seed = spec.seed;
+            for (path, v) in &assignment {
+                if let Some(rest) = path.strip_prefix(&own_prefix) {
+                    set_path(&mut params, rest, v.clone()).map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
+                } else if let Some(rest) = path.strip_prefix("scenario.") {
+                    if kind.uses_scenario() {
+                        set_path(&mut scenario, rest, v.clone())
+                            .map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
+                    }
+                } else if path == "seed" {
+                    seed = v.as_u64().expect("checked above");
+                }
+            }
+            let resolved = kind.resolve(&params, &scenario).map_err(|e| resolve_error(file, name, &assignment, e))?;
+            for need in kind.required_inputs(&resolved) {
+                if !st.inputs.contains_key(need) {
+                    return Err(
+                        file.error(&format!("stages.{name}.inputs"), format!("these params need input '{need}'"))
+                    );
+                }
+            }
+            let mut inputs = BTreeMap::new();
+            for (input, names) in &st.inputs {
+                let fan_in = kind.inputs().iter().any(|i| i.name == input && i.all);
+                let ups: Vec<usize> = names
+                    .stages()
+                    .into_iter()
+                    .flat_map(|upstream| index_of[upstream].iter().copied())
+                    .filter(|&u| {
+                        instances[u].assignment.iter().all(|(k, v)| assignment.get(k).is_none_or(|mine| mine == v))
+                    })
+                    .collect();
+                debug_assert!(fan_in || ups.len() == 1, "a mapped input matches exactly one instance");
+                inputs.insert(input.clone(), ups);
+            }
+            let id = if assignment.is_empty() {
+                name.clone()
+            } else {
+                let labels: Vec<String> = labels(name, &assignment).iter().map(|(k, v)| format!("{k}={v}")).collect();
+                format!("{name}[{}]", labels.join(","))
+            };
+            mine.push(instances.len());
+            instances.push(Instance {
+                id,
+                stage: name.clone(),
+                kind: st.kind.clone(),
+                assignment,
+                params: resolved,
+                seed,
+                scenario,
+                inputs,
+                resources: request.clone(),
+            });
+        }
+        axes_of.insert(name.as_str(), axes);
+        index_of.insert(name.as_str(), mine);
+    }
+    Ok(Plan { name: spec.name.clone(), profile: profile.map(str::to_string), instances })
+}
+
+/// Every stage's kind exists, its inputs are the kind's and name existing stages (one each unless
+/// the input is a fan-in), the inputs the kind needs are there, and `resources:` names known
+/// kinds and stages.
+fn check_stages(file: &SpecFile, spec: &Spec, kinds: &Kinds) -> Result<(), SpecError> {
     for (name, st) in &spec.stages {
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
             return Err(file.error(&format!("stages.{name}"), "stage names use letters, digits, '-' or '_'"));
@@ -147,8 +253,12 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
             ));
         }
     }
-    let order = topo_order(file, &spec)?;
-    // Sweep axes.
+    Ok(())
+}
+
+/// Every sweep axis is a path that can be set, on an existing stage, with 1..=10000 values
+/// (non-negative integers for `seed`).
+fn check_sweeps(file: &SpecFile, spec: &Spec) -> Result<(), SpecError> {
     for (path, values) in &spec.sweeps {
         check_override_path(path).map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
         if path.starts_with("stages.") {
@@ -166,132 +276,49 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
             return Err(file.error("sweeps.seed", "expected non-negative integers"));
         }
     }
-    let mut axes_of: BTreeMap<&str, BTreeSet<String>> = BTreeMap::new();
-    let mut instances: Vec<Instance> = Vec::new();
-    let mut index_of: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
-    for name in &order {
-        let st = &spec.stages[name.as_str()];
-        let kind = kinds.get(&st.kind).expect("checked above");
-        let own_prefix = format!("stages.{name}.params.");
-        let request = spec.resources.for_stage(&kind.resources(), &st.kind, name).request().map_err(|(field, m)| {
-            let mut e = file.error(&spec.resources.origin(name, &st.kind, field), m);
-            if let Some(p) = profile {
-                e.message = format!("{} (with profile {p})", e.message);
-            }
-            e
-        })?;
-        let mut axes: BTreeSet<String> = spec
-            .sweeps
-            .keys()
-            .filter(|p| {
-                *p == "seed" || p.starts_with(&own_prefix) || (kind.uses_scenario() && p.starts_with("scenario."))
-            })
-            .cloned()
-            .collect();
-        for (input, ups) in &st.inputs {
-            let fan_in = kind.inputs().iter().any(|i| i.name == input && i.all);
-            if !fan_in {
-                for upstream in ups.stages() {
-                    axes.extend(axes_of[upstream].iter().cloned());
-                }
+    Ok(())
+}
+
+/// Every assignment of a value to each of `axes` (the product of their sweeps, in axis order).
+fn combinations(sweeps: &BTreeMap<String, Vec<Value>>, axes: &BTreeSet<String>) -> Vec<BTreeMap<String, Value>> {
+    let mut combos: Vec<BTreeMap<String, Value>> = vec![BTreeMap::new()];
+    for a in axes {
+        let mut next = Vec::new();
+        for c in &combos {
+            for v in &sweeps[a] {
+                let mut c = c.clone();
+                c.insert(a.clone(), v.clone());
+                next.push(c);
             }
         }
-        let axis_list: Vec<&String> = axes.iter().collect();
-        let mut combos: Vec<BTreeMap<String, Value>> = vec![BTreeMap::new()];
-        for a in &axis_list {
-            let mut next = Vec::new();
-            for c in &combos {
-                for v in &spec.sweeps[*a] {
-                    let mut c = c.clone();
-                    c.insert((*a).clone(), v.clone());
-                    next.push(c);
-                }
-            }
-            combos = next;
-        }
-        if combos.len() > 100_000 {
-            return Err(
-                file.error("sweeps", format!("stage '{name}' would have {} instances (limit 100000)", combos.len()))
-            );
-        }
-        let mut mine = Vec::new();
-        for assignment in combos {
-            let mut params = st.params.clone();
-            let mut scenario = if kind.uses_scenario() { spec.scenario.clone() } else { Value::Null };
-            let mut seed = spec.seed;
-            for (path, v) in &assignment {
-                if let Some(rest) = path.strip_prefix(&own_prefix) {
-                    set_path(&mut params, rest, v.clone()).map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
-                } else if let Some(rest) = path.strip_prefix("scenario.") {
-                    if kind.uses_scenario() {
-                        set_path(&mut scenario, rest, v.clone())
-                            .map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
-                    }
-                } else if path == "seed" {
-                    seed = v.as_u64().expect("checked above");
-                }
-            }
-            let resolved = kind.resolve(&params, &scenario).map_err(|e| {
-                let (root, shown) = if e.path.starts_with("scenario") {
-                    (e.path.clone(), e.path.clone())
-                } else if e.path.is_empty() {
-                    (format!("stages.{name}.params"), format!("stages.{name}.params"))
-                } else {
-                    (format!("stages.{name}.params.{}", e.path), format!("stages.{name}.params.{}", e.path))
-                };
-                let mut err = file.error(&root, e.message.clone());
-                err.path = shown;
-                if !assignment.is_empty() {
-                    let labels: Vec<String> =
-                        assignment.iter().map(|(k, v)| format!("{}={}", axis_label(name, k), value_label(v))).collect();
-                    err.message = format!("{} (with {})", err.message, labels.join(", "));
-                }
-                err
-            })?;
-            for need in kind.required_inputs(&resolved) {
-                if !st.inputs.contains_key(need) {
-                    return Err(
-                        file.error(&format!("stages.{name}.inputs"), format!("these params need input '{need}'"))
-                    );
-                }
-            }
-            let mut inputs = BTreeMap::new();
-            for (input, names) in &st.inputs {
-                let fan_in = kind.inputs().iter().any(|i| i.name == input && i.all);
-                let ups: Vec<usize> = names
-                    .stages()
-                    .into_iter()
-                    .flat_map(|upstream| index_of[upstream].iter().copied())
-                    .filter(|&u| {
-                        instances[u].assignment.iter().all(|(k, v)| assignment.get(k).is_none_or(|mine| mine == v))
-                    })
-                    .collect();
-                debug_assert!(fan_in || ups.len() == 1, "a mapped input matches exactly one instance");
-                inputs.insert(input.clone(), ups);
-            }
-            let id = if assignment.is_empty() {
-                name.clone()
-            } else {
-                let labels: Vec<String> = labels(name, &assignment).iter().map(|(k, v)| format!("{k}={v}")).collect();
-                format!("{name}[{}]", labels.join(","))
-            };
-            mine.push(instances.len());
-            instances.push(Instance {
-                id,
-                stage: name.clone(),
-                kind: st.kind.clone(),
-                assignment,
-                params: resolved,
-                seed,
-                scenario,
-                inputs,
-                resources: request.clone(),
-            });
-        }
-        axes_of.insert(name.as_str(), axes);
-        index_of.insert(name.as_str(), mine);
+        combos = next;
     }
-    Ok(Plan { name: spec.name.clone(), profile: profile.map(str::to_string), instances })
+    combos
+}
+
+/// A kind's refusal of an instance's params as a spec error: the key path below the stage (or
+/// the scenario block), and the sweep assignment that made the params, if any.
+fn resolve_error(
+    file: &SpecFile,
+    name: &str,
+    assignment: &BTreeMap<String, Value>,
+    e: crate::stage::ParamError,
+) -> SpecError {
+    let path = if e.path.starts_with("scenario") {
+        e.path.clone()
+    } else if e.path.is_empty() {
+        format!("stages.{name}.params")
+    } else {
+        format!("stages.{name}.params.{}", e.path)
+    };
+    let mut err = file.error(&path, e.message.clone());
+    err.path = path;
+    if !assignment.is_empty() {
+        let labels: Vec<String> =
+            assignment.iter().map(|(k, v)| format!("{}={}", axis_label(name, k), value_label(v))).collect();
+        err.message = format!("{} (with {})", err.message, labels.join(", "));
+    }
+    err
 }
 
 fn upstreams(st: &crate::spec::StageSpec) -> BTreeSet<&str> {

@@ -1,0 +1,170 @@
+//! Recomputing instances from their locked inputs and comparing their digests.
+
+use super::*;
+
+/// What `verify` found for one instance.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    /// Recomputed with the locked key and the locked output digest.
+    Same,
+    /// Recomputed with the locked key but other bytes: the files that differ, each as
+    /// `name: locked sha -> recomputed sha` (`missing` where one side has no such file).
+    Diverged(Vec<String>),
+    /// Its key is not the locked one (code, params, numeric environment changed): what changed.
+    KeyChanged(Vec<String>),
+    /// An input it had to recompute did not match the lockfile, so it could not be compared.
+    InputDiverged(String),
+    /// It failed.
+    Failed(StageError),
+}
+
+/// One instance `verify` recomputed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerifyLine {
+    /// Instance id.
+    pub id: String,
+    /// Whether it was asked for (the rest were recomputed because an asked-for instance needed
+    /// them and the store did not have them).
+    pub selected: bool,
+    /// What was found.
+    pub verdict: Verdict,
+}
+
+impl Runner<'_> {
+    /// Recompute the `selected` instances of the plan from their inputs as the lockfile has
+    /// them, into the store `scratch`, and compare every output digest with `lock`'s. An input
+    /// whose locked artifact is in this runner's store is read from there; one that is not is
+    /// recomputed first (and compared too). Nothing is written to this runner's store. Lines
+    /// come in plan order, so the first divergence comes first.
+    pub fn verify(
+        &self,
+        lock: &Lockfile,
+        selected: &[bool],
+        scratch: &Store,
+        exec: &impl Executor,
+    ) -> Result<Vec<VerifyLine>> {
+        let n = self.plan.instances.len();
+        let locked: Vec<Option<&LockedInstance>> = self.plan.instances.iter().map(|i| lock.get(&i.id)).collect();
+        let stored: Vec<Option<Manifest>> = locked.iter().map(|l| l.and_then(|l| self.store.cached(&l.key))).collect();
+        // What must be recomputed: the selection, and every input of something recomputed
+        // whose locked artifact is not in the store.
+        let mut need = selected.to_vec();
+        for i in (0..n).rev() {
+            if need[i] {
+                for &u in self.plan.instances[i].inputs.values().flatten() {
+                    if stored[u].is_none() {
+                        need[u] = true;
+                    }
+                }
+            }
+        }
+        for (i, inst) in self.plan.instances.iter().enumerate() {
+            if need[i] && locked[i].is_none() {
+                return Err(Error::Stage {
+                    instance: inst.id.clone(),
+                    message: "not in the lockfile: nothing to verify against (run the spec first)".into(),
+                });
+            }
+        }
+        let inner = Runner {
+            plan: self.plan,
+            kinds: self.kinds,
+            store: scratch,
+            registry: None,
+            progress: self.progress,
+            cancel: self.cancel,
+            remote: None,
+        };
+        let results: Mutex<Vec<Option<(Manifest, Verdict)>>> = Mutex::new(vec![None; n]);
+        let deps: Vec<Vec<usize>> = self
+            .plan
+            .instances
+            .iter()
+            .enumerate()
+            .map(|(i, inst)| {
+                if need[i] {
+                    inst.inputs.values().flatten().copied().filter(|&u| stored[u].is_none()).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        self.progress.begin(need.iter().filter(|x| **x).count());
+        let work = |i: usize| -> std::result::Result<(), StageError> {
+            if !need[i] {
+                return Ok(());
+            }
+            let inst = &self.plan.instances[i];
+            let want = locked[i].expect("checked above");
+            let mut owned: BTreeMap<String, Vec<Manifest>> = BTreeMap::new();
+            let mut tainted = None;
+            for (name, ups) in &inst.inputs {
+                let mut ms = Vec::new();
+                for &u in ups {
+                    let m = match &stored[u] {
+                        Some(m) => {
+                            scratch.link_from(self.store, m).map_err(|e| e.to_string())?;
+                            m.clone()
+                        }
+                        None => {
+                            let all = results.lock().unwrap_or_else(|e| e.into_inner());
+                            let (m, v) = all[u].clone().ok_or("an input was not recomputed")?;
+                            if v != Verdict::Same && tainted.is_none() {
+                                tainted = Some(self.plan.instances[u].id.clone());
+                            }
+                            m
+                        }
+                    };
+                    ms.push(m);
+                }
+                owned.insert(name.clone(), ms);
+            }
+            let inputs: BTreeMap<String, Vec<&Manifest>> =
+                owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
+            let (m, _) = inner.compute(inst, &inputs, true)?;
+            let verdict = if let Some(u) = tainted {
+                Verdict::InputDiverged(u)
+            } else if m.key != want.key {
+                Verdict::KeyChanged(m.material.diff(&want.material))
+            } else if m.output_digest == want.output_digest && m.outputs == want.outputs {
+                Verdict::Same
+            } else {
+                let names: BTreeSet<&String> = m.outputs.keys().chain(want.outputs.keys()).collect();
+                let sha = |e: Option<&crate::store::FileEntry>| {
+                    e.map_or_else(|| "missing".to_string(), |e| e.sha256[..12].to_string())
+                };
+                let mut files: Vec<String> = names
+                    .into_iter()
+                    .filter(|f| m.outputs.get(*f) != want.outputs.get(*f))
+                    .map(|f| format!("{f}: {} -> {}", sha(want.outputs.get(f)), sha(m.outputs.get(f))))
+                    .collect();
+                if files.is_empty() {
+                    // The files match their entries; the locked digest of them does not.
+                    files.push(format!("output digest: {} -> {}", &want.output_digest[..12], &m.output_digest[..12]));
+                }
+                Verdict::Diverged(files)
+            };
+            results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some((m, verdict));
+            Ok(())
+        };
+        let states = exec.execute(&deps, &work, self.cancel);
+        let results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+        let mut out = Vec::new();
+        for (i, (state, inst)) in states.into_iter().zip(&self.plan.instances).enumerate() {
+            if !need[i] {
+                continue;
+            }
+            let verdict = match (&results[i], state) {
+                (Some((_, v)), _) => v.clone(),
+                (None, TaskState::Failed(e)) => Verdict::Failed(e),
+                (None, TaskState::Skipped) => Verdict::Failed("an input failed".into()),
+                (None, _) => Verdict::Failed("interrupted".into()),
+            };
+            out.push(VerifyLine { id: inst.id.clone(), selected: selected[i], verdict });
+        }
+        if self.cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Interrupted(out.iter().filter(|l| matches!(l.verdict, Verdict::Failed(_))).count()));
+        }
+        Ok(out)
+    }
+}
