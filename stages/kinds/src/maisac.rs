@@ -38,75 +38,89 @@ pub const PPO: OutputSpec = OutputSpec::file("ppo-*.safetensors");
 /// What runs a kind's instance once its params are parsed: the training crate's code.
 pub type Run<P> = fn(&P, &StageContext<'_>) -> Result<StageOutput, StageError>;
 
-/// Parameters of a MAISAC run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MaisacParams {
-    /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
-    /// x replicate), so a sweep over it gives independent runs that one report can gather
-    /// (a sweep over `seed` gives each its own report).
-    #[serde(default)]
-    pub replicate: u32,
-    /// Training episodes (Table I: 140).
-    pub episodes: u32,
-    /// Random-action steps before learning starts.
-    #[serde(default = "d_warmup")]
-    pub warmup: usize,
-    /// Batch size (Table I: 256).
-    #[serde(default = "d_batch")]
-    pub batch: usize,
-    /// Replay capacity per vehicle (Table I: 5e5).
-    #[serde(default = "d_replay")]
-    pub replay: usize,
-    /// Hidden width (Table I: 256).
-    #[serde(default = "d_hidden")]
-    pub hidden: i64,
-    /// Learning rate (Table I: 3e-4).
-    #[serde(default = "d_lr")]
-    pub lr: f64,
-    /// Reward multiplier before the replay buffer.
-    #[serde(default = "d_scale")]
-    pub reward_scale: f64,
-    /// Pursuers, each with its own evader in stage 1 (Table I: 2).
-    #[serde(default = "d_pursuers")]
-    pub pursuers: usize,
-    /// Stage of the game (default 1).
-    #[serde(default = "d_stage")]
-    pub stage: u8,
-    /// Step limit (default: the scenario's; Table I: 6000).
-    #[serde(default)]
-    pub max_steps: Option<u32>,
-    /// Largest evader speed (stage 1's evaders are slow; default 1 m/s).
-    #[serde(default = "d_evader")]
-    pub evader_v_max: f64,
-    /// Where in training the suboptimal checkpoint is taken, as a fraction of the episodes.
-    #[serde(default = "d_sub")]
-    pub suboptimal_at: f64,
-    /// Whether the evaders learn too (default, as in the paper); when false they play the
-    /// scripted evader and the model holds the pursuers only.
-    #[serde(default = "d_true")]
-    pub learn_evaders: bool,
-    /// Pick the expert by playing candidate checkpoints (default: by training reward, as in
-    /// the paper).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub select: Option<Selection>,
-    /// Games played side by side with one actor pass (default 1, the paper's).
-    #[serde(default = "d_games", skip_serializing_if = "is_one")]
-    pub games: usize,
-    /// Updates of every vehicle per environment step of one game (default 1, the paper's).
-    #[serde(default = "d_utd", skip_serializing_if = "is_one_f")]
-    pub utd: f64,
-    /// How many of the `games` are stage-2 games of the training scenario (all pursuers on one
-    /// evader of `stage2_evader_v_max`; default 0). Needs `learn_evaders: false`.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub stage2_games: usize,
-    /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
-    #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
-    pub stage2_evader_v_max: f64,
-    /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
-    /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
-    #[serde(default, skip_serializing_if = "Shaping::is_default")]
-    pub shaping: Shaping,
+/// Declares a training's params: the settings of the game and the networks that MAISAC and
+/// IPPO share (declared once here, documented once), then the learner's own fields. The struct
+/// stays flat, so `deny_unknown_fields` refuses an unknown key and names every accepted one.
+macro_rules! training_params {
+    ($(#[$meta:meta])* pub struct $name:ident { $($(#[$fmeta:meta])* pub $field:ident: $ty:ty,)* }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
+            /// x replicate), so a sweep over it gives independent runs that one report can gather
+            /// (a sweep over `seed` gives each its own report).
+            #[serde(default)]
+            pub replicate: u32,
+            /// Training episodes (Table I: 140).
+            pub episodes: u32,
+            /// Hidden width (Table I: 256).
+            #[serde(default = "d_hidden")]
+            pub hidden: i64,
+            /// Learning rate (Table I: 3e-4).
+            #[serde(default = "d_lr")]
+            pub lr: f64,
+            /// Reward multiplier before the learner sees a reward.
+            #[serde(default = "d_scale")]
+            pub reward_scale: f64,
+            /// Pursuers, each with its own evader in stage 1 (Table I: 2).
+            #[serde(default = "d_pursuers")]
+            pub pursuers: usize,
+            /// Stage of the game (default 1).
+            #[serde(default = "d_stage")]
+            pub stage: u8,
+            /// Step limit (default: the scenario's; Table I: 6000).
+            #[serde(default)]
+            pub max_steps: Option<u32>,
+            /// Largest evader speed (stage 1's evaders are slow; default 1 m/s).
+            #[serde(default = "d_evader")]
+            pub evader_v_max: f64,
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+    };
+}
+
+training_params! {
+    /// Parameters of a MAISAC run.
+    pub struct MaisacParams {
+        /// Random-action steps before learning starts.
+        #[serde(default = "d_warmup")]
+        pub warmup: usize,
+        /// Batch size (Table I: 256).
+        #[serde(default = "d_batch")]
+        pub batch: usize,
+        /// Replay capacity per vehicle (Table I: 5e5).
+        #[serde(default = "d_replay")]
+        pub replay: usize,
+        /// Where in training the suboptimal checkpoint is taken, as a fraction of the episodes.
+        #[serde(default = "d_sub")]
+        pub suboptimal_at: f64,
+        /// Whether the evaders learn too (default, as in the paper); when false they play the
+        /// scripted evader and the model holds the pursuers only.
+        #[serde(default = "d_true")]
+        pub learn_evaders: bool,
+        /// Pick the expert by playing candidate checkpoints (default: by training reward, as in
+        /// the paper).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub select: Option<Selection>,
+        /// Games played side by side with one actor pass (default 1, the paper's).
+        #[serde(default = "d_games", skip_serializing_if = "is_one")]
+        pub games: usize,
+        /// Updates of every vehicle per environment step of one game (default 1, the paper's).
+        #[serde(default = "d_utd", skip_serializing_if = "is_one_f")]
+        pub utd: f64,
+        /// How many of the `games` are stage-2 games of the training scenario (all pursuers on one
+        /// evader of `stage2_evader_v_max`; default 0). Needs `learn_evaders: false`.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        pub stage2_games: usize,
+        /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
+        #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
+        pub stage2_evader_v_max: f64,
+        /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
+        /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
+        #[serde(default, skip_serializing_if = "Shaping::is_default")]
+        pub shaping: Shaping,
+    }
 }
 
 fn d_games() -> usize {
@@ -332,48 +346,20 @@ impl StageKind for MaisacKind {
     }
 }
 
-/// Parameters of an IPPO run (the baseline of Fig 3): the game of a MAISAC run and PPO's own
-/// settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IppoParams {
-    /// Replicate index: trainings that differ only in it use different seeds (spec seed + 7919
-    /// x replicate), so a sweep over it gives independent runs that one report can gather
-    /// (a sweep over `seed` gives each its own report).
-    #[serde(default)]
-    pub replicate: u32,
-    /// Training episodes.
-    pub episodes: u32,
-    /// Hidden width.
-    #[serde(default = "d_hidden")]
-    pub hidden: i64,
-    /// Learning rate.
-    #[serde(default = "d_lr")]
-    pub lr: f64,
-    /// Reward multiplier.
-    #[serde(default = "d_scale")]
-    pub reward_scale: f64,
-    /// Steps of one vehicle per rollout.
-    #[serde(default = "d_horizon")]
-    pub horizon: usize,
-    /// Epochs per rollout.
-    #[serde(default = "d_epochs")]
-    pub epochs: usize,
-    /// Minibatch size.
-    #[serde(default = "d_minibatch")]
-    pub minibatch: usize,
-    /// Pursuers (stage 1: each with its own evader).
-    #[serde(default = "d_pursuers")]
-    pub pursuers: usize,
-    /// Stage of the game.
-    #[serde(default = "d_stage")]
-    pub stage: u8,
-    /// Step limit.
-    #[serde(default)]
-    pub max_steps: Option<u32>,
-    /// Largest evader speed.
-    #[serde(default = "d_evader")]
-    pub evader_v_max: f64,
+training_params! {
+    /// Parameters of an IPPO run (the baseline of Fig 3): the game of a MAISAC run and PPO's
+    /// own settings.
+    pub struct IppoParams {
+        /// Steps of one vehicle per rollout.
+        #[serde(default = "d_horizon")]
+        pub horizon: usize,
+        /// Epochs per rollout.
+        #[serde(default = "d_epochs")]
+        pub epochs: usize,
+        /// Minibatch size.
+        #[serde(default = "d_minibatch")]
+        pub minibatch: usize,
+    }
 }
 
 fn d_horizon() -> usize {
