@@ -2,8 +2,11 @@
 # quick profile's training and expert data set (the same keys, so they come from quick.yaml's
 # cache) and CQL with 4000 steps and the critics at 1e-4 instead of 2000 at 3e-4, to see
 # whether its critic loss levels off (the criterion of issue 13: it moves by less than 10 %
-# over the last fifth of its steps). `mmots run experiments/cql-budget.yaml`; `mmots outputs
-# experiments/cql-budget.yaml` gives its loss.csv.
+# over the last fifth of its steps); and CQL at the quick profile's 2000 steps with the
+# conservative weight at 5 and 1 instead of 10, each with quick's `cql-expert` evaluated in 50
+# stage-2 games with 1 to 4 pursuers on the evaluation seeds. `mmots run
+# experiments/cql-budget.yaml`; `mmots outputs experiments/cql-budget.yaml` gives the loss.csv
+# files and the summary.
 name: cql-budget
 seed: 0
 scenario: {base: simple, overrides: {observation: extended-vortex}}
@@ -41,3 +44,35 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 4000, hidden: 64, batch: 64, q_lr: 0.0001, roles: [pursuer]}
+  cql-expert:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 2000, hidden: 64, batch: 64, roles: [pursuer]}
+  cql-w5:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 2000, hidden: 64, batch: 64, cql_weight: 5, roles: [pursuer]}
+  cql-w1:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 2000, hidden: 64, batch: 64, cql_weight: 1, roles: [pursuer]}
+  eval-cql-expert:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert}
+    params: {episodes: 50, policy: cql, evader_policy: scripted, max_steps: 1000}
+  eval-cql-w5:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-w5}
+    params: {episodes: 50, policy: cql, label: cql (conservative weight 5), evader_policy: scripted, max_steps: 1000}
+  eval-cql-w1:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-w1}
+    params: {episodes: 50, policy: cql, label: cql (conservative weight 1), evader_policy: scripted, max_steps: 1000}
+  summary:
+    kind: summary
+    inputs:
+      evals: [eval-cql-expert, eval-cql-w5, eval-cql-w1]
+sweeps:
+  stages.eval-cql-expert.params.pursuers: [1, 2, 3, 4]
+  stages.eval-cql-w5.params.pursuers: [1, 2, 3, 4]
+  stages.eval-cql-w1.params.pursuers: [1, 2, 3, 4]
