@@ -1,7 +1,7 @@
 # The size of the offline data sets (issue 13, docs/model.md "The quick profile"): MAIDT
 # learns from 40 games of the quick profile's expert (as quick.yaml has it) and from 80 and 160,
 # and from 80 games of the suboptimal checkpoint, and at 6000 steps instead of 3000 from 40 and
-# 80 expert games, each evaluated in 50 stage-2 games with 1 to 4
+# 80 expert games and 40 suboptimal ones, each evaluated in 50 stage-2 games with 1 to 4
 # pursuers on the evaluation seeds; BC on the same data beside it. The training, the data sets
 # of 40 games and their MAIDT and BC are quick.yaml's own instances (cached after the main job).
 # About 15 minutes after the main job, two at once, in the reproducible mode.
@@ -141,10 +141,18 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert-80-6000}
     params: {episodes: 50, policy: maidt, label: maidt (expert data; 80 games; 6000 steps), evader_policy: scripted, max_steps: 1000}
+  maidt-suboptimal-6000:
+    kind: offline
+    inputs: {data: suboptimal-data}
+    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+  eval-maidt-suboptimal-6000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: maidt-suboptimal-6000}
+    params: {episodes: 50, policy: maidt, label: maidt (suboptimal data; 6000 steps), evader_policy: scripted, max_steps: 1000}
   summary:
     kind: summary
     inputs:
-      evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-maidt-expert-80, eval-maidt-expert-160, eval-maidt-suboptimal-80, eval-bc-expert, eval-bc-expert-80, eval-bc-expert-160, eval-maidt-expert-6000, eval-maidt-expert-80-6000]
+      evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-maidt-expert-80, eval-maidt-expert-160, eval-maidt-suboptimal-80, eval-bc-expert, eval-bc-expert-80, eval-bc-expert-160, eval-maidt-expert-6000, eval-maidt-expert-80-6000, eval-maidt-suboptimal-6000]
 sweeps:
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
@@ -156,3 +164,4 @@ sweeps:
   stages.eval-bc-expert-160.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-expert-6000.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-expert-80-6000.params.pursuers: [1, 2, 3, 4]
+  stages.eval-maidt-suboptimal-6000.params.pursuers: [1, 2, 3, 4]
