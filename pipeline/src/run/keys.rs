@@ -32,6 +32,14 @@ pub fn key_if_stored(plan: &Plan, kinds: &Kinds, i: usize, stored: &[Option<Mani
     Some(material(plan, inst, kinds, &inputs_of(inst, stored)?).key())
 }
 
+/// The inputs of `inst` that `manifests` has no manifest for, as instance indices.
+pub(super) fn missing_inputs<'a>(
+    inst: &'a Instance,
+    manifests: &'a [Option<Manifest>],
+) -> impl Iterator<Item = usize> + 'a {
+    inst.inputs.values().flatten().copied().filter(|&u| manifests[u].is_none())
+}
+
 /// The manifests of `inst`'s inputs by input name, when all of them are in `manifests`.
 pub(super) fn inputs_of<'m>(
     inst: &Instance,

@@ -24,7 +24,7 @@ use crate::registry::{now_unix, DatasetFile, DatasetManifest, Producer, Registry
 use crate::stage::{InputArtifact, Kinds, StageContext, StageError};
 use crate::store::{Manifest, Store};
 
-use keys::inputs_of;
+use keys::{inputs_of, missing_inputs};
 pub use keys::{key_if_stored, manifests_by, material, planned_keys, stored_manifests};
 pub use status::StatusLine;
 pub use verify::{Verdict, VerifyLine};
@@ -184,13 +184,8 @@ impl Runner<'_> {
             // Clone only this instance's inputs, under the lock.
             let owned: BTreeMap<String, Vec<Manifest>> = {
                 let all = manifests.lock().unwrap_or_else(|e| e.into_inner());
-                let missing: Vec<&str> = inst
-                    .inputs
-                    .values()
-                    .flatten()
-                    .filter(|&&u| all[u].is_none())
-                    .map(|&u| self.plan.instances[u].id.as_str())
-                    .collect();
+                let missing: Vec<&str> =
+                    missing_inputs(inst, &all).map(|u| self.plan.instances[u].id.as_str()).collect();
                 if !missing.is_empty() {
                     return Err(format!("inputs not in the store: {}", missing.join(", ")).into());
                 }

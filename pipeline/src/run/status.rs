@@ -9,13 +9,7 @@ impl Runner<'_> {
         let mut out = Vec::new();
         for (i, inst) in self.plan.instances.iter().enumerate() {
             let Some(inputs) = inputs_of(inst, &ms) else {
-                let waits: Vec<String> = inst
-                    .inputs
-                    .values()
-                    .flatten()
-                    .filter(|&&u| ms[u].is_none())
-                    .map(|&u| self.plan.instances[u].id.clone())
-                    .collect();
+                let waits: Vec<String> = missing_inputs(inst, &ms).map(|u| self.plan.instances[u].id.clone()).collect();
                 out.push(StatusLine {
                     id: inst.id.clone(),
                     key: None,
