@@ -41,6 +41,18 @@ mod tests {
         assert_eq!((e.path.as_str(), e.message.as_str()), ("context", "not a setting of bc"));
         let e = k.get("maisac").unwrap().resolve(&json!({"episodes": 2, "shaping": {"safety": -1}}), &Value::Null);
         assert_eq!(e.unwrap_err().path, "shaping.safety");
+        let maisac = k.get("maisac").unwrap();
+        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": -1}}), &Value::Null).unwrap_err();
+        assert_eq!(e.path, "shield.penalty");
+        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 1, "filter": {"gain": 0}}}), &Value::Null);
+        assert_eq!(e.unwrap_err().path, "shield.filter.gain");
+        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 1, "play": true}}), &Value::Null);
+        assert!(e.unwrap_err().message.contains("unknown field `play`"));
+        let ok = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 5}}), &Value::Null).unwrap();
+        assert_eq!(
+            (ok["shield"]["execute"].as_bool(), ok["shield"]["filter"]["gain"].as_f64()),
+            (Some(false), Some(0.5))
+        );
         let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2}), &Value::Null).unwrap();
         assert_eq!((ok["batch"].as_u64(), ok["hidden"].as_i64()), (Some(256), Some(256)), "defaults filled in: {ok}");
     }

@@ -120,7 +120,29 @@ training_params! {
         /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
         #[serde(default, skip_serializing_if = "Shaping::is_default")]
         pub shaping: Shaping,
+        /// The CBF-QP safety filter in training ([`ShieldParams`]; default none, the paper's
+        /// training; docs/model.md, "A safety filter in training").
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub shield: Option<ShieldParams>,
     }
+}
+
+/// The `shield` parameter: every learner's command passes through the CBF-QP filter
+/// (`filter`, the evaluations' settings by default) while it trains; the learner pays `penalty`
+/// times the squared correction in its normalised action space, and with `execute` the game
+/// plays the filtered command. The expert's selection, the data sets and the evaluations play
+/// the learner unfiltered.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShieldParams {
+    /// Weight of the squared correction (unscaled training reward; 0: none).
+    pub penalty: f64,
+    /// Whether the training games play the filtered command (default: the learner's own).
+    #[serde(default)]
+    pub execute: bool,
+    /// The filter's settings (default: the evaluations' `filter: true`).
+    #[serde(default)]
+    pub filter: mmots_safety::FilterConfig,
 }
 
 fn d_games() -> usize {
@@ -254,6 +276,12 @@ pub fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
         ("utd", p.utd.is_finite() && p.utd > 0.0 && p.utd <= 64.0, format!("expected 0 < utd <= 64, found {}", p.utd)),
     ])?;
     p.shaping.check().map_err(|(k, m)| ParamError::new(format!("shaping.{k}"), m))?;
+    if let Some(sh) = &p.shield {
+        if !(sh.penalty.is_finite() && sh.penalty >= 0.0) {
+            return Err(ParamError::new("shield.penalty", format!("expected a number >= 0, found {}", sh.penalty)));
+        }
+        sh.filter.check().map_err(|(k, m)| ParamError::new(format!("shield.filter.{k}"), m))?;
+    }
     first_failure([
         (
             "stage2_games",

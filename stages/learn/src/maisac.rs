@@ -49,6 +49,31 @@ pub struct MaisacConfig {
     pub stage2_games: usize,
     /// Largest speed of the stage-2 games' evader (m/s).
     pub stage2_evader_v_max: f64,
+    /// A safety filter in training ([`ShieldConfig`]; `None`: the paper's training). The
+    /// filter itself is the [`Shield`] given to [`train_resumable`].
+    pub shield: Option<ShieldConfig>,
+}
+
+/// What a safety filter does in training (a training lever; docs/model.md, "A safety filter
+/// in training"): every learner's command u is passed to the filter, which gives the safe
+/// command u_f nearest to it. The learner pays `penalty` times the squared distance between
+/// the two in its normalised action space (each coordinate in [-1, 1]) on top of its training
+/// reward, so that it learns to need no correction; with `execute` the game plays u_f instead
+/// of u (the buffer keeps u, the action the learner chose). Not potential-based; evaluations,
+/// the expert's selection and every recorded reward play and score the learner unfiltered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShieldConfig {
+    /// Weight of the squared correction (in the units of the unscaled training reward).
+    pub penalty: f64,
+    /// Whether the game plays the filtered command.
+    pub execute: bool,
+}
+
+/// The filter of [`ShieldConfig`]: the safe command nearest to `u` for vehicle `i` of `env`
+/// (implemented on the CBF-QP by the training crate, which has it).
+pub trait Shield {
+    /// The command to let through.
+    fn safe(&mut self, env: &Env, i: usize, u: Action) -> Action;
 }
 
 impl Default for MaisacConfig {
@@ -66,6 +91,7 @@ impl Default for MaisacConfig {
             shaping: Shaping::default(),
             stage2_games: 0,
             stage2_evader_v_max: 2.0,
+            shield: None,
         }
     }
 }
@@ -282,23 +308,24 @@ pub fn train(
     seed: u64,
     after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
-    crate::seeded(seed, || train_seeded(env, cfg, seed, None, |_| Ok(()), after))
+    crate::seeded(seed, || train_seeded(env, cfg, seed, None, None, |_| Ok(()), after))
 }
 
 /// [`train`] that can go on from a checkpoint: `resume` is a folder that
 /// [`TrainSnapshot::write`] wrote for the same environment, config and seed, and `round_end`
 /// sees the training after each round of games (with its `after` calls made), where it may
 /// write a snapshot. A training resumed from any of its snapshots returns what the
-/// uninterrupted one returns, bit for bit (tested).
+/// uninterrupted one returns, bit for bit (tested). `shield` is the filter of `cfg.shield`.
 pub fn train_resumable(
     env: &mut Env,
     cfg: &MaisacConfig,
     seed: u64,
     resume: Option<&Path>,
+    shield: Option<&mut dyn Shield>,
     round_end: impl FnMut(&TrainSnapshot<'_>) -> Result<(), String>,
     after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
-    crate::seeded(seed, || train_seeded(env, cfg, seed, resume, round_end, after))
+    crate::seeded(seed, || train_seeded(env, cfg, seed, resume, shield, round_end, after))
 }
 
 /// A training between two rounds of games: what a checkpoint holds.
@@ -445,6 +472,7 @@ fn train_seeded(
     cfg: &MaisacConfig,
     seed: u64,
     resume: Option<&Path>,
+    mut shield: Option<&mut dyn Shield>,
     mut round_end: impl FnMut(&TrainSnapshot<'_>) -> Result<(), String>,
     mut after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
@@ -474,6 +502,9 @@ fn train_seeded(
             envs.push(Env::new(c).map_err(|e| format!("stage2_games: {e}"))?);
         }
     }
+    if cfg.shield.is_some() != shield.is_some() {
+        return Err("shield: the training's settings and its filter must come together".into());
+    }
     let sizes: Vec<usize> = envs.iter().map(Env::n_agents).collect();
     let mut scripted: Vec<Vec<Box<dyn Policy + Send>>> = envs
         .iter()
@@ -487,6 +518,7 @@ fn train_seeded(
     let mut acts = vec![vec![Action::default(); n]; ng];
     let mut raw: Vec<Vec<[f32; 2]>> = vec![vec![[0.0; 2]; n]; ng];
     let mut phi = vec![vec![0.0f64; n]; ng];
+    let mut correction = vec![vec![0.0f64; n]; ng];
     let mut before: Vec<Vec<Vec<f32>>> = vec![vec![Vec::new(); n]; ng];
     let mut active = vec![vec![false; n]; ng];
     let mut round = 0u32;
@@ -547,7 +579,17 @@ fn train_seeded(
                         Some(p) => p[i][r],
                     };
                     raw[g][i] = a;
-                    acts[g][i] = to_command(&a, envs[g].limits(envs[g].role(i)));
+                    let lim = envs[g].limits(envs[g].role(i));
+                    acts[g][i] = to_command(&a, lim);
+                    if let (Some(sc), Some(sh)) = (&cfg.shield, shield.as_deref_mut()) {
+                        let u = sh.safe(&envs[g], i, acts[g][i]);
+                        let f = from_command(u, lim);
+                        let d = (a[0] - f[0]).powi(2) + (a[1] - f[1]).powi(2);
+                        correction[g][i] = sc.penalty * d as f64;
+                        if sc.execute {
+                            acts[g][i] = u;
+                        }
+                    }
                 }
             }
             // The games' step and the buffers' new transitions (a closure, so that with several
@@ -570,6 +612,7 @@ fn train_seeded(
                             continue;
                         }
                         let (r, next_phi) = cfg.shaping.reward(e, i, phi[g][i], gamma, share);
+                        let r = r - correction[g][i];
                         phi[g][i] = next_phi;
                         tallies[g].shaped(i, r - e.rewards()[i]);
                         // Truncation is not an end: the learner bootstraps through it.

@@ -242,6 +242,7 @@ fn a_training_resumed_from_any_checkpoint_ends_as_the_uninterrupted_one() {
             &c,
             9,
             None,
+            None,
             |s| {
                 let d = dir.path().join(format!("after-{}", s.episodes_done()));
                 std::fs::create_dir(&d).unwrap();
@@ -262,6 +263,7 @@ fn a_training_resumed_from_any_checkpoint_ends_as_the_uninterrupted_one() {
                 &c,
                 9,
                 Some(d),
+                None,
                 |_| Ok(()),
                 |_, _| {
                     later += 1;
@@ -280,7 +282,50 @@ fn a_training_resumed_from_any_checkpoint_ends_as_the_uninterrupted_one() {
         let b = std::fs::read(&state).unwrap();
         std::fs::write(&state, &b[..b.len() / 2]).unwrap();
         let mut e = env();
-        let err = train_resumable(&mut e, &c, 9, Some(&snaps[0]), |_| Ok(()), |_, _| Ok(())).err().unwrap();
+        let err = train_resumable(&mut e, &c, 9, Some(&snaps[0]), None, |_| Ok(()), |_, _| Ok(())).err().unwrap();
         assert!(err.contains("state.bin") && err.contains("truncated"), "{err}");
     }
+}
+
+/// A training shield that stops every vehicle: the command it lets through is the slowest
+/// speed with no turn.
+struct Stop;
+
+impl mmots_learn::maisac::Shield for Stop {
+    fn safe(&mut self, env: &Env, i: usize, _u: mmots_sim::Action) -> mmots_sim::Action {
+        mmots_sim::Action::new(env.limits(env.role(i)).v_min, 0.0)
+    }
+}
+
+/// The shield's penalty reaches the buffers only, like shaping: with random actions throughout,
+/// a shielded run that does not play the filtered command plays the same games and records the
+/// same eq-22 rewards as an unshielded one, and its training reward is lower by the penalty on
+/// every correction; one that plays it plays other games. A shield without its settings, or
+/// settings without a shield, is refused.
+#[test]
+fn the_shield_penalises_corrections_and_plays_them_only_when_told() {
+    use mmots_learn::maisac::{train_resumable, ShieldConfig};
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let run = |shield: Option<ShieldConfig>| {
+        let mut e = env();
+        let c = MaisacConfig { warmup: 1_000_000, games: 2, shield, learn_evaders: false, ..cfg() };
+        let mut stop = Stop;
+        let sh = shield.map(|_| &mut stop as &mut dyn mmots_learn::maisac::Shield);
+        train_resumable(&mut e, &c, 3, None, sh, |_| Ok(()), |_, _| Ok(())).unwrap().1
+    };
+    let plain = run(None);
+    let kept = run(Some(ShieldConfig { penalty: 100.0, execute: false }));
+    for (p, s) in plain.iter().zip(&kept) {
+        assert_eq!((p.steps, &p.rewards, &p.terms, &p.ends), (s.steps, &s.rewards, &s.terms, &s.ends));
+        for i in 0..2 {
+            assert!(s.shaping[i] < p.shaping[i] - 1.0, "pursuer {i}: {} against {}", s.shaping[i], p.shaping[i]);
+        }
+    }
+    let played = run(Some(ShieldConfig { penalty: 0.0, execute: true }));
+    assert!(plain.iter().zip(&played).any(|(p, s)| p.terms != s.terms), "the filtered commands were not played");
+    assert!(played.iter().all(|s| s.shaping[..2].iter().all(|x| *x == 0.0)), "no penalty at weight 0");
+    let mut e = env();
+    let c = MaisacConfig { shield: Some(ShieldConfig { penalty: 1.0, execute: false }), ..cfg() };
+    let err = train_resumable(&mut e, &c, 3, None, None, |_| Ok(()), |_, _| Ok(())).err().unwrap();
+    assert!(err.contains("shield"), "{err}");
 }

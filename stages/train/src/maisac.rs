@@ -19,13 +19,22 @@ use std::path::Path;
 
 use mmots_game::scenario::read_scenario;
 use mmots_kinds::maisac::{self, IppoParams, MaisacParams, Selection, SELECTION_SEED_OFFSET};
-use mmots_learn::maisac::{train_resumable, Learners, MaisacConfig};
+use mmots_learn::maisac::{train_resumable, Learners, MaisacConfig, Shield, ShieldConfig};
 use mmots_learn::sac::SacConfig;
 use mmots_pipeline::{StageContext, StageError, StageOutput};
 use mmots_sim::{Env, Role};
 use serde_json::Value;
 
 use crate::policy::ModelCard;
+
+/// The CBF-QP filter as a training shield (`shield`).
+struct CbfShield(mmots_safety::SafetyFilter);
+
+impl Shield for CbfShield {
+    fn safe(&mut self, env: &Env, i: usize, u: mmots_sim::Action) -> mmots_sim::Action {
+        self.0.filter(env, i, u).0
+    }
+}
 
 /// Train a `maisac` instance.
 pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
@@ -45,7 +54,9 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         shaping: p.shaping,
         stage2_games: p.stage2_games,
         stage2_evader_v_max: p.stage2_evader_v_max,
+        shield: p.shield.as_ref().map(|sh| ShieldConfig { penalty: sh.penalty, execute: sh.execute }),
     };
+    let mut filter = p.shield.as_ref().map(|sh| CbfShield(mmots_safety::SafetyFilter::new(sh.filter)));
     let learners = if p.learn_evaders { env.n_agents() } else { np };
     let sub_ep = (p.suboptimal_at * (p.episodes - 1) as f64).floor() as u32;
     let out = ctx.out_dir;
@@ -98,6 +109,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         &mc,
         run_seed(ctx.seed, p.replicate),
         resume.as_ref().map(|d| d.join("learn")).as_deref(),
+        filter.as_mut().map(|f| f as &mut dyn Shield),
         round_end,
         |rec, agents| {
             let mut st = st.borrow_mut();
