@@ -4,7 +4,9 @@
 # whether its critic loss levels off (the criterion of issue 13: it moves by less than 10 %
 # over the last fifth of its steps); and CQL at the quick profile's 2000 steps with the
 # conservative weight at 5 and 1 instead of 10, each with quick's `cql-expert` evaluated in 50
-# stage-2 games with 1 to 4 pursuers on the evaluation seeds. `mmots run
+# stage-2 games with 1 to 4 pursuers on the evaluation seeds; and CQL with 12 000 steps, at the
+# quick profile's settings and with the actor at 1e-4, played in 50 games a cell on the
+# validation games (the selection seeds). `mmots run
 # experiments/cql-budget.yaml`; `mmots outputs experiments/cql-budget.yaml` gives the loss.csv
 # files and the summary.
 name: cql-budget
@@ -56,6 +58,22 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 2000, hidden: 64, batch: 64, cql_weight: 1, roles: [pursuer]}
+  cql-12000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 12000, hidden: 64, batch: 64, roles: [pursuer]}
+  cql-12000-a1e4:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 12000, hidden: 64, batch: 64, policy_lr: 0.0001, roles: [pursuer]}
+  val-cql-12000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-12000}
+    params: {episodes: 50, policy: cql, label: cql (12000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-12000-a1e4:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-12000-a1e4}
+    params: {episodes: 50, policy: cql, label: cql (12000 steps; actor 1e-4; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
   eval-cql-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
@@ -71,8 +89,10 @@ stages:
   summary:
     kind: summary
     inputs:
-      evals: [eval-cql-expert, eval-cql-w5, eval-cql-w1]
+      evals: [eval-cql-expert, eval-cql-w5, eval-cql-w1, val-cql-12000, val-cql-12000-a1e4]
 sweeps:
   stages.eval-cql-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-cql-w5.params.pursuers: [1, 2, 3, 4]
   stages.eval-cql-w1.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-12000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-12000-a1e4.params.pursuers: [1, 2, 3, 4]
