@@ -1,9 +1,10 @@
 # The size of the offline data sets (issue 13, docs/model.md "The quick profile"): MAIDT
-# learns from 40 games of the quick profile's expert (as quick.yaml has it) and from 80 and 160,
+# learns from 40 games of the quick profile's expert (quick.yaml's data set) and from 80 and 160,
 # and from 80 games of the suboptimal checkpoint, and at 6000 steps instead of 3000 from 40 and
 # 80 expert games and 40 suboptimal ones, each evaluated in 50 stage-2 games with 1 to 4
 # pursuers on the evaluation seeds; BC on the same data beside it. The training, the data sets
-# of 40 games and their MAIDT and BC are quick.yaml's own instances (cached after the main job).
+# of 40 games, their 6000-step MAIDTs (quick.yaml's since maidt-steps.yaml chose 6000) and BC
+# are quick.yaml's own instances (cached after the main job).
 # About 15 minutes after the main job, two at once, in the reproducible mode.
 # `mmots run experiments/data-size.yaml`, then `mmots outputs experiments/data-size.yaml`.
 name: data-size

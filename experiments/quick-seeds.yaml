@@ -44,11 +44,11 @@ stages:
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}

@@ -18,7 +18,8 @@
 # 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
 # potential-based shaping on clearance and current (`shaping`, current 1000). Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
-# blocks, 3000 steps at lr 1e-3) and CQL 2000 steps at hidden 64. The `report` stage draws Figs 8
+# blocks, 6000 steps at lr 1e-3, the count chosen on validation games by
+# experiments/maidt-steps.yaml) and CQL 2000 steps at hidden 64. The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
@@ -68,11 +69,11 @@ stages:
   maidt-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 3000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}
