@@ -40,6 +40,17 @@ pub(super) fn missing_inputs<'a>(
     inst.inputs.values().flatten().copied().filter(|&u| manifests[u].is_none())
 }
 
+/// Copies of the manifests of `inst`'s inputs by input name, every one of which `manifests`
+/// must hold (the caller checked, or just put them there).
+pub(super) fn owned_inputs(inst: &Instance, manifests: &[Option<Manifest>]) -> BTreeMap<String, Vec<Manifest>> {
+    inst.inputs
+        .iter()
+        .map(|(name, ups)| {
+            (name.clone(), ups.iter().map(|&u| manifests[u].clone().expect("an input in the store")).collect())
+        })
+        .collect()
+}
+
 /// The manifests of `inst`'s inputs by input name, when all of them are in `manifests`.
 pub(super) fn inputs_of<'m>(
     inst: &Instance,

@@ -24,7 +24,7 @@ use crate::registry::{now_unix, DatasetFile, DatasetManifest, Producer, Registry
 use crate::stage::{InputArtifact, Kinds, StageContext, StageError};
 use crate::store::{Manifest, Store};
 
-use keys::{inputs_of, missing_inputs};
+use keys::{inputs_of, missing_inputs, owned_inputs};
 pub use keys::{key_if_stored, manifests_by, material, planned_keys, stored_manifests};
 pub use status::StatusLine;
 pub use verify::{Verdict, VerifyLine};
@@ -189,12 +189,7 @@ impl Runner<'_> {
                 if !missing.is_empty() {
                     return Err(format!("inputs not in the store: {}", missing.join(", ")).into());
                 }
-                inst.inputs
-                    .iter()
-                    .map(|(name, ups)| {
-                        (name.clone(), ups.iter().map(|&u| all[u].clone().expect("checked above")).collect())
-                    })
-                    .collect()
+                owned_inputs(inst, &all)
             };
             let mut inputs: BTreeMap<String, Vec<&Manifest>> =
                 owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
@@ -221,15 +216,7 @@ impl Runner<'_> {
                         self.materialize(u, &manifests, &outcomes)
                             .map_err(|e| format!("input {}: {e}", self.plan.instances[u].id))?;
                     }
-                    let all = manifests.lock().unwrap_or_else(|e| e.into_inner());
-                    owned_after_fetch = inst
-                        .inputs
-                        .iter()
-                        .map(|(name, ups)| {
-                            (name.clone(), ups.iter().map(|&u| all[u].clone().expect("materialised")).collect())
-                        })
-                        .collect::<BTreeMap<String, Vec<Manifest>>>();
-                    drop(all);
+                    owned_after_fetch = owned_inputs(inst, &manifests.lock().unwrap_or_else(|e| e.into_inner()));
                     inputs = owned_after_fetch.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
                 }
             }
