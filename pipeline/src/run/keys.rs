@@ -40,6 +40,21 @@ pub(super) fn missing_inputs<'a>(
     inst.inputs.values().flatten().copied().filter(|&u| manifests[u].is_none())
 }
 
+/// What each instance waits for before an executor starts it: for the instances `runs`
+/// selects, their inputs that `waits_for` keeps; nothing for the others.
+pub(super) fn dependencies(
+    plan: &Plan,
+    runs: impl Fn(usize) -> bool,
+    waits_for: impl Fn(usize) -> bool,
+) -> Vec<Vec<usize>> {
+    (0..plan.instances.len())
+        .map(|i| match runs(i) {
+            true => plan.instances[i].inputs.values().flatten().copied().filter(|&u| waits_for(u)).collect(),
+            false => Vec::new(),
+        })
+        .collect()
+}
+
 /// Copies of the manifests of `inst`'s inputs by input name, every one of which `manifests`
 /// must hold (the caller checked, or just put them there).
 pub(super) fn owned_inputs(inst: &Instance, manifests: &[Option<Manifest>]) -> BTreeMap<String, Vec<Manifest>> {

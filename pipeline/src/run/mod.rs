@@ -24,7 +24,7 @@ use crate::registry::{now_unix, DatasetFile, DatasetManifest, Producer, Registry
 use crate::stage::{InputArtifact, Kinds, StageContext, StageError};
 use crate::store::{Manifest, Store};
 
-use keys::{inputs_of, missing_inputs, owned_inputs};
+use keys::{dependencies, inputs_of, missing_inputs, owned_inputs};
 pub use keys::{key_if_stored, manifests_by, material, planned_keys, stored_manifests};
 pub use status::StatusLine;
 pub use verify::{Verdict, VerifyLine};
@@ -162,19 +162,7 @@ impl Runner<'_> {
         let pre = if opts.only.is_some() { self.cached_manifests() } else { vec![None; n] };
         let manifests: Mutex<Vec<Option<Manifest>>> = Mutex::new(pre);
         let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; n]);
-        let deps: Vec<Vec<usize>> = self
-            .plan
-            .instances
-            .iter()
-            .enumerate()
-            .map(|(i, inst)| {
-                if selected[i] && opts.only.is_none() {
-                    inst.inputs.values().flatten().copied().collect()
-                } else {
-                    Vec::new()
-                }
-            })
-            .collect();
+        let deps = dependencies(self.plan, |i| selected[i] && opts.only.is_none(), |_| true);
         self.progress.begin(selected.iter().filter(|s| **s).count());
         let work = |i: usize| -> std::result::Result<(), StageError> {
             if !selected[i] {

@@ -76,19 +76,7 @@ impl Runner<'_> {
             remote: None,
         };
         let results: Mutex<Vec<Option<(Manifest, Verdict)>>> = Mutex::new(vec![None; n]);
-        let deps: Vec<Vec<usize>> = self
-            .plan
-            .instances
-            .iter()
-            .enumerate()
-            .map(|(i, inst)| {
-                if need[i] {
-                    inst.inputs.values().flatten().copied().filter(|&u| stored[u].is_none()).collect()
-                } else {
-                    Vec::new()
-                }
-            })
-            .collect();
+        let deps = dependencies(self.plan, |i| need[i], |u| stored[u].is_none());
         self.progress.begin(need.iter().filter(|x| **x).count());
         let work = |i: usize| -> std::result::Result<(), StageError> {
             if !need[i] {
