@@ -58,12 +58,8 @@ pub(super) fn dependencies(
 /// Copies of the manifests of `inst`'s inputs by input name, every one of which `manifests`
 /// must hold (the caller checked, or just put them there).
 pub(super) fn owned_inputs(inst: &Instance, manifests: &[Option<Manifest>]) -> BTreeMap<String, Vec<Manifest>> {
-    inst.inputs
-        .iter()
-        .map(|(name, ups)| {
-            (name.clone(), ups.iter().map(|&u| manifests[u].clone().expect("an input in the store")).collect())
-        })
-        .collect()
+    let refs = inputs_of(inst, manifests).expect("every input in the store");
+    refs.into_iter().map(|(name, ms)| (name, ms.into_iter().cloned().collect())).collect()
 }
 
 /// The manifests of `inst`'s inputs by input name, when all of them are in `manifests`.
