@@ -212,6 +212,85 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
     assert!(!o.status.success() && err.contains("empty.yaml") && err.contains("select.pursuers"), "{err}");
 }
 
+const OFFLINE_SELECT: &str = r#"
+name: offline-select
+seed: 3
+scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
+stages:
+  scenario: {kind: scenario}
+  data:
+    kind: rollout
+    inputs: {scenario: scenario}
+    params: {episodes: 3, policy: scripted, pursuers: 2, max_steps: 60}
+  picked:
+    kind: offline
+    inputs: {data: data, selection: scenario}
+    params:
+      {algo: maidt, steps: 150, batch: 8, context: 4, width: 16, layers: 1, roles: [pursuer],
+       select: {every: 50, episodes: 2, pursuers: [1, 2], max_steps: 40, score: capture}}
+  last:
+    kind: offline
+    inputs: {data: data}
+    params: {algo: maidt, steps: 150, batch: 8, context: 4, width: 16, layers: 1, roles: [pursuer]}
+"#;
+
+#[test]
+fn the_offline_model_picked_by_playing_is_the_best_candidate() {
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::write(ws.path().join("pick.yaml"), OFFLINE_SELECT).unwrap();
+    mmots(ws.path(), &["run", "pick.yaml", "--quiet"]);
+    let read = |inst: &str, file: &str| std::fs::read(output(ws.path(), "pick.yaml", inst, file)).unwrap();
+    let csv = String::from_utf8(read("picked", "selection.csv")).unwrap();
+    let rows: Vec<(u32, f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].parse().unwrap())
+        })
+        .collect();
+    // Every 50 steps, the last included.
+    assert_eq!(rows.iter().map(|r| r.0).collect::<Vec<_>>(), [50, 100, 150], "{csv}");
+    // The first of the highest capture rate, ties by the higher reward.
+    let best = rows.iter().fold(rows[0], |b, r| if r.1 > b.1 || (r.1 == b.1 && r.2 > b.2) { *r } else { b });
+    let card: serde_json::Value = serde_json::from_slice(&read("picked", "model.json")).unwrap();
+    assert_eq!(card["selection"]["step"].as_u64(), Some(best.0 as u64), "{card}\n{csv}");
+    assert_eq!(card["selection"]["candidates"], serde_json::json!([50, 100, 150]), "{card}");
+    assert_eq!(card["selection"]["score"], "capture", "{card}");
+    assert!((card["selection"]["capture"].as_f64().unwrap() - best.1).abs() < 1e-6, "{card}");
+    // The training is the one without `select`: the same loss curve; the written networks
+    // are the last step's exactly when that step was picked.
+    assert_eq!(read("picked", "loss.csv"), read("last", "loss.csv"));
+    let last_card: serde_json::Value = serde_json::from_slice(&read("last", "model.json")).unwrap();
+    assert!(last_card.get("selection").is_none(), "{last_card}");
+    for net in ["maidt-pursuer_0.safetensors", "maidt-pursuer_1.safetensors"] {
+        assert_eq!(read("picked", net) == read("last", net), best.0 == 150, "{net}: picked step {}\n{csv}", best.0);
+    }
+    // A learner without candidates, and a step count the training cannot keep, are refused
+    // with their key paths before anything runs.
+    for (from, to, key, what) in [
+        (
+            "algo: maidt, steps: 150, batch: 8, context: 4, width: 16, layers: 1, roles: [pursuer],\n       select",
+            "algo: bc, steps: 150, batch: 8, roles: [pursuer],\n       select",
+            "stages.picked.params.select",
+            "only maidt",
+        ),
+        ("every: 50,", "every: 30,", "stages.picked.params.select.every", "multiple of 50"),
+    ] {
+        let bad = OFFLINE_SELECT.replace(from, to);
+        assert_ne!(bad, OFFLINE_SELECT);
+        std::fs::write(ws.path().join("bad.yaml"), bad).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_mmots"))
+            .current_dir(ws.path())
+            .args(["run", "bad.yaml", "--store", "bad-store"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("bad.yaml") && err.contains(key) && err.contains(what), "{err}");
+        assert!(!ws.path().join("bad-store").exists(), "nothing ran");
+    }
+}
+
 #[test]
 fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
     let whole = tempfile::tempdir().unwrap();

@@ -56,4 +56,29 @@ mod tests {
         let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2}), &Value::Null).unwrap();
         assert_eq!((ok["batch"].as_u64(), ok["hidden"].as_i64()), (Some(256), Some(256)), "defaults filled in: {ok}");
     }
+
+    #[test]
+    fn a_selection_ranks_by_its_score_and_keeps_the_keys_of_one_by_reward() {
+        use super::maisac::Score;
+        // By capture rate first, the reward breaking ties; by reward alone.
+        assert!(Score::Capture.better((0.6, -900.0), (0.5, 800.0)));
+        assert!(Score::Capture.better((0.5, 10.0), (0.5, 9.0)));
+        assert!(!Score::Capture.better((0.5, 9.0), (0.5, 9.0)), "a tie goes to the earlier candidate");
+        assert!(Score::Reward.better((0.0, 10.0), (1.0, 9.0)));
+        let k = super::contracts();
+        let maisac = k.get("maisac").unwrap();
+        let sel = json!({"every": 10, "episodes": 2});
+        let plain = maisac.resolve(&json!({"episodes": 2, "select": sel}), &Value::Null).unwrap();
+        assert!(plain["select"].get("score").is_none(), "the default stays out of the key: {plain}");
+        let by = json!({"episodes": 2, "select": {"every": 10, "episodes": 2, "score": "capture"}});
+        assert_eq!(maisac.resolve(&by, &Value::Null).unwrap()["select"]["score"], "capture");
+        let bad = json!({"episodes": 2, "select": {"every": 10, "episodes": 2, "score": "wins"}});
+        assert!(maisac.resolve(&bad, &Value::Null).unwrap_err().message.contains("unknown variant `wins`"));
+        let offline = k.get("offline").unwrap();
+        let maidt = json!({"algo": "maidt", "steps": 100, "select": {"every": 50, "episodes": 2}});
+        assert_eq!(offline.required_inputs(&offline.resolve(&maidt, &Value::Null).unwrap()), ["data", "selection"]);
+        let plain = offline.resolve(&json!({"algo": "maidt", "steps": 100}), &Value::Null).unwrap();
+        assert!(plain.get("select").is_none(), "{plain}");
+        assert_eq!(offline.required_inputs(&plain), ["data"]);
+    }
 }

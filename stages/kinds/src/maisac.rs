@@ -6,10 +6,10 @@
 //! training; default 20 %), one safetensors file per vehicle each, and `model.json`.
 //!
 //! With `select`, the expert is instead the candidate checkpoint (every `every`-th episode,
-//! and every episode that sets a new training record) with the highest mean pursuer reward
-//! over `episodes` games of the data-collection game for each number of pursuers in
-//! `pursuers` (the `selection` input's scenario against the scripted evader), played on seeds
-//! of their own; `selection.csv` lists the candidates.
+//! and every episode that sets a new training record) that scores best (`score`: the mean
+//! pursuer reward, or the capture rate) over `episodes` games of the data-collection game for
+//! each number of pursuers in `pursuers` (the `selection` input's scenario against the
+//! scripted evader), played on seeds of their own; `selection.csv` lists the candidates.
 //!
 //! This is the kind's contract, without libtorch: its parameters (parsed and checked once
 //! here), inputs, version and resources. The training itself is the `run` function the
@@ -167,21 +167,71 @@ fn is_one_f(v: &f64) -> bool {
     *v == 1.0
 }
 
-/// How the expert is picked when it is picked by playing (the `select` parameter).
+/// How a checkpoint is picked by playing (the `select` parameter of `maisac`, for its expert,
+/// and of `offline`, for the model it writes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Selection {
-    /// Every `every`-th episode's checkpoint is a candidate (besides every training record).
+    /// Every `every`-th checkpoint is a candidate: episodes of `maisac` (besides every training
+    /// record), gradient steps of `offline` (a multiple of 50; the last step is one too).
     pub every: u32,
     /// Games each candidate plays.
     pub episodes: u32,
     /// Numbers of pursuers: each candidate plays `episodes` games with each (default [2], the
-    /// data sets' number); the score is the mean pursuer reward over all of them.
+    /// data sets' number); the score is taken over all of them.
     #[serde(default = "d_select_pursuers")]
     pub pursuers: Vec<usize>,
     /// Step limit of those games (default: the scenario's).
     #[serde(default)]
     pub max_steps: Option<u32>,
+    /// What ranks the candidates (default: the mean pursuer reward).
+    #[serde(default, skip_serializing_if = "Score::is_reward")]
+    pub score: Score,
+}
+
+/// What ranks the candidates of a selection.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Score {
+    /// The mean total pursuer reward a game (eq 22, the evaluation's weights).
+    #[default]
+    Reward,
+    /// The share of games that end in a capture; ties go to the higher mean reward.
+    Capture,
+}
+
+impl Score {
+    fn is_reward(&self) -> bool {
+        *self == Score::Reward
+    }
+
+    /// Whether a candidate scoring (capture rate, mean reward) `a` ranks above `b`.
+    pub fn better(self, a: (f64, f64), b: (f64, f64)) -> bool {
+        match self {
+            Score::Reward => a.1 > b.1,
+            Score::Capture => a.0 > b.0 || (a.0 == b.0 && a.1 > b.1),
+        }
+    }
+}
+
+impl Selection {
+    /// Check ranges; errors name the key below `params` (`select.every`, ...).
+    pub fn check(&self) -> Result<(), ParamError> {
+        first_failure([
+            ("select.every", (1..=100_000).contains(&self.every), format!("expected 1..=100000, found {}", self.every)),
+            (
+                "select.episodes",
+                (1..=10_000).contains(&self.episodes),
+                format!("expected 1..=10000, found {}", self.episodes),
+            ),
+            (
+                "select.pursuers",
+                !self.pursuers.is_empty() && self.pursuers.iter().all(|n| (1..=16).contains(n)),
+                format!("expected a list of numbers in 1..=16, found {:?}", self.pursuers),
+            ),
+            ("select.max_steps", self.max_steps != Some(0), "expected at least 1".to_string()),
+        ])
+    }
 }
 
 /// Seeds of the selection games: game i uses the stage seed + this + i, apart from the
@@ -295,20 +345,7 @@ pub fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
         ),
     ])?;
     if let Some(sel) = &p.select {
-        first_failure([
-            ("select.every", (1..=100_000).contains(&sel.every), format!("expected 1..=100000, found {}", sel.every)),
-            (
-                "select.episodes",
-                (1..=10_000).contains(&sel.episodes),
-                format!("expected 1..=10000, found {}", sel.episodes),
-            ),
-            (
-                "select.pursuers",
-                !sel.pursuers.is_empty() && sel.pursuers.iter().all(|n| (1..=16).contains(n)),
-                format!("expected a list of numbers in 1..=16, found {:?}", sel.pursuers),
-            ),
-            ("select.max_steps", sel.max_steps != Some(0), "expected at least 1".to_string()),
-        ])?;
+        sel.check()?;
     }
     Ok(p)
 }

@@ -14,7 +14,7 @@ use mmots_sim::Role;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::maisac::Run;
+use crate::maisac::{Run, Selection};
 
 /// The loss of every vehicle every 50 updates (Fig 8).
 pub const LOSS: OutputSpec = OutputSpec::file("loss.csv");
@@ -26,7 +26,9 @@ pub const NETWORKS: [OutputSpec; 3] = [
     OutputSpec::optional("bc-*.safetensors"),
     OutputSpec::optional("cql-*.safetensors"),
 ];
-static OUTPUTS: [OutputSpec; 5] = [LOSS, MODEL_CARD, NETWORKS[0], NETWORKS[1], NETWORKS[2]];
+/// The candidates played when the model is picked by playing (`select`).
+pub const SELECTION_CSV: OutputSpec = OutputSpec::optional("selection.csv");
+static OUTPUTS: [OutputSpec; 6] = [LOSS, MODEL_CARD, NETWORKS[0], NETWORKS[1], NETWORKS[2], SELECTION_CSV];
 
 /// The offline learners.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -118,6 +120,11 @@ pub struct OfflineParams {
     /// evaluation whose evader plays the scripted policy needs no evader model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roles: Option<Vec<Role>>,
+    /// MAIDT: write the candidate (every `select.every` steps, and the last) that plays best
+    /// in games of the `selection` input's scenario, on the selection seeds (stage seed +
+    /// 2 000 000 + i; default: the last step's model). `selection.csv` lists the candidates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub select: Option<Selection>,
 }
 type Checks<'a> = Vec<(&'a str, bool, String)>;
 
@@ -182,6 +189,18 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
     if let (Some(w), Some(h)) = (p.width.or(Some(128)), p.heads.or(Some(1))) {
         if h < 1 || w % h != 0 {
             return Err(ParamError::new("heads", format!("expected a divisor of width {w}, found {h}")));
+        }
+    }
+    if let Some(sel) = &p.select {
+        sel.check()?;
+        if p.algo != Algo::Maidt {
+            return Err(ParamError::new("select", format!("{} keeps no candidates; only maidt does", p.algo.name())));
+        }
+        if sel.every % 50 != 0 {
+            return Err(ParamError::new(
+                "select.every",
+                format!("expected a multiple of 50 steps, found {}", sel.every),
+            ));
         }
     }
     // Settings of another learner are a mistake, not something to ignore.
@@ -253,7 +272,17 @@ impl StageKind for OfflineKind {
         4
     }
     fn inputs(&self) -> &'static [InputSpec] {
-        &[InputSpec { name: "data", all: false, optional: false }]
+        &[
+            InputSpec { name: "data", all: false, optional: false },
+            InputSpec { name: "selection", all: false, optional: true },
+        ]
+    }
+    fn required_inputs(&self, params: &Value) -> Vec<&'static str> {
+        if params.get("select").is_some_and(|v| !v.is_null()) {
+            vec!["data", "selection"]
+        } else {
+            vec!["data"]
+        }
     }
     fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))

@@ -234,12 +234,13 @@ impl DecisionTransformer {
     }
 
     /// Train on `data` (torch seeded with `seed`, single thread); returns the model and its
-    /// loss curve every 50 steps (Fig 8). `progress` sees (step, loss) every 50 steps.
+    /// loss curve every 50 steps (Fig 8). `progress` sees (step, loss, the network) every 50
+    /// steps, so that a caller can keep candidates (`select` of the `offline` stage).
     pub fn train(
         data: &OfflineData,
         cfg: &DtConfig,
         seed: u64,
-        progress: impl FnMut(u32, f64) -> Result<(), String>,
+        progress: impl FnMut(u32, f64, &Self) -> Result<(), String>,
     ) -> Result<(Self, LossCurve), String> {
         crate::seeded(seed, || Self::train_seeded(data, cfg, seed, progress))
     }
@@ -248,7 +249,7 @@ impl DecisionTransformer {
         data: &OfflineData,
         cfg: &DtConfig,
         seed: u64,
-        mut progress: impl FnMut(u32, f64) -> Result<(), String>,
+        mut progress: impl FnMut(u32, f64, &Self) -> Result<(), String>,
     ) -> Result<(Self, LossCurve), String> {
         let dt = Self::new(data.obs_dim, data.act_dim, *cfg, data.normaliser());
         let mut opt = crate::optim::Adam::adamw(&dt.vs, cfg.lr, cfg.weight_decay).map_err(|e| e.to_string())?;
@@ -263,7 +264,7 @@ impl DecisionTransformer {
             let l = loss.double_value(&[]);
             curve.push(step + 1, l, 50, &mut acc);
             if (step + 1) % 50 == 0 {
-                progress(step + 1, l)?;
+                progress(step + 1, l, &dt)?;
             }
         }
         Ok((dt, curve))

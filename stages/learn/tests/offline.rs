@@ -69,7 +69,7 @@ fn decision_transformer_overfits_a_small_data_set() {
         let mut sampler = SegmentSampler::new(&d, &fresh.norm, cfg.context as usize, cfg.rtg_scale, 9).unwrap();
         let probe = sampler.sample(256);
         let before = fresh.loss(&probe, false).double_value(&[]);
-        let (dt, curve) = DecisionTransformer::train(&d, &cfg, seed, |_, _| Ok(())).unwrap();
+        let (dt, curve) = DecisionTransformer::train(&d, &cfg, seed, |_, _, _| Ok(())).unwrap();
         let after = dt.loss(&probe, false).double_value(&[]);
         assert_eq!(curve.step.len(), 8);
         falls.push(before / after);
@@ -110,10 +110,10 @@ fn the_short_last_block_computes_the_same_actions() {
 fn dt_save_then_load_acts_identically_and_weights_are_deterministic() {
     let d = data(3, 20, 4, smooth);
     let cfg = DtConfig { steps: 30, ..small_dt() };
-    let (a, _) = DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap();
-    let (b, _) = DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap();
+    let (a, _) = DecisionTransformer::train(&d, &cfg, 11, |_, _, _| Ok(())).unwrap();
+    let (b, _) = DecisionTransformer::train(&d, &cfg, 11, |_, _, _| Ok(())).unwrap();
     assert!(a.weights() == b.weights(), "same seed, same weights");
-    let (c, _) = DecisionTransformer::train(&d, &cfg, 12, |_, _| Ok(())).unwrap();
+    let (c, _) = DecisionTransformer::train(&d, &cfg, 12, |_, _, _| Ok(())).unwrap();
     assert!(a.weights() != c.weights());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("dt.safetensors");
@@ -199,10 +199,10 @@ fn trainings_on_two_threads_at_once_give_the_weights_they_give_alone() {
     // training's seed and the draw's number, so a training next to another is unchanged.
     let d = data(4, 25, 6, smooth);
     let cfg = DtConfig { steps: 40, dropout: 0.1, ..small_dt() };
-    let alone = DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap().0.weights();
+    let alone = DecisionTransformer::train(&d, &cfg, 11, |_, _, _| Ok(())).unwrap().0.weights();
     let (a, b) = std::thread::scope(|s| {
-        let a = s.spawn(|| DecisionTransformer::train(&d, &cfg, 11, |_, _| Ok(())).unwrap().0.weights());
-        let b = s.spawn(|| DecisionTransformer::train(&d, &cfg, 12, |_, _| Ok(())).unwrap().0.weights());
+        let a = s.spawn(|| DecisionTransformer::train(&d, &cfg, 11, |_, _, _| Ok(())).unwrap().0.weights());
+        let b = s.spawn(|| DecisionTransformer::train(&d, &cfg, 12, |_, _, _| Ok(())).unwrap().0.weights());
         (a.join().unwrap(), b.join().unwrap())
     });
     assert!(alone.iter().zip(&a).all(|(x, y)| x.to_bits() == y.to_bits()), "the training changed beside another");

@@ -6,6 +6,7 @@
 pub mod maisac;
 pub mod numeric;
 pub mod offline;
+pub mod pick;
 pub mod policy;
 
 use std::sync::Arc;

@@ -18,7 +18,7 @@ use std::fmt::Write;
 use std::path::Path;
 
 use mmots_game::scenario::read_scenario;
-use mmots_kinds::maisac::{self, IppoParams, MaisacParams, Selection, SELECTION_SEED_OFFSET};
+use mmots_kinds::maisac::{self, IppoParams, MaisacParams, Score, Selection, SELECTION_SEED_OFFSET};
 use mmots_learn::maisac::{train_resumable, Learners, MaisacConfig, Shield, ShieldConfig};
 use mmots_learn::sac::SacConfig;
 use mmots_pipeline::{StageContext, StageError, StageOutput};
@@ -192,7 +192,7 @@ struct Checkpoint<'a> {
     dir: &'a Path,
 }
 
-type Tried = Vec<(u32, f64, f64)>;
+type Tried = Vec<(u32, f64, f64, f64)>;
 
 impl<'a> Checkpoint<'a> {
     fn new(dir: &'a Path) -> Self {
@@ -230,7 +230,7 @@ impl<'a> Checkpoint<'a> {
             "sub": bits(kept.sub),
             "csv": kept.csv,
             "picker": picker.map(|(t, b)| serde_json::json!({
-                "tried": t.iter().map(|(e, a, c)| (*e, a.to_bits(), c.to_bits())).collect::<Vec<_>>(),
+                "tried": t.iter().map(|(e, a, c, k)| (*e, a.to_bits(), c.to_bits(), k.to_bits())).collect::<Vec<_>>(),
                 "best": b,
             })),
         });
@@ -279,6 +279,7 @@ impl<'a> Checkpoint<'a> {
                                 t.first()?.as_u64()? as u32,
                                 f64::from_bits(t.get(1)?.as_u64()?),
                                 f64::from_bits(t.get(2)?.as_u64()?),
+                                t.get(3).and_then(Value::as_u64).map_or(f64::NAN, f64::from_bits),
                             ))
                         })
                         .collect()
@@ -321,31 +322,27 @@ struct Picker<'s> {
     /// One game per number of pursuers, with its scripted evaders.
     games: Vec<(Env, Vec<Box<dyn mmots_sim::Policy + Send>>)>,
     seed: u64,
-    /// (episode, training reward, selection score) per candidate, in training order.
-    tried: Vec<(u32, f64, f64)>,
+    /// (episode, training reward, mean selection reward, selection capture rate) per
+    /// candidate, in training order.
+    tried: Tried,
     best: Option<usize>,
 }
 
 impl<'s> Picker<'s> {
     fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, StageError> {
-        let base = mmots_game::scenario::read_scenario_from(ctx, "selection")?;
-        let games = sel
-            .pursuers
-            .iter()
-            .map(|&np| {
-                let mut cfg = base.clone();
-                cfg.pursuers = np;
-                if let Some(m) = sel.max_steps {
-                    cfg.max_steps = m;
-                }
-                cfg.validate().map_err(|e| format!("select: {e}"))?;
+        let sg = crate::pick::SelectionGames::new(ctx, "selection", sel)?;
+        let games = sg
+            .configs
+            .into_iter()
+            .map(|cfg| {
+                let np = cfg.pursuers;
                 let env = Env::new(cfg).map_err(|e| e.to_string())?;
                 let evader =
                     (np..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
                 Ok((env, evader))
             })
             .collect::<Result<_, String>>()?;
-        Ok(Self { sel, games, seed: ctx.seed.wrapping_add(SELECTION_SEED_OFFSET), tried: vec![], best: None })
+        Ok(Self { sel, games, seed: sg.seed, tried: vec![], best: None })
     }
 
     /// Play the pursuers' actors (pursuer k drives with actor k mod their number, by its mean
@@ -361,6 +358,7 @@ impl<'s> Picker<'s> {
         let actors: Vec<mmots_learn::sac::Actor> =
             (0..trained_pursuers).map(|i| learners.actor(i)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
         let mut total = 0.0;
+        let mut captured = 0u32;
         for (env, evader) in self.games.iter_mut() {
             let np = env.config().pursuers;
             let mut acts = vec![mmots_sim::Action::default(); env.n_agents()];
@@ -371,6 +369,7 @@ impl<'s> Picker<'s> {
                 for e in evader.iter_mut() {
                     e.reset(seed);
                 }
+                let mut caught = false;
                 while env.running() {
                     for (i, act) in acts.iter_mut().enumerate() {
                         if !env.active(i) {
@@ -386,22 +385,36 @@ impl<'s> Picker<'s> {
                     }
                     env.step_in_place(&acts).map_err(fail)?;
                     total += env.rewards()[..np].iter().sum::<f64>();
+                    caught |= env.infos()[..np].iter().any(|f| f.captures > 0);
                 }
+                captured += u32::from(caught);
             }
         }
-        let score = total / (self.sel.episodes as usize * self.games.len()) as f64;
-        self.tried.push((episode, training_reward, score));
-        let better = self.best.is_none_or(|b| score > self.tried[b].2);
+        let games = (self.sel.episodes as usize * self.games.len()) as f64;
+        let (score, capture) = (total / games, captured as f64 / games);
+        self.tried.push((episode, training_reward, score, capture));
+        let better = self.best.is_none_or(|b| {
+            let t = self.tried[b];
+            self.sel.score.better((capture, score), (t.3, t.2))
+        });
         if better {
             self.best = Some(self.tried.len() - 1);
         }
         Ok(better)
     }
 
+    /// The candidates; their capture rates too when they rank them (the file of a selection
+    /// by reward is what it was before `score`).
     fn csv(&self) -> String {
-        let mut s = String::from("episode,training_reward,selection_reward\n");
-        for (e, t, r) in &self.tried {
-            let _ = writeln!(s, "{e},{t:.6},{r:.6}");
+        let by_capture = self.sel.score == Score::Capture;
+        let mut s = String::from("episode,training_reward,selection_reward");
+        s.push_str(if by_capture { ",selection_capture\n" } else { "\n" });
+        for (e, t, r, c) in &self.tried {
+            let _ = write!(s, "{e},{t:.6},{r:.6}");
+            if by_capture {
+                let _ = write!(s, ",{c:.6}");
+            }
+            s.push('\n');
         }
         s
     }
@@ -409,7 +422,7 @@ impl<'s> Picker<'s> {
     /// The expert (episode, training reward) and the card's record of the selection.
     fn finish(self) -> ((u32, f64), Option<crate::policy::SelectionCard>) {
         let b = self.best.expect("the first episode is a candidate");
-        let (e, t, r) = self.tried[b];
+        let (e, t, r, _) = self.tried[b];
         let card = crate::policy::SelectionCard {
             episodes: self.sel.episodes,
             pursuers: self.sel.pursuers.clone(),

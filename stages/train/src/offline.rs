@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
+use mmots_kinds::maisac::{Score, SELECTION_SEED_OFFSET};
 use mmots_kinds::offline::{self, Algo, OfflineParams};
 use mmots_learn::bc::{Bc, BcConfig};
 use mmots_learn::cql::{Cql, CqlConfig};
@@ -47,6 +48,30 @@ pub struct OfflineCard {
     pub cql: Option<CqlConfig>,
     /// Where the data came from (the rollout's `dataset.json`).
     pub data: Value,
+    /// How the written model was picked, when it was picked by playing (`select`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection: Option<OfflineSelectionCard>,
+}
+
+/// The record of an offline model picked by playing its candidates (`select`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OfflineSelectionCard {
+    /// Games per candidate and number of pursuers.
+    pub episodes: u32,
+    /// Numbers of pursuers in those games.
+    pub pursuers: Vec<usize>,
+    /// Game i used the stage seed + this + i.
+    pub seed_offset: u64,
+    /// What ranked the candidates.
+    pub score: Score,
+    /// The gradient steps of the candidates played.
+    pub candidates: Vec<u32>,
+    /// The step of the model written.
+    pub step: u32,
+    /// Its share of games with a capture.
+    pub capture: f64,
+    /// Its mean total pursuer reward a game.
+    pub reward: f64,
 }
 /// The DT settings, with `max_timestep` from the data's step limit.
 pub fn dt_config(p: &OfflineParams, max_timestep: i64) -> DtConfig {
@@ -195,6 +220,16 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
     };
     let out = ctx.out_dir;
     let algo = p.algo;
+    // `select`: the games first (a bad `selection` input fails before any training), and a
+    // clean folder for the candidates, one sub-folder per step.
+    let games = match &p.select {
+        Some(sel) => Some((sel, crate::pick::SelectionGames::new(ctx, "selection", sel)?)),
+        None => None,
+    };
+    let kept = ctx.checkpoint.join("candidates");
+    if games.is_some() {
+        let _ = std::fs::remove_dir_all(&kept);
+    }
     let n = vd.agents.len();
     let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
     let mut target_returns = Vec::new();
@@ -220,9 +255,17 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         let curve = match algo {
             Algo::Maidt => {
                 let cfg = dt_config(p, max_t);
-                let (dt, curve) = DecisionTransformer::train(data, &cfg, seed, |step, loss| {
+                let (dt, curve) = DecisionTransformer::train(data, &cfg, seed, |step, loss, dt| {
                     if ctx.cancelled() {
                         return Err("cancelled".into());
+                    }
+                    if let Some((sel, _)) = &games {
+                        if step % sel.every == 0 && step < p.steps {
+                            let dir = kept.join(step.to_string());
+                            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                            let f = dir.join(file.file_name().expect("a file name"));
+                            dt.save(&f).map_err(|e| format!("{}: {e}", f.display()))?;
+                        }
                     }
                     advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
                     Ok(())
@@ -265,7 +308,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         }
         csv.push('\n');
     }
-    let card = OfflineCard {
+    let mut card = OfflineCard {
         algo,
         agents: vd.agents.clone(),
         obs_dims: vd.data.iter().map(|d| d.obs_dim).collect(),
@@ -276,9 +319,71 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         bc: (algo == Algo::Bc).then(|| bc_config(p)),
         cql: (algo == Algo::Cql).then(|| cql_config(p)),
         data: data_info,
+        selection: None,
     };
+    if let Some((sel, games)) = &games {
+        card.selection = Some(pick(p, sel, games, &card, &kept, ctx)?);
+        let _ = std::fs::remove_dir_all(&kept);
+    }
     std::fs::write(out.join(offline::LOSS.name), csv).map_err(|e| e.to_string())?;
     std::fs::write(out.join(offline::MODEL_CARD.name), serde_json::to_vec_pretty(&card).expect("serialisable"))
         .map_err(|e| e.to_string())?;
     Ok(StageOutput::default())
+}
+
+/// `select`: play every candidate (the networks kept every `select.every` steps, and the last
+/// step's in `ctx.out_dir`) in the selection games, write `selection.csv`, and put the best
+/// candidate's networks in `ctx.out_dir`. Ties go to the earlier candidate.
+fn pick(
+    p: &OfflineParams,
+    sel: &mmots_kinds::maisac::Selection,
+    games: &crate::pick::SelectionGames,
+    card: &OfflineCard,
+    kept: &Path,
+    ctx: &StageContext<'_>,
+) -> Result<OfflineSelectionCard, String> {
+    let algo = card.algo;
+    let policy = match algo {
+        Algo::Maidt => mmots_game::policy::PolicyChoice::Maidt,
+        Algo::Bc => mmots_game::policy::PolicyChoice::Bc,
+        Algo::Cql => mmots_game::policy::PolicyChoice::Cql,
+    };
+    let file = |name: &str| format!("{}-{name}.safetensors", algo.name());
+    let steps: Vec<u32> = (1..).map(|k| k * sel.every).take_while(|&s| s < p.steps).chain([p.steps]).collect();
+    let mut scores: Vec<crate::pick::Scored> = Vec::with_capacity(steps.len());
+    for &step in &steps {
+        let dir = if step == p.steps { ctx.out_dir.to_path_buf() } else { kept.join(step.to_string()) };
+        let files = card.agents.iter().map(|(n, _)| (file(n), dir.join(file(n)))).collect();
+        let model = crate::policy::Model::offline(card.clone(), ctx.instance, files);
+        let s = games.play(std::sync::Arc::new(model), policy, &|| ctx.cancelled())?;
+        ctx.progress.inc(0, &format!("select: step {step}: capture rate {:.2}, reward {:.1}", s.capture, s.reward));
+        scores.push(s);
+    }
+    let mut best = 0;
+    for (k, s) in scores.iter().enumerate().skip(1) {
+        if sel.score.better((s.capture, s.reward), (scores[best].capture, scores[best].reward)) {
+            best = k;
+        }
+    }
+    if steps[best] != p.steps {
+        for (n, _) in &card.agents {
+            let from = kept.join(steps[best].to_string()).join(file(n));
+            std::fs::copy(&from, ctx.out_dir.join(file(n))).map_err(|e| format!("{}: {e}", from.display()))?;
+        }
+    }
+    let mut csv = String::from("step,selection_capture,selection_reward\n");
+    for (step, s) in steps.iter().zip(&scores) {
+        let _ = writeln!(csv, "{step},{:.6},{:.6}", s.capture, s.reward);
+    }
+    std::fs::write(ctx.out_dir.join(offline::SELECTION_CSV.name), csv).map_err(|e| e.to_string())?;
+    Ok(OfflineSelectionCard {
+        episodes: sel.episodes,
+        pursuers: sel.pursuers.clone(),
+        seed_offset: SELECTION_SEED_OFFSET,
+        score: sel.score,
+        candidates: steps.clone(),
+        step: steps[best],
+        capture: scores[best].capture,
+        reward: scores[best].reward,
+    })
 }

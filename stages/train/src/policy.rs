@@ -221,6 +221,12 @@ impl Model {
         Ok(Self { card, instance: art.instance.clone(), files: art.files.clone(), dts: Default::default() })
     }
 
+    /// An offline model from its card and its files (name to path), as `instance` names it:
+    /// a candidate of an offline stage's `select` before it is an artifact.
+    pub fn offline(card: OfflineCard, instance: &str, files: std::collections::BTreeMap<String, PathBuf>) -> Self {
+        Self { card: Card::Offline(Box::new(card)), instance: instance.to_string(), files, dts: Default::default() }
+    }
+
     /// The card.
     pub fn card(&self) -> &Card {
         &self.card
