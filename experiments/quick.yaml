@@ -18,8 +18,10 @@
 # 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
 # potential-based shaping on clearance and current (`shaping`, current 1000). Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
-# blocks, 6000 steps at lr 1e-3, the count chosen on validation games by
-# experiments/maidt-steps.yaml) and CQL 2000 steps at hidden 64. The `report` stage draws Figs 8
+# blocks, 6000 steps at lr 1e-3, the count experiments/maidt-steps.yaml chose on validation
+# games); each MAIDT writes the candidate of steps 1000, 2000, ..., 6000 that captures most
+# often in the selection games, 10 with each of 1 to 4 pursuers (`select`, score: capture, the
+# rule maidt-steps.yaml chose the count by, now per training). CQL trains 2000 steps at hidden 64. The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
@@ -68,12 +70,16 @@ stages:
     params: {episodes: 40, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
   maidt-expert:
     kind: offline
-    inputs: {data: expert-data}
-    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    inputs: {data: expert-data, selection: scenario}
+    params:
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+       select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   maidt-suboptimal:
     kind: offline
-    inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    inputs: {data: suboptimal-data, selection: scenario}
+    params:
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+       select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}
@@ -255,6 +261,8 @@ profiles:
     stages.maidt-suboptimal.params.steps: 5000
     stages.maidt-suboptimal.params.batch: 64
     stages.maidt-suboptimal.params.lr: 0.0001
+    stages.maidt-expert.params.select: null
+    stages.maidt-suboptimal.params.select: null
     stages.bc-expert.params.steps: 5000
     stages.cql-expert.params.steps: 5000
     stages.cql-expert.params.hidden: 256
