@@ -8,6 +8,7 @@ pub mod numeric;
 pub mod offline;
 pub mod pick;
 pub mod policy;
+mod resume;
 
 use std::sync::Arc;
 

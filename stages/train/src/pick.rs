@@ -2,15 +2,21 @@
 //! number of pursuers of `select.pursuers`, against the scripted evader, on seeds of their own
 //! (game i: the stage seed + [`SELECTION_SEED_OFFSET`] + i, the same for every candidate and
 //! every number of pursuers), apart from the rollouts' (from 0) and the evaluations' (from
-//! 1 000 000). MAISAC's expert and an offline stage's model are picked in them.
+//! 1 000 000). MAISAC's expert is picked in them by `Picker` as the training goes, an offline
+//! stage's model after its training (`offline::run_offline`) with [`SelectionGames::play`].
 
 use std::sync::Arc;
 
 use mmots_game::episode::run_episodes;
 use mmots_game::policy::{PolicyChoice, PolicySet, TrainedModel};
-use mmots_kinds::maisac::{Selection, SELECTION_SEED_OFFSET};
+use std::fmt::Write;
+
+use mmots_kinds::maisac::{Score, Selection, SELECTION_SEED_OFFSET};
+use mmots_learn::maisac::Learners;
 use mmots_pipeline::{StageContext, StageError};
 use mmots_sim::{Env, ScenarioConfig};
+
+use crate::resume::Tried;
 
 /// Games played side by side (a Decision Transformer computes all its vehicles at once).
 const BATCH: usize = 64;
@@ -87,5 +93,123 @@ impl SelectionGames {
         }
         let n = games.max(1) as f64;
         Ok(Scored { capture: captured as f64 / n, reward: reward / n })
+    }
+}
+
+/// Plays candidate checkpoints in the data-collection game and keeps the best (`select`).
+pub(crate) struct Picker<'s> {
+    pub(crate) sel: &'s Selection,
+    /// One game per number of pursuers, with its scripted evaders.
+    pub(crate) games: Vec<(Env, Vec<Box<dyn mmots_sim::Policy + Send>>)>,
+    pub(crate) seed: u64,
+    /// (episode, training reward, mean selection reward, selection capture rate) per
+    /// candidate, in training order.
+    pub(crate) tried: Tried,
+    pub(crate) best: Option<usize>,
+}
+
+impl<'s> Picker<'s> {
+    pub(crate) fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, StageError> {
+        let sg = SelectionGames::new(ctx, "selection", sel)?;
+        let games = sg
+            .configs
+            .into_iter()
+            .map(|cfg| {
+                let np = cfg.pursuers;
+                let env = Env::new(cfg).map_err(|e| e.to_string())?;
+                let evader =
+                    (np..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
+                Ok((env, evader))
+            })
+            .collect::<Result<_, String>>()?;
+        Ok(Self { sel, games, seed: sg.seed, tried: vec![], best: None })
+    }
+
+    /// Play the pursuers' actors (pursuer k drives with actor k mod their number, by its mean
+    /// action) against the scripted evader; true when they are the best so far. Game g of
+    /// every number of pursuers starts from the same seed.
+    pub(crate) fn try_candidate(
+        &mut self,
+        episode: u32,
+        training_reward: f64,
+        learners: &Learners,
+        trained_pursuers: usize,
+    ) -> Result<bool, String> {
+        let actors: Vec<mmots_learn::sac::Actor> =
+            (0..trained_pursuers).map(|i| learners.actor(i)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+        let mut total = 0.0;
+        let mut captured = 0u32;
+        for (env, evader) in self.games.iter_mut() {
+            let np = env.config().pursuers;
+            let mut acts = vec![mmots_sim::Action::default(); env.n_agents()];
+            for g in 0..self.sel.episodes {
+                let seed = self.seed.wrapping_add(g as u64);
+                let fail = |e: mmots_sim::Error| format!("select: game {g} with {np} pursuers (seed {seed}): {e}");
+                env.reset_in_place(seed).map_err(fail)?;
+                for e in evader.iter_mut() {
+                    e.reset(seed);
+                }
+                let mut caught = false;
+                while env.running() {
+                    for (i, act) in acts.iter_mut().enumerate() {
+                        if !env.active(i) {
+                            continue;
+                        }
+                        *act = if i < np {
+                            // The stand-alone actor, as the rollouts and evaluations load it.
+                            let a = actors[i % trained_pursuers].act(env.obs(i));
+                            mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
+                        } else {
+                            evader[i - np].act(env, i)
+                        };
+                    }
+                    env.step_in_place(&acts).map_err(fail)?;
+                    total += env.rewards()[..np].iter().sum::<f64>();
+                    caught |= env.infos()[..np].iter().any(|f| f.captures > 0);
+                }
+                captured += u32::from(caught);
+            }
+        }
+        let games = (self.sel.episodes as usize * self.games.len()) as f64;
+        let (score, capture) = (total / games, captured as f64 / games);
+        self.tried.push((episode, training_reward, score, capture));
+        let better = self.best.is_none_or(|b| {
+            let t = self.tried[b];
+            self.sel.score.better((capture, score), (t.3, t.2))
+        });
+        if better {
+            self.best = Some(self.tried.len() - 1);
+        }
+        Ok(better)
+    }
+
+    /// The candidates; their capture rates too when they rank them (the file of a selection
+    /// by reward is what it was before `score`).
+    pub(crate) fn csv(&self) -> String {
+        let by_capture = self.sel.score == Score::Capture;
+        let mut s = String::from("episode,training_reward,selection_reward");
+        s.push_str(if by_capture { ",selection_capture\n" } else { "\n" });
+        for (e, t, r, c) in &self.tried {
+            let _ = write!(s, "{e},{t:.6},{r:.6}");
+            if by_capture {
+                let _ = write!(s, ",{c:.6}");
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The expert (episode, training reward) and the card's record of the selection.
+    pub(crate) fn finish(self) -> ((u32, f64), Option<crate::policy::SelectionCard>) {
+        let b = self.best.expect("the first episode is a candidate");
+        let (e, t, r, _) = self.tried[b];
+        let card = crate::policy::SelectionCard {
+            episodes: self.sel.episodes,
+            pursuers: self.sel.pursuers.clone(),
+            seed_offset: SELECTION_SEED_OFFSET,
+            candidates: self.tried.len(),
+            expert_reward: r,
+        };
+        ((e, t), Some(card))
     }
 }
