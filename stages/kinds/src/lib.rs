@@ -39,6 +39,12 @@ mod tests {
         let offline = k.get("offline").unwrap();
         let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "context": 5}), &Value::Null).unwrap_err();
         assert_eq!((e.path.as_str(), e.message.as_str()), ("context", "not a setting of bc"));
+        let e = offline.resolve(&json!({"algo": "maidt", "steps": 10, "cql_gap": 5}), &Value::Null).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("cql_gap", "not a setting of maidt"));
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "cql_gap": 0}), &Value::Null).unwrap_err();
+        assert_eq!(e.path, "cql_gap");
+        let plain = offline.resolve(&json!({"algo": "cql", "steps": 10}), &Value::Null).unwrap();
+        assert!(plain.get("cql_gap").is_none(), "the fixed weight's key is what it was: {plain}");
         let e = k.get("maisac").unwrap().resolve(&json!({"episodes": 2, "shaping": {"safety": -1}}), &Value::Null);
         assert_eq!(e.unwrap_err().path, "shaping.safety");
         let maisac = k.get("maisac").unwrap();

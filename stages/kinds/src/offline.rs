@@ -116,6 +116,10 @@ pub struct OfflineParams {
     /// CQL reward multiplier (0.01).
     #[serde(default)]
     pub reward_scale: Option<f64>,
+    /// CQL in its Lagrangian form: the target of `cql_weight` x (logsumexp_a Q - Q(s, a_data)),
+    /// held by a learned multiplier (default: none, the fixed weight).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cql_gap: Option<f64>,
     /// Train the vehicles of these roles only (default: every vehicle of the data set); an
     /// evaluation whose evader plays the scripted policy needs no evader model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -179,6 +183,7 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
         ("policy_lr", pos(p.policy_lr), format!("expected a positive number, found {:?}", p.policy_lr)),
         ("q_lr", pos(p.q_lr), format!("expected a positive number, found {:?}", p.q_lr)),
         ("reward_scale", pos(p.reward_scale), format!("expected a positive number, found {:?}", p.reward_scale)),
+        ("cql_gap", pos(p.cql_gap), format!("expected a positive number, found {:?}", p.cql_gap)),
         ("roles", p.roles.as_ref().is_none_or(|r| !r.is_empty()), "expected at least one role".to_string()),
     ];
     for (k, ok, msg) in checks {
@@ -212,6 +217,7 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             ("policy_lr", p.policy_lr.is_some()),
             ("q_lr", p.q_lr.is_some()),
             ("reward_scale", p.reward_scale.is_some()),
+            ("cql_gap", p.cql_gap.is_some()),
         ],
         Algo::Bc | Algo::Cql => &[
             ("context", p.context.is_some()),
@@ -233,6 +239,7 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             ("policy_lr", p.policy_lr.is_some()),
             ("q_lr", p.q_lr.is_some()),
             ("reward_scale", p.reward_scale.is_some()),
+            ("cql_gap", p.cql_gap.is_some()),
         ]
     } else if p.algo == Algo::Cql {
         &[("lr", p.lr.is_some())]

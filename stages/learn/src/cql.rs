@@ -3,7 +3,8 @@
 //! actor, automatic entropy temperature, and the conservative term
 //! `weight * (logsumexp_a Q(s, a) - Q(s, a_data))`, with the log-sum-exp estimated from
 //! `samples` uniform actions and `samples` actions of the policy at s and at s' each, importance
-//! weighted by their densities.
+//! weighted by their densities. With `lagrange` the weight's multiplier is a dual variable that
+//! holds the weighted term near a target (the Lagrangian form).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -39,6 +40,12 @@ pub struct CqlConfig {
     pub steps: u32,
     /// Rewards are multiplied by this.
     pub reward_scale: f64,
+    /// The Lagrangian form (Kumar et al. 2020, eq 4 with the dual variable): the conservative
+    /// term enters the critic loss as alpha' (weight x gap - `lagrange`), alpha' >= 0 learned
+    /// by dual descent at the critics' rate, so that weight x gap is held near this target
+    /// instead of being pushed down without bound (default: none, a fixed weight).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lagrange: Option<f64>,
 }
 
 impl Default for CqlConfig {
@@ -54,16 +61,27 @@ impl Default for CqlConfig {
             batch: 256,
             steps: 5000,
             reward_scale: 0.01,
+            lagrange: None,
         }
     }
 }
 
-/// A CQL learner: actor, twin critics and their targets, temperature.
+/// A CQL learner: actor, twin critics and their targets, temperature, and with `lagrange` the
+/// conservative term's dual variable.
 pub struct Cql {
     cfg: CqlConfig,
     core: SacCore<nn::Sequential>,
+    /// `lagrange`: log alpha' (0 at the start, alpha' = 1) and its Adam.
+    dual: Option<Dual>,
     /// Observation normaliser.
     pub norm: Normaliser,
+}
+
+/// The dual variable of the Lagrangian form.
+struct Dual {
+    _vs: nn::VarStore,
+    log_alpha: Tensor,
+    opt: crate::optim::Adam,
 }
 
 /// Losses of one CQL update.
@@ -75,6 +93,8 @@ pub struct CqlLosses {
     pub conservative: f64,
     /// Actor loss.
     pub actor: f64,
+    /// The conservative term's multiplier alpha' of this update (1 with a fixed weight).
+    pub alpha_prime: f64,
 }
 
 impl Cql {
@@ -96,7 +116,17 @@ impl Cql {
             lr: (cfg.policy_lr, cfg.q_lr, cfg.policy_lr),
         };
         let core = SacCore::build(&shape, |p| crate::mlp(p, &[o, h, h, 2 * a]))?;
-        Ok(Self { cfg, core, norm })
+        // After the core, and a constant: the core's draws are those of a fixed weight.
+        let dual = match cfg.lagrange {
+            None => None,
+            Some(_) => {
+                let vs = nn::VarStore::new(tch::Device::Cpu);
+                let log_alpha = vs.root().var("log_alpha_prime", &[1], nn::Init::Const(0.0));
+                let opt = crate::optim::Adam::new(&vs, cfg.q_lr)?;
+                Some(Dual { _vs: vs, log_alpha, opt })
+            }
+        };
+        Ok(Self { cfg, core, dual, norm })
     }
 
     /// Train on `data`; returns the learner and the curve of its critic loss (TD plus the
@@ -119,7 +149,11 @@ impl Cql {
             b.obs = cql.norm.tensor(&b.obs);
             b.next = cql.norm.tensor(&b.next);
             let l = cql.update(&b);
-            curve.push(step + 1, l.td + cfg.weight * l.conservative, 50, &mut acc);
+            let penalty = match cfg.lagrange {
+                None => cfg.weight * l.conservative,
+                Some(gap) => l.alpha_prime * (cfg.weight * l.conservative - gap),
+            };
+            curve.push(step + 1, l.td + penalty, 50, &mut acc);
         }
         Ok((cql, curve))
     }
@@ -166,7 +200,17 @@ impl Cql {
         let cat = Tensor::cat(&[q_rand, q_cur, q_next], 2); // [2, B, 3N]
         let lse = cat.logsumexp([2i64].as_slice(), false); // [2, B]
         let conservative = (lse - q_data.squeeze_dim(2)).mean(Kind::Float);
-        let critic_loss = &td + self.cfg.weight * &conservative;
+        let (critic_loss, alpha_prime) = match (&mut self.dual, self.cfg.lagrange) {
+            (Some(d), Some(gap)) => {
+                let ap = d.log_alpha.exp().clamp(0.0, 1e6);
+                let loss = &td + ap.detach() * (self.cfg.weight * &conservative - gap);
+                // Dual descent: alpha' grows while the weighted gap is above its target.
+                let dual_loss = -(&ap * (self.cfg.weight * conservative.detach() - gap)).mean(Kind::Float);
+                d.opt.backward_step(&dual_loss);
+                (loss, ap.double_value(&[0]))
+            }
+            _ => (&td + self.cfg.weight * &conservative, 1.0),
+        };
         self.core.critic_opt.backward_step(&critic_loss);
         // Actor and temperature, as in SAC (eqs 30, 32).
         self.core.critic_vs.freeze();
@@ -190,6 +234,7 @@ impl Cql {
             td: td.double_value(&[]),
             conservative: conservative.double_value(&[]),
             actor: actor_loss.double_value(&[]),
+            alpha_prime,
         }
     }
 

@@ -194,6 +194,42 @@ fn cql_values_actions_outside_the_data_below_sac() {
 }
 
 #[test]
+fn cql_in_the_lagrangian_form_holds_the_weighted_gap_near_its_target() {
+    // The multiplier alpha' rises while weight x gap is above the target and falls while it
+    // is below: with a target far above what the data gives it goes towards 0, with one far
+    // below it grows; a fixed weight keeps it at 1 and gives the bytes it gave before.
+    let d = data(20, 50, 6, |o| [0.5 + 0.05 * o[0], 0.5 + 0.05 * o[1]]);
+    let tr = d.transitions();
+    let run = |lagrange: Option<f64>, seed: u64| {
+        let cfg = CqlConfig { hidden: 32, batch: 64, reward_scale: 1.0, lagrange, ..CqlConfig::default() };
+        mmots_learn::seeded(seed, || {
+            let mut cql = Cql::new(4, 2, cfg, d.normaliser()).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut last = None;
+            for _ in 0..300 {
+                let mut b = tr.sample(64, 1.0, &mut rng);
+                b.obs = cql.norm.tensor(&b.obs);
+                b.next = cql.norm.tensor(&b.next);
+                last = Some(cql.update(&b));
+            }
+            last.unwrap()
+        })
+    };
+    for seed in [1, 2, 3] {
+        let (high, low, fixed) = (run(Some(1e4), seed), run(Some(1e-3), seed), run(None, seed));
+        eprintln!(
+            "seed {seed}: alpha' {:.3} (target 1e4), {:.3} (target 1e-3); weighted gap {:.3} / {:.3}",
+            high.alpha_prime,
+            low.alpha_prime,
+            10.0 * high.conservative,
+            10.0 * low.conservative
+        );
+        assert!(high.alpha_prime < 0.95 && low.alpha_prime > 1.05, "seed {seed}: {high:?} {low:?}");
+        assert_eq!(fixed.alpha_prime, 1.0);
+    }
+}
+
+#[test]
 fn trainings_on_two_threads_at_once_give_the_weights_they_give_alone() {
     // Torch has one generator per process; every draw of a training is seeded from the
     // training's seed and the draw's number, so a training next to another is unchanged.

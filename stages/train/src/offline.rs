@@ -116,6 +116,7 @@ pub fn cql_config(p: &OfflineParams) -> CqlConfig {
         batch: p.batch.unwrap_or(d.batch),
         steps: p.steps,
         reward_scale: p.reward_scale.unwrap_or(d.reward_scale),
+        lagrange: p.cql_gap,
         ..d
     }
 }
