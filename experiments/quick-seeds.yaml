@@ -43,12 +43,16 @@ stages:
     params: {episodes: 40, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
   maidt-expert:
     kind: offline
-    inputs: {data: expert-data}
-    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    inputs: {data: expert-data, selection: scenario}
+    params:
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+       select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   maidt-suboptimal:
     kind: offline
-    inputs: {data: suboptimal-data}
-    params: {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer]}
+    inputs: {data: suboptimal-data, selection: scenario}
+    params:
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+       select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   bc-expert:
     kind: offline
     inputs: {data: expert-data}
