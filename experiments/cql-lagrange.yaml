@@ -10,6 +10,10 @@
 # with 1 to 4 pursuers on the validation games (the selection seeds, `seed_offset: 2000000`),
 # not the evaluation's. `mmots run experiments/cql-lagrange.yaml`; `mmots outputs
 # experiments/cql-lagrange.yaml` gives the loss.csv files and the summary.
+# The rule, written before the run: the movement over the last fifth of a budget N is the
+# change between the loss at 0.8 N and at N, and the least-squares line's over (0.8 N, N],
+# each relative, for both vehicles; if both are below 10 % at some N (in 1000s, from 2000) for
+# a gap, quick.yaml's CQL takes the smallest such N with that gap (gap 5 first if both pass).
 name: cql-lagrange
 seed: 0
 scenario: {base: simple, overrides: {observation: extended-vortex}}
