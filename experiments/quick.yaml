@@ -16,7 +16,9 @@
 # every vehicle observes eq 14, 15 more entries and the nearest vortex's danger region
 # (`observation: extended-vortex`); the training game pays the approach term 20x (delta_E1 20) and the penalties
 # 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
-# potential-based shaping on clearance and current (`shaping`, current 1000). Evaluations, data sets and
+# potential-based shaping on clearance and current (`shaping`, current 1000), and pays 10 times
+# the squared correction the CBF-QP safety filter would make to its command (`shield`,
+# experiments/shield-weight.yaml; the game plays its own command). Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
 # blocks, 6000 steps at lr 1e-3, the count experiments/maidt-steps.yaml chose on validation
 # games); each MAIDT writes the candidate of steps 1000, 2000, ..., 6000 that captures most
@@ -59,6 +61,7 @@ stages:
       utd: 0.0625
       stage2_games: 2
       shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
       select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
@@ -242,6 +245,7 @@ profiles:
     stages.train.params.games: 1
     stages.train.params.utd: 1.0
     stages.train.params.shaping: {}
+    stages.train.params.shield: null
     stages.train.params.episodes: 140
     stages.train.params.stage2_games: 0
     stages.train.params.max_steps: 6000
