@@ -32,6 +32,7 @@ stages:
       utd: 0.0625
       stage2_games: 2
       shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
       select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
