@@ -170,20 +170,24 @@ fn output(dir: &Path, spec: &str, instance: &str, file: &str) -> std::path::Path
     dir.join(line.split_whitespace().last().unwrap())
 }
 
+/// The first three columns of a `selection.csv` (an integer and two numbers), without the header.
+fn first_three_columns(csv: &str) -> Vec<(u32, f64, f64)> {
+    csv.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].parse().unwrap())
+        })
+        .collect()
+}
+
 #[test]
 fn the_expert_picked_by_playing_is_the_best_candidate() {
     let ws = tempfile::tempdir().unwrap();
     std::fs::write(ws.path().join("select.yaml"), SELECT).unwrap();
     mmots(ws.path(), &["run", "select.yaml", "--quiet"]);
     let csv = std::fs::read_to_string(output(ws.path(), "select.yaml", "train", "selection.csv")).unwrap();
-    let rows: Vec<(u32, f64, f64)> = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].parse().unwrap())
-        })
-        .collect();
+    let rows = first_three_columns(&csv);
     let episodes: Vec<u32> = rows.iter().map(|r| r.0).collect();
     // Every second checkpoint, and every training record (the first episode is one).
     for e in [0, 1, 3] {
@@ -241,14 +245,7 @@ fn the_offline_model_picked_by_playing_is_the_best_candidate() {
     mmots(ws.path(), &["run", "pick.yaml", "--quiet"]);
     let read = |inst: &str, file: &str| std::fs::read(output(ws.path(), "pick.yaml", inst, file)).unwrap();
     let csv = String::from_utf8(read("picked", "selection.csv")).unwrap();
-    let rows: Vec<(u32, f64, f64)> = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].parse().unwrap())
-        })
-        .collect();
+    let rows = first_three_columns(&csv);
     // Every 50 steps, the last included.
     assert_eq!(rows.iter().map(|r| r.0).collect::<Vec<_>>(), [50, 100, 150], "{csv}");
     // The first of the highest capture rate, ties by the higher reward.

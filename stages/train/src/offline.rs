@@ -344,11 +344,8 @@ fn pick(
     ctx: &StageContext<'_>,
 ) -> Result<OfflineSelectionCard, String> {
     let algo = card.algo;
-    let policy = match algo {
-        Algo::Maidt => mmots_game::policy::PolicyChoice::Maidt,
-        Algo::Bc => mmots_game::policy::PolicyChoice::Bc,
-        Algo::Cql => mmots_game::policy::PolicyChoice::Cql,
-    };
+    // The kind allows `select` for MAIDT only.
+    let policy = mmots_game::policy::PolicyChoice::Maidt;
     let file = |name: &str| format!("{}-{name}.safetensors", algo.name());
     let steps: Vec<u32> = (1..).map(|k| k * sel.every).take_while(|&s| s < p.steps).chain([p.steps]).collect();
     let mut scores: Vec<crate::pick::Scored> = Vec::with_capacity(steps.len());
