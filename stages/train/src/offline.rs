@@ -227,6 +227,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         Some(sel) => Some((sel, crate::pick::SelectionGames::new(ctx, "selection", sel)?)),
         None => None,
     };
+    let candidates = games.as_ref().map(|(sel, _)| candidate_steps(sel.every, p.steps)).unwrap_or_default();
     let kept = ctx.checkpoint.join("candidates");
     if games.is_some() {
         let _ = std::fs::remove_dir_all(&kept);
@@ -260,13 +261,12 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
                     if ctx.cancelled() {
                         return Err("cancelled".into());
                     }
-                    if let Some((sel, _)) = &games {
-                        if step % sel.every == 0 && step < p.steps {
-                            let dir = kept.join(step.to_string());
-                            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-                            let f = dir.join(file.file_name().expect("a file name"));
-                            dt.save(&f).map_err(|e| format!("{}: {e}", f.display()))?;
-                        }
+                    // The last step's networks are the stage's own files.
+                    if step < p.steps && candidates.contains(&step) {
+                        let dir = kept.join(step.to_string());
+                        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                        let f = dir.join(file.file_name().expect("a file name"));
+                        dt.save(&f).map_err(|e| format!("{}: {e}", f.display()))?;
                     }
                     advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
                     Ok(())
@@ -323,7 +323,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         selection: None,
     };
     if let Some((sel, games)) = &games {
-        card.selection = Some(pick(p, sel, games, &card, &kept, ctx)?);
+        card.selection = Some(pick(p, sel, games, &candidates, &card, &kept, ctx)?);
         let _ = std::fs::remove_dir_all(&kept);
     }
     std::fs::write(out.join(offline::LOSS.name), csv).map_err(|e| e.to_string())?;
@@ -339,6 +339,7 @@ fn pick(
     p: &OfflineParams,
     sel: &mmots_kinds::maisac::Selection,
     games: &crate::pick::SelectionGames,
+    steps: &[u32],
     card: &OfflineCard,
     kept: &Path,
     ctx: &StageContext<'_>,
@@ -347,9 +348,8 @@ fn pick(
     // The kind allows `select` for MAIDT only.
     let policy = mmots_game::policy::PolicyChoice::Maidt;
     let file = |name: &str| format!("{}-{name}.safetensors", algo.name());
-    let steps: Vec<u32> = (1..).map(|k| k * sel.every).take_while(|&s| s < p.steps).chain([p.steps]).collect();
     let mut scores: Vec<crate::pick::Scored> = Vec::with_capacity(steps.len());
-    for &step in &steps {
+    for &step in steps {
         let dir = if step == p.steps { ctx.out_dir.to_path_buf() } else { kept.join(step.to_string()) };
         let files = card.agents.iter().map(|(n, _)| (file(n), dir.join(file(n)))).collect();
         let model = crate::policy::Model::offline(card.clone(), ctx.instance, files);
@@ -379,9 +379,14 @@ fn pick(
         pursuers: sel.pursuers.clone(),
         seed_offset: SELECTION_SEED_OFFSET,
         score: sel.score,
-        candidates: steps.clone(),
+        candidates: steps.to_vec(),
         step: steps[best],
         capture: scores[best].capture,
         reward: scores[best].reward,
     })
+}
+
+/// The steps whose networks are candidates of `select`: every `every`-th, and the last.
+fn candidate_steps(every: u32, steps: u32) -> Vec<u32> {
+    (1..).map(|k| k * every).take_while(|&s| s < steps).chain([steps]).collect()
 }
