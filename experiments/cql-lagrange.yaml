@@ -16,9 +16,8 @@
 # a gap, quick.yaml's CQL takes the smallest such N with that gap (gap 5 first if both pass).
 name: cql-lagrange
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

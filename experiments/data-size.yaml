@@ -9,9 +9,8 @@
 # `mmots run experiments/data-size.yaml`, then `mmots outputs experiments/data-size.yaml`.
 name: data-size
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

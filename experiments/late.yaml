@@ -9,9 +9,8 @@
 # mode. `mmots run experiments/late.yaml`, then `mmots outputs experiments/late.yaml`.
 name: late
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

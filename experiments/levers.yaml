@@ -8,8 +8,6 @@
 # in the reproducible mode each takes about twice as long and gives other bytes.
 name: levers
 seed: 0
-scenario:
-  base: simple
 stages:
   scenario:
     kind: scenario

@@ -11,9 +11,8 @@
 # `mmots run experiments/maidt-steps.yaml`, then `mmots outputs experiments/maidt-steps.yaml`.
 name: maidt-steps
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

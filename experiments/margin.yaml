@@ -11,9 +11,8 @@
 # rollouts' files.
 name: margin
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

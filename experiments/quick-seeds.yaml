@@ -6,9 +6,8 @@
 # per seed (`mmots outputs experiments/quick-seeds.yaml` lists them).
 name: quick-seeds
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

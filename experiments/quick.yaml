@@ -29,9 +29,8 @@
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
 name: quick
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:
@@ -238,7 +237,7 @@ profiles:
     # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
     resources.kinds.maisac.time: 36h
     resources.kinds.evaluate.time: 8h
-    scenario.overrides: {}
+    stages.scenario.params.overrides: {}
     stages.training-scenario.params.overrides: {}
     stages.complex.params.overrides: {}
     stages.long.params.overrides: {name: simple-long, on_capture: respawn}

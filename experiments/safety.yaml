@@ -8,9 +8,8 @@
 # `mmots outputs experiments/safety.yaml` for the summary.
 name: safety
 seed: 0
-scenario: {base: simple, overrides: {observation: extended}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended}}}
   training-scenario:
     kind: scenario
     params:

@@ -9,9 +9,8 @@
 # `mmots run experiments/shield-weight.yaml`, then `mmots outputs experiments/shield-weight.yaml`.
 name: shield-weight
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

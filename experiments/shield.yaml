@@ -10,9 +10,8 @@
 # experiments/shield.yaml`, then `mmots outputs experiments/shield.yaml`.
 name: shield
 seed: 0
-scenario: {base: simple, overrides: {observation: extended-vortex}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
   training-scenario:
     kind: scenario
     params:

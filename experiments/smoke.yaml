@@ -3,13 +3,10 @@
 # random ones with 2, the same two through the CBF-QP safety filter, and one summary table.
 name: smoke
 seed: 0
-scenario:
-  base: simple
-  overrides:
-    max_steps: 600
 stages:
   scenario:
     kind: scenario
+    params: {base: simple, overrides: {max_steps: 600}}
   data:
     kind: rollout
     inputs: {scenario: scenario}

@@ -5,9 +5,8 @@
 # tests/learning.rs runs it too.
 name: tiny
 seed: 3
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
   train:
     kind: maisac
     inputs: {scenario: scenario}

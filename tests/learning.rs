@@ -146,9 +146,8 @@ fn offline_settings_of_another_learner_are_refused() {
 const SELECT: &str = r#"
 name: select
 seed: 5
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
   train:
     kind: maisac
     inputs: {scenario: scenario, selection: scenario}
@@ -219,9 +218,8 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
 const OFFLINE_SELECT: &str = r#"
 name: offline-select
 seed: 3
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
   data:
     kind: rollout
     inputs: {scenario: scenario}

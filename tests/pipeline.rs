@@ -264,7 +264,7 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 #[test]
 fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
     let ws = Ws::new();
-    let base = "name: bad\nscenario: {base: simple}\nstages:\n  scenario:\n    kind: scenario\n  data:\n    kind: rollout\n    inputs: {scenario: scenario}\n    params: {episodes: 2}\n";
+    let base = "name: bad\nstages:\n  scenario:\n    kind: scenario\n    params: {base: simple}\n  data:\n    kind: rollout\n    inputs: {scenario: scenario}\n    params: {episodes: 2}\n";
     let cases: Vec<(&str, String, &str)> = vec![
         ("unknown top-level key", format!("{base}colour: red\n"), "bad.yaml:10:1: unknown field `colour`"),
         ("unknown stage key", base.replace("    params: {episodes: 2}", "    parms: {episodes: 2}"), "bad.yaml:9:5: stages.data: unknown field `parms`"),
@@ -280,10 +280,11 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
         ("unknown param", base.replace("{episodes: 2}", "{episodes: 2, episdoes: 3}"), "stages.data.params: unknown field `episdoes`"),
         ("out-of-range param", base.replace("{episodes: 2}", "{episodes: 0}"), "bad.yaml:9: stages.data.params.episodes: expected 1..=1000000, found 0"),
         ("bad policy", base.replace("{episodes: 2}", "{episodes: 2, policy: clever}"), "unknown variant `clever`, expected one of `scripted`, `random`, `expert`, `suboptimal`"),
-        ("unknown scenario", base.replace("{base: simple}", "{base: simpel}"), "scenario.base: unknown scenario 'simpel' (known: table-i, simple, complex)"),
-        ("bad scenario override", base.replace("{base: simple}", "{base: simple, overrides: {dt: -1}}"), "scenario.overrides.dt: expected 0 < dt <= 10 s, found -1"),
+        ("unknown scenario", base.replace("{base: simple}", "{base: simpel}"), "stages.scenario.params.base: unknown scenario 'simpel' (known: table-i, simple, complex)"),
+        ("bad scenario override", base.replace("{base: simple}", "{base: simple, overrides: {dt: -1}}"), "stages.scenario.params.overrides.dt: expected 0 < dt <= 10 s, found -1"),
         ("unknown scenario key", base.replace("{base: simple}", "{base: simple, overrides: {dtt: 1}}"), "unknown field `dtt`"),
-        ("bad sweep path", format!("{base}sweeps:\n  data.episodes: [1, 2]\n"), "sweeps.data.episodes: expected 'seed', 'scenario.<key>...' or 'stages.<stage>.params.<key>...'"),
+        ("top-level scenario", format!("{base}scenario: {{base: simple}}\n"), "bad.yaml:10: scenario: a spec has no top-level scenario block"),
+        ("bad sweep path", format!("{base}sweeps:\n  data.episodes: [1, 2]\n"), "sweeps.data.episodes: expected 'seed' or 'stages.<stage>.params.<key>...'"),
         ("sweep of unknown stage", format!("{base}sweeps:\n  stages.eval.params.episodes: [1]\n"), "sweeps.stages.eval.params.episodes: no stage named 'eval'"),
         ("empty sweep", format!("{base}sweeps:\n  seed: []\n"), "sweeps.seed: expected 1..=10000 values, found 0"),
         ("out-of-range sweep value", format!("{base}sweeps:\n  stages.data.params.pursuers: [2, 40]\n"), "stages.data.params.pursuers: expected 1..=16, found 40 (with pursuers=40)"),
@@ -309,7 +310,7 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
 #[test]
 fn maisac_trains_checkpoints_and_four_pursuers_run_from_two() {
     let ws = Ws::new();
-    let spec = "name: mq\nseed: 0\nscenario: {base: simple}\nstages:\n  scenario: {kind: scenario}\n  hard:\n    kind: scenario\n    params: {base: complex, overrides: {max_steps: 50}}\n  eval-hard:\n    kind: evaluate\n    inputs: {scenario: hard, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 2}\n  train:\n    kind: maisac\n    inputs: {scenario: scenario}\n    params: {episodes: 3, max_steps: 80, hidden: 32, warmup: 60, batch: 32, replay: 2000}\n  expert:\n    kind: rollout\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 4, max_steps: 60, dataset: mq-expert}\n  eval:\n    kind: evaluate\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 4, max_steps: 60}\n";
+    let spec = "name: mq\nseed: 0\nstages:\n  scenario: {kind: scenario, params: {base: simple}}\n  hard:\n    kind: scenario\n    params: {base: complex, overrides: {max_steps: 50}}\n  eval-hard:\n    kind: evaluate\n    inputs: {scenario: hard, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 2}\n  train:\n    kind: maisac\n    inputs: {scenario: scenario}\n    params: {episodes: 3, max_steps: 80, hidden: 32, warmup: 60, batch: 32, replay: 2000}\n  expert:\n    kind: rollout\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 1, policy: expert, pursuers: 4, max_steps: 60, dataset: mq-expert}\n  eval:\n    kind: evaluate\n    inputs: {scenario: scenario, model: train}\n    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 4, max_steps: 60}\n";
     std::fs::write(ws.path("mq.yaml"), spec).unwrap();
     let out = ws.ok(&["run", "mq.yaml"]);
     assert_eq!(ran_cached(&out), (6, 0), "{out}");

@@ -4,11 +4,8 @@
 # Training scenario as in experiments/quick.yaml (evader spawned 40 m away, dE1 = 0.2).
 name: fig3
 seed: 0
-scenario:
-  base: simple
-  overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}}}
   maisac:
     kind: maisac
     inputs: {scenario: scenario}
@@ -31,7 +28,7 @@ profiles:
   paper:
     # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
     resources.kinds.maisac.time: 36h
-    scenario.overrides: {}
+    stages.scenario.params.overrides: {}
     stages.maisac.params.episodes: 140
     stages.maisac.params.max_steps: 6000
     stages.maisac.params.hidden: 256

@@ -2,11 +2,8 @@
 # value, its learning curve and its final reward per pursuer against V_max.
 name: fig4-5
 seed: 0
-scenario:
-  base: simple
-  overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}}}
   maisac:
     kind: maisac
     inputs: {scenario: scenario}
@@ -19,13 +16,13 @@ stages:
       about: "Stage 1, one MAISAC run per largest pursuer speed."
       smooth: 5
 sweeps:
-  scenario.overrides.pursuer.v_max: [1.8, 2.4, 3.0, 3.6, 4.2]
+  stages.scenario.params.overrides.pursuer.v_max: [1.8, 2.4, 3.0, 3.6, 4.2]
 profiles:
   paper:
     # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
     resources.kinds.maisac.time: 36h
-    scenario.overrides.spawn.min_separation: 100
-    scenario.overrides.reward.w_approach: 0.1
+    stages.scenario.params.overrides.spawn.min_separation: 100
+    stages.scenario.params.overrides.reward.w_approach: 0.1
     stages.maisac.params.episodes: 140
     stages.maisac.params.max_steps: 6000
     stages.maisac.params.hidden: 256

@@ -3,9 +3,6 @@
 # MAISAC training per value; the report draws the final reward against each.
 name: fig6
 seed: 0
-scenario:
-  base: simple
-  overrides: {spawn: {min_separation: 40}}
 stages:
   dc-scenario:
     kind: scenario

@@ -3,11 +3,8 @@
 # capture); the report draws the first episode with a capture.
 name: fig7
 seed: 0
-scenario:
-  base: simple
-  overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}, reward: {w_approach: 0.2}}}}
   maisac:
     kind: maisac
     inputs: {scenario: scenario}
@@ -27,7 +24,7 @@ profiles:
   paper:
     # Slurm requests (experiments/paper/README.md: a training is at most 23.5 h here).
     resources.kinds.maisac.time: 36h
-    scenario.overrides: {}
+    stages.scenario.params.overrides: {}
     stages.maisac.params.episodes: 140
     stages.maisac.params.max_steps: 6000
     stages.maisac.params.hidden: 256

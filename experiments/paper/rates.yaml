@@ -9,9 +9,8 @@
 # `experiments/paper/estimate` runs it on a store of its own, one instance at a time.
 name: rates
 seed: 0
-scenario: {base: simple}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple}}
   maisac:
     kind: maisac
     inputs: {scenario: scenario}

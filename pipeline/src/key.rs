@@ -1,6 +1,6 @@
 //! Stage keys: sha256 over a versioned canonical encoding of everything that determines a
 //! stage's output (its kind and the kind's version, the code identity, its resolved
-//! parameters, its seed, the scenario if it reads it, the numeric environment if its floats
+//! parameters, its seed, the numeric environment if its floats
 //! depend on it, and the content digests of its inputs).
 //!
 //! The encoding is JSON with object keys sorted (serde_json's map is ordered) behind a format
@@ -18,8 +18,9 @@ use sha2::{Digest, Sha256};
 
 use crate::error::{io, Result};
 
-/// Version of the key encoding.
-pub const KEY_FORMAT: u32 = 1;
+/// Version of the key encoding. 2: the scenario block left the material (it is a `scenario`
+/// stage's params) and every kind has its own code identity.
+pub const KEY_FORMAT: u32 = 2;
 
 /// Everything a key is made of; kept in manifests and lockfiles so that `status` can say
 /// which part changed.
@@ -37,8 +38,6 @@ pub struct KeyMaterial {
     pub params: Value,
     /// Seed.
     pub seed: u64,
-    /// Scenario block (`Null` for kinds that do not read it).
-    pub scenario: Value,
     /// Input name -> content digests of the upstream artifacts, in plan order.
     pub inputs: BTreeMap<String, Vec<String>>,
     /// Input name -> the upstream instance ids, for kinds whose output names them (a report
@@ -94,11 +93,6 @@ impl KeyMaterial {
             let (o, n) = (old.numeric.clone().unwrap_or(Value::Null), self.numeric.clone().unwrap_or(Value::Null));
             diff_values("numeric", &o, &n, &mut d);
             why.push(format!("numeric environment changed: {}", d.join(", ")));
-        }
-        if self.scenario != old.scenario {
-            let mut d = Vec::new();
-            diff_values("scenario", &old.scenario, &self.scenario, &mut d);
-            why.push(format!("scenario changed: {}", d.join(", ")));
         }
         for (name, digests) in &self.inputs {
             if old.inputs.get(name) != Some(digests) {
@@ -173,7 +167,6 @@ mod tests {
             code: "0.1.0".into(),
             params: json!({"episodes": 4, "policy": "scripted"}),
             seed: 0,
-            scenario: Value::Null,
             inputs: BTreeMap::from([("scenario".to_string(), vec!["ab".to_string()])]),
             input_ids: None,
             numeric: None,
@@ -226,7 +219,6 @@ mod tests {
                 2 => b.inputs.insert("scenario".into(), vec![digest.clone()]).map(|_| ()).unwrap_or(()),
                 3 => b.kind_version = v,
                 4 => b.code = format!("0.{v}.0"),
-                5 => b.scenario = json!({"base": "simple", "max_steps": episodes}),
                 6 => b.numeric = Some(json!({"mode": "fast", "cpu": digest})),
                 _ => {}
             }

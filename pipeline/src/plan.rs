@@ -3,8 +3,7 @@
 //! nothing is written here.
 //!
 //! A stage has the sweep axes that set its own parameters (`stages.<it>.params...`), the
-//! `scenario...` axes if its kind reads the scenario, the `seed` axis, and every axis of the
-//! inputs it maps over. A fan-in input (a summary over a sweep) takes every upstream instance
+//! `seed` axis, and every axis of the inputs it maps over. A fan-in input (a summary over a sweep) takes every upstream instance
 //! that agrees with it on the axes they share.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -31,8 +30,6 @@ pub struct Instance {
     pub params: Value,
     /// Seed.
     pub seed: u64,
-    /// The scenario block with sweep values applied (`Null` unless the kind uses it).
-    pub scenario: Value,
     /// Input name -> indices of the upstream instances in [`Plan::instances`].
     pub inputs: BTreeMap<String, Vec<usize>>,
     /// What it asks a cluster scheduler for (not part of its key).
@@ -93,14 +90,8 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
             }
             e
         })?;
-        let mut axes: BTreeSet<String> = spec
-            .sweeps
-            .keys()
-            .filter(|p| {
-                *p == "seed" || p.starts_with(&own_prefix) || (kind.uses_scenario() && p.starts_with("scenario."))
-            })
-            .cloned()
-            .collect();
+        let mut axes: BTreeSet<String> =
+            spec.sweeps.keys().filter(|p| *p == "seed" || p.starts_with(&own_prefix)).cloned().collect();
         for (input, ups) in &st.inputs {
             let fan_in = kind.inputs().iter().any(|i| i.name == input && i.all);
             if !fan_in {
@@ -118,21 +109,15 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
         let mut mine = Vec::new();
         for assignment in combos {
             let mut params = st.params.clone();
-            let mut scenario = if kind.uses_scenario() { spec.scenario.clone() } else { Value::Null };
             let mut seed = spec.seed;
             for (path, v) in &assignment {
                 if let Some(rest) = path.strip_prefix(&own_prefix) {
                     set_path(&mut params, rest, v.clone()).map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
-                } else if let Some(rest) = path.strip_prefix("scenario.") {
-                    if kind.uses_scenario() {
-                        set_path(&mut scenario, rest, v.clone())
-                            .map_err(|m| file.error(&format!("sweeps.{path}"), m))?;
-                    }
                 } else if path == "seed" {
                     seed = v.as_u64().expect("checked above");
                 }
             }
-            let resolved = kind.resolve(&params, &scenario).map_err(|e| resolve_error(file, name, &assignment, e))?;
+            let resolved = kind.resolve(&params).map_err(|e| resolve_error(file, name, &assignment, e))?;
             for need in kind.required_inputs(&resolved) {
                 if !st.inputs.contains_key(need) {
                     return Err(
@@ -168,7 +153,6 @@ pub fn plan(file: &SpecFile, profile: Option<&str>, kinds: &Kinds) -> Result<Pla
                 assignment,
                 params: resolved,
                 seed,
-                scenario,
                 inputs,
                 resources: request.clone(),
             });
@@ -296,21 +280,16 @@ fn combinations(sweeps: &BTreeMap<String, Vec<Value>>, axes: &BTreeSet<String>) 
     combos
 }
 
-/// A kind's refusal of an instance's params as a spec error: the key path below the stage (or
-/// the scenario block), and the sweep assignment that made the params, if any.
+/// A kind's refusal of an instance's params as a spec error: the key path below the stage, and
+/// the sweep assignment that made the params, if any.
 fn resolve_error(
     file: &SpecFile,
     name: &str,
     assignment: &BTreeMap<String, Value>,
     e: crate::stage::ParamError,
 ) -> SpecError {
-    let path = if e.path.starts_with("scenario") {
-        e.path.clone()
-    } else if e.path.is_empty() {
-        format!("stages.{name}.params")
-    } else {
-        format!("stages.{name}.params.{}", e.path)
-    };
+    let path =
+        if e.path.is_empty() { format!("stages.{name}.params") } else { format!("stages.{name}.params.{}", e.path) };
     let mut err = file.error(&path, e.message.clone());
     err.path = path;
     if !assignment.is_empty() {

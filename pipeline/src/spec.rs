@@ -1,5 +1,5 @@
-//! Experiment specs in YAML: name, seed, scenario (a named base plus overrides, opaque to the
-//! pipeline), stages (name -> kind, params, inputs), sweeps (a grid over parameter paths,
+//! Experiment specs in YAML: name, seed, stages (name -> kind, params, inputs; the scenario is
+//! the params of a `scenario` stage like any other), sweeps (a grid over parameter paths,
 //! `seed` included) and profiles (named sets of overrides). Parsing checks the structure with
 //! serde (unknown keys and wrong types come with line and column); [`crate::plan`] checks the
 //! rest before anything runs.
@@ -21,12 +21,9 @@ pub struct Spec {
     /// Base seed of every stage.
     #[serde(default)]
     pub seed: u64,
-    /// Scenario block, handed to the kinds that use it.
-    #[serde(default)]
-    pub scenario: Value,
     /// Stages by name.
     pub stages: BTreeMap<String, StageSpec>,
-    /// Grid axes: a parameter path and its values. Paths are `seed`, `scenario.<...>` or
+    /// Grid axes: a parameter path and its values. Paths are `seed` or
     /// `stages.<stage>.params.<...>`.
     #[serde(default)]
     pub sweeps: BTreeMap<String, Vec<Value>>,
@@ -105,6 +102,20 @@ pub struct SpecFile {
 impl SpecFile {
     /// Parse `text` read from `file`.
     pub fn parse(file: &str, text: &str) -> Result<Self, SpecError> {
+        // The top-level `scenario` block of earlier specs: say where it went.
+        let top: Option<serde_yaml::Value> = serde_yaml::from_str(text).ok();
+        if top.as_ref().and_then(|v| v.get("scenario")).is_some() {
+            return Err(SpecError {
+                file: file.into(),
+                line: locate(text, "scenario"),
+                column: None,
+                path: "scenario".into(),
+                message: "a spec has no top-level scenario block: give it as the params of a stage of kind \
+                          `scenario` (`stages: {scenario: {kind: scenario, params: {base: simple, overrides: ...}}}`), \
+                          and sweep or override it at `stages.<that stage>.params...`"
+                    .into(),
+            });
+        }
         let spec: Spec = serde_yaml::from_str(text).map_err(|e| {
             let loc = e.location();
             // serde_yaml prefixes the path it was at ("stages.x: ..."); keep its message whole.
@@ -190,7 +201,6 @@ pub(crate) fn check_override_path(path: &str) -> Result<(), String> {
     let parts: Vec<&str> = path.split('.').collect();
     let ok = match parts.as_slice() {
         ["seed"] => true,
-        ["scenario", rest @ ..] => !rest.is_empty(),
         ["stages", _stage, "params", rest @ ..] => !rest.is_empty(),
         _ => false,
     };
@@ -198,7 +208,7 @@ pub(crate) fn check_override_path(path: &str) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "expected 'seed', 'scenario.<key>...' or 'stages.<stage>.params.<key>...' (profiles also 'resources.<...>'), found '{path}'"
+            "expected 'seed' or 'stages.<stage>.params.<key>...' (profiles also 'resources.<...>'), found '{path}'"
         ))
     }
 }
@@ -280,6 +290,16 @@ mod tests {
         assert_eq!(e.line, Some(5));
         assert!(e.to_string().starts_with("t.yaml:5:"), "{e}");
         assert!(e.message.contains("unknown field `parms`"), "{e}");
+    }
+
+    #[test]
+    fn a_top_level_scenario_block_says_where_the_scenario_went() {
+        let text = "name: t\nstages:\n  a:\n    kind: k\nscenario: {base: simple}\n";
+        let e = SpecFile::parse("t.yaml", text).unwrap_err();
+        assert_eq!((e.line, e.path.as_str()), (Some(5), "scenario"));
+        assert!(e.message.contains("params of a stage of kind `scenario`"), "{e}");
+        // A sweep or a profile over the old block is refused with the paths allowed.
+        assert!(check_override_path("scenario.overrides.x").unwrap_err().contains("'stages.<stage>.params"));
     }
 
     #[test]

@@ -281,8 +281,6 @@ pub struct StageContext<'a> {
     pub params: &'a Value,
     /// The instance's seed.
     pub seed: u64,
-    /// The spec's scenario block, for kinds that use it (`Null` otherwise).
-    pub scenario: &'a Value,
     /// Inputs by name; a single artifact unless the input is a fan-in.
     pub inputs: BTreeMap<String, Vec<InputArtifact>>,
     /// Empty folder where the stage writes its output files (flat, no sub-folders).
@@ -322,6 +320,9 @@ pub trait StageKind: Send + Sync {
     fn name(&self) -> &'static str;
     /// Behaviour version of this kind.
     fn version(&self) -> u32;
+    /// Identity of the code that computes it, e.g. `mmots-report 0.1.0` (the crate that runs
+    /// it and that crate's version): part of every key of this kind, and of no other kind's.
+    fn code(&self) -> &'static str;
     /// The inputs it needs.
     fn inputs(&self) -> &'static [InputSpec] {
         &[]
@@ -340,13 +341,9 @@ pub trait StageKind: Send + Sync {
     fn required_inputs(&self, _params: &Value) -> Vec<&'static str> {
         self.inputs().iter().filter(|i| !i.optional).map(|i| i.name).collect()
     }
-    /// Whether it reads the spec's `scenario` block (then that block is part of its key).
-    fn uses_scenario(&self) -> bool {
-        false
-    }
-    /// Check the parameters (and the scenario block if used) and return them resolved, with
-    /// defaults filled in and only what the stage uses: that value goes into the key.
-    fn resolve(&self, params: &Value, scenario: &Value) -> Result<Value, ParamError>;
+    /// Check the parameters and return them resolved, with defaults filled in and only what
+    /// the stage uses: that value goes into the key.
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError>;
     /// Units of work, for progress (episodes, steps...).
     fn work_units(&self, _params: &Value) -> u64 {
         1
@@ -382,22 +379,15 @@ pub trait StageKind: Send + Sync {
 #[derive(Default)]
 pub struct Kinds {
     kinds: BTreeMap<&'static str, Box<dyn StageKind>>,
-    code_identity: String,
     numeric: Option<Value>,
     environment: Option<Value>,
     worker: Option<crate::worker::Worker>,
 }
 
 impl Kinds {
-    /// An empty set; `code_identity` (e.g. the stage crate's version) enters every key.
-    pub fn new(code_identity: impl Into<String>) -> Self {
-        Self {
-            kinds: BTreeMap::new(),
-            code_identity: code_identity.into(),
-            numeric: None,
-            environment: None,
-            worker: None,
-        }
+    /// An empty set.
+    pub fn new() -> Self {
+        Self { kinds: BTreeMap::new(), numeric: None, environment: None, worker: None }
     }
 
     /// The numeric environment: `identity` joins the key of every kind whose floats depend on
@@ -446,11 +436,6 @@ impl Kinds {
     pub fn names(&self) -> Vec<&'static str> {
         self.kinds.keys().copied().collect()
     }
-
-    /// The code identity that enters every key.
-    pub fn code_identity(&self) -> &str {
-        &self.code_identity
-    }
 }
 
 #[cfg(test)]
@@ -493,7 +478,6 @@ mod tests {
             instance: "eval",
             params: &Value::Null,
             seed: 0,
-            scenario: &Value::Null,
             inputs: BTreeMap::new(),
             out_dir: Path::new("/nonexistent"),
             progress: &Silent,

@@ -464,7 +464,6 @@ mod tests {
             code: "0".into(),
             params: serde_json::json!({}),
             seed: 0,
-            scenario: serde_json::Value::Null,
             inputs: BTreeMap::new(),
             input_ids: None,
             numeric: None,

@@ -47,8 +47,6 @@ pub struct Request {
     pub params: Value,
     /// The instance's seed.
     pub seed: u64,
-    /// The spec's scenario block (`Null` for kinds that do not use it).
-    pub scenario: Value,
     /// Inputs by name.
     pub inputs: BTreeMap<String, Vec<InputArtifact>>,
     /// Where the outputs go.
@@ -205,7 +203,6 @@ pub fn serve(kinds: &Kinds, cancel: &AtomicBool) -> bool {
                 instance: &req.instance,
                 params: &req.params,
                 seed: req.seed,
-                scenario: &req.scenario,
                 inputs: req.inputs.clone(),
                 out_dir: &req.out_dir,
                 progress: &reporter,

@@ -57,10 +57,13 @@ impl StageKind for Greet {
     fn version(&self) -> u32 {
         1
     }
+    fn code(&self) -> &'static str {
+        "test"
+    }
     fn outputs(&self) -> &'static [OutputSpec] {
         &[GREETING, NOTE]
     }
-    fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, p: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(p)?).unwrap())
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
@@ -89,6 +92,9 @@ impl StageKind for Gather {
     fn version(&self) -> u32 {
         1
     }
+    fn code(&self) -> &'static str {
+        "test"
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "greetings", all: true, optional: false }]
     }
@@ -98,7 +104,7 @@ impl StageKind for Gather {
     fn publish(&self) -> Publish {
         Publish::Print("all.txt")
     }
-    fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
@@ -123,13 +129,16 @@ impl StageKind for Remote {
     fn version(&self) -> u32 {
         1
     }
+    fn code(&self) -> &'static str {
+        "test"
+    }
     fn outputs(&self) -> &'static [OutputSpec] {
         &[GREETING]
     }
     fn isolated(&self, _: &Value) -> bool {
         true
     }
-    fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, p: &Value) -> Result<Value, ParamError> {
         Ok(p.clone())
     }
     fn run(&self, _: &StageContext<'_>) -> Result<StageOutput, StageError> {
@@ -150,7 +159,7 @@ fn run(dir: &std::path::Path, spec: &str, kinds: &Kinds) -> (RunReport, Store) {
 }
 
 fn kinds() -> Kinds {
-    Kinds::new("contract-test").with(Greet).with(Gather).with(Remote)
+    Kinds::new().with(Greet).with(Gather).with(Remote)
 }
 
 fn failure(r: &RunReport, id: &str) -> String {

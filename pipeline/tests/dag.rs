@@ -32,7 +32,10 @@ impl StageKind for Text {
     fn version(&self) -> u32 {
         self.version
     }
-    fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn code(&self) -> &'static str {
+        "test"
+    }
+    fn resolve(&self, p: &Value) -> Result<Value, ParamError> {
         let text = p.get("text").and_then(Value::as_str).ok_or_else(|| ParamError::new("text", "expected a string"))?;
         let n = p
             .get("n")
@@ -65,10 +68,13 @@ impl StageKind for Len {
     fn version(&self) -> u32 {
         1
     }
+    fn code(&self) -> &'static str {
+        "test"
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "src", all: false, optional: false }]
     }
-    fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
@@ -90,10 +96,13 @@ impl StageKind for Join {
     fn version(&self) -> u32 {
         1
     }
+    fn code(&self) -> &'static str {
+        "test"
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "parts", all: true, optional: false }]
     }
-    fn resolve(&self, _: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, _: &Value) -> Result<Value, ParamError> {
         Ok(Value::Null)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
@@ -111,7 +120,7 @@ impl StageKind for Join {
 }
 
 fn kinds(version: u32, sleep_ms: u64) -> Kinds {
-    Kinds::new("test").with(Text { version, sleep_ms }).with(Len).with(Join)
+    Kinds::new().with(Text { version, sleep_ms }).with(Len).with(Join)
 }
 
 fn spec(tag: &str, n: u32) -> String {
@@ -370,7 +379,10 @@ impl StageKind for Numeric {
     fn version(&self) -> u32 {
         1
     }
-    fn resolve(&self, p: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn code(&self) -> &'static str {
+        "test"
+    }
+    fn resolve(&self, p: &Value) -> Result<Value, ParamError> {
         Ok(p.clone())
     }
     fn numeric(&self, p: &Value) -> bool {
@@ -386,7 +398,7 @@ impl StageKind for Numeric {
 fn the_numeric_environment_keys_only_the_kinds_that_depend_on_it() {
     let text = "name: n\nseed: 0\nstages:\n  a: {kind: numeric, params: {float: true}}\n  b: {kind: numeric, params: {float: false}}\n";
     let keys = |identity: Option<Value>| {
-        let mut k = Kinds::new("test").with(Numeric);
+        let mut k = Kinds::new().with(Numeric);
         if let Some(id) = identity {
             k = k.with_numeric(id, Some(serde_json::json!({"cpu": "test"})));
         }

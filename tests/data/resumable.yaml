@@ -3,9 +3,8 @@
 # tests/slurm.rs).
 name: ck
 seed: 3
-scenario: {base: simple, overrides: {spawn: {min_separation: 40}}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
   train:
     kind: maisac
     inputs: {scenario: scenario, selection: scenario}

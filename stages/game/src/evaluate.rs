@@ -109,13 +109,16 @@ impl StageKind for EvaluateKind {
         // 4: up to 64 games side by side, a Decision Transformer's vehicles in one batch.
         4
     }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
             InputSpec { name: "scenario", all: false, optional: false },
             InputSpec { name: "model", all: false, optional: true },
         ]
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         let (game, off, filter, name) = parse(params)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["seed_offset"] = json!(off);

@@ -1,5 +1,5 @@
-//! The pursuit-evasion game's stages for the pipeline, without libtorch: `scenario` (the
-//! spec's scenario block resolved), `rollout` (a policy's games to a registered Parquet data
+//! The pursuit-evasion game's stages for the pipeline, without libtorch: `scenario` (a preset
+//! and its overrides resolved), `rollout` (a policy's games to a registered Parquet data
 //! set), `evaluate` (per-episode results with fixed evaluation seeds) and `summary` (one table
 //! over every evaluation). Also the episode runner and the built-in policies that `mmots sim`
 //! shares. Trained policies come in through [`policy::ModelLoader`], which the training crate
@@ -14,18 +14,18 @@ pub mod scenario;
 pub mod summary;
 pub mod table;
 
+/// The code identity of this crate's kinds (part of their keys only).
+pub const CODE: &str = concat!("mmots-game ", env!("CARGO_PKG_VERSION"));
+
 /// The kinds of this crate as the planning process has them: rollouts and evaluations of
 /// trained policies are isolated (they run in the worker, whose kinds have a loader).
-pub fn kinds(code_identity: &str) -> mmots_pipeline::Kinds {
-    with_loader(code_identity, None)
+pub fn kinds() -> mmots_pipeline::Kinds {
+    with_loader(None)
 }
 
 /// The kinds of this crate, trained policies opened by `loader`.
-pub fn with_loader(
-    code_identity: &str,
-    loader: Option<std::sync::Arc<dyn policy::ModelLoader>>,
-) -> mmots_pipeline::Kinds {
-    mmots_pipeline::Kinds::new(code_identity)
+pub fn with_loader(loader: Option<std::sync::Arc<dyn policy::ModelLoader>>) -> mmots_pipeline::Kinds {
+    mmots_pipeline::Kinds::new()
         .with(scenario::ScenarioKind)
         .with(rollout::RolloutKind { loader: loader.clone() })
         .with(evaluate::EvaluateKind { loader })

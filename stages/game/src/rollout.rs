@@ -219,13 +219,16 @@ impl StageKind for RolloutKind {
         // reward's weighted terms (reward_collision, _approach, _capture, _vortex).
         3
     }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
     fn inputs(&self) -> &'static [mmots_pipeline::InputSpec] {
         &[
             mmots_pipeline::InputSpec { name: "scenario", all: false, optional: false },
             mmots_pipeline::InputSpec { name: "model", all: false, optional: true },
         ]
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         let (game, dataset) = parse(params)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["dataset"] = json!(dataset);

@@ -44,10 +44,13 @@ impl StageKind for SummaryKind {
         // 3: IQM, the capture rate's Wilson interval, contact ends, the reward by term.
         3
     }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "evals", all: true, optional: false }]
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         if params.as_object().is_some_and(|m| !m.is_empty()) {
             return Err(ParamError::new("", "the summary stage takes no params"));
         }

@@ -11,9 +11,8 @@ use serde_json::json;
 
 const SPEC: &str = "name: g
 seed: 5
-scenario: {base: simple, overrides: {max_steps: 120}}
 stages:
-  scenario: {kind: scenario}
+  scenario: {kind: scenario, params: {base: simple, overrides: {max_steps: 120}}}
   data:
     kind: rollout
     inputs: {scenario: scenario}
@@ -34,7 +33,7 @@ sweeps:
 ";
 
 fn kinds() -> Kinds {
-    mmots_game::kinds("game-test")
+    mmots_game::kinds()
 }
 
 fn run(dir: &std::path::Path) -> (RunReport, Store) {
@@ -87,8 +86,8 @@ fn trained_policies_are_isolated_and_cannot_run_in_this_process() {
     let k = kinds();
     for kind in ["rollout", "evaluate"] {
         let kd = k.get(kind).unwrap();
-        let scripted = kd.resolve(&json!({"episodes": 1}), &json!(null)).unwrap();
-        let expert = kd.resolve(&json!({"episodes": 1, "policy": "expert"}), &json!(null)).unwrap();
+        let scripted = kd.resolve(&json!({"episodes": 1})).unwrap();
+        let expert = kd.resolve(&json!({"episodes": 1, "policy": "expert"})).unwrap();
         assert!(!kd.isolated(&scripted) && !kd.numeric(&scripted), "{kind}");
         assert!(kd.isolated(&expert) && kd.numeric(&expert), "{kind}");
         assert_eq!(kd.required_inputs(&expert), vec!["scenario", "model"], "{kind}");

@@ -8,16 +8,15 @@ pub mod maisac;
 pub mod numeric;
 pub mod offline;
 
-/// The code identity in every key: the name of the crate these stages came from before the
-/// game and the trainings were split (`mmots-flow`), kept so that the split did not change a
-/// key.
-pub const CODE_IDENTITY: &str = concat!("mmots-flow ", env!("CARGO_PKG_VERSION"));
+/// The code identity of the training kinds (part of their keys only): the crate that runs
+/// them, `mmots-train`, which shares this crate's (the workspace's) version.
+pub const CODE: &str = concat!("mmots-train ", env!("CARGO_PKG_VERSION"));
 
 /// Every stage kind of the game and the trainings, as the planning process has them: the
 /// trainings, and rollouts and evaluations of trained policies, are isolated (they run in
 /// the worker).
 pub fn contracts() -> mmots_pipeline::Kinds {
-    mmots_game::kinds(CODE_IDENTITY)
+    mmots_game::kinds()
         .with(maisac::MaisacKind::default())
         .with(maisac::IppoKind::default())
         .with(offline::OfflineKind::default())
@@ -37,29 +36,29 @@ mod tests {
             assert!(!kd.outputs().is_empty(), "{name} declares its files");
         }
         let offline = k.get("offline").unwrap();
-        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "context": 5}), &Value::Null).unwrap_err();
+        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "context": 5})).unwrap_err();
         assert_eq!((e.path.as_str(), e.message.as_str()), ("context", "not a setting of bc"));
-        let e = offline.resolve(&json!({"algo": "maidt", "steps": 10, "cql_gap": 5}), &Value::Null).unwrap_err();
+        let e = offline.resolve(&json!({"algo": "maidt", "steps": 10, "cql_gap": 5})).unwrap_err();
         assert_eq!((e.path.as_str(), e.message.as_str()), ("cql_gap", "not a setting of maidt"));
-        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "cql_gap": 0}), &Value::Null).unwrap_err();
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "cql_gap": 0})).unwrap_err();
         assert_eq!(e.path, "cql_gap");
-        let plain = offline.resolve(&json!({"algo": "cql", "steps": 10}), &Value::Null).unwrap();
+        let plain = offline.resolve(&json!({"algo": "cql", "steps": 10})).unwrap();
         assert!(plain.get("cql_gap").is_none(), "the fixed weight's key is what it was: {plain}");
-        let e = k.get("maisac").unwrap().resolve(&json!({"episodes": 2, "shaping": {"safety": -1}}), &Value::Null);
+        let e = k.get("maisac").unwrap().resolve(&json!({"episodes": 2, "shaping": {"safety": -1}}));
         assert_eq!(e.unwrap_err().path, "shaping.safety");
         let maisac = k.get("maisac").unwrap();
-        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": -1}}), &Value::Null).unwrap_err();
+        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": -1}})).unwrap_err();
         assert_eq!(e.path, "shield.penalty");
-        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 1, "filter": {"gain": 0}}}), &Value::Null);
+        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 1, "filter": {"gain": 0}}}));
         assert_eq!(e.unwrap_err().path, "shield.filter.gain");
-        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 1, "play": true}}), &Value::Null);
+        let e = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 1, "play": true}}));
         assert!(e.unwrap_err().message.contains("unknown field `play`"));
-        let ok = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 5}}), &Value::Null).unwrap();
+        let ok = maisac.resolve(&json!({"episodes": 2, "shield": {"penalty": 5}})).unwrap();
         assert_eq!(
             (ok["shield"]["execute"].as_bool(), ok["shield"]["filter"]["gain"].as_f64()),
             (Some(false), Some(0.5))
         );
-        let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2}), &Value::Null).unwrap();
+        let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2})).unwrap();
         assert_eq!((ok["batch"].as_u64(), ok["hidden"].as_i64()), (Some(256), Some(256)), "defaults filled in: {ok}");
     }
 
@@ -74,16 +73,16 @@ mod tests {
         let k = super::contracts();
         let maisac = k.get("maisac").unwrap();
         let sel = json!({"every": 10, "episodes": 2});
-        let plain = maisac.resolve(&json!({"episodes": 2, "select": sel}), &Value::Null).unwrap();
+        let plain = maisac.resolve(&json!({"episodes": 2, "select": sel})).unwrap();
         assert!(plain["select"].get("score").is_none(), "the default stays out of the key: {plain}");
         let by = json!({"episodes": 2, "select": {"every": 10, "episodes": 2, "score": "capture"}});
-        assert_eq!(maisac.resolve(&by, &Value::Null).unwrap()["select"]["score"], "capture");
+        assert_eq!(maisac.resolve(&by).unwrap()["select"]["score"], "capture");
         let bad = json!({"episodes": 2, "select": {"every": 10, "episodes": 2, "score": "wins"}});
-        assert!(maisac.resolve(&bad, &Value::Null).unwrap_err().message.contains("unknown variant `wins`"));
+        assert!(maisac.resolve(&bad).unwrap_err().message.contains("unknown variant `wins`"));
         let offline = k.get("offline").unwrap();
         let maidt = json!({"algo": "maidt", "steps": 100, "select": {"every": 50, "episodes": 2}});
-        assert_eq!(offline.required_inputs(&offline.resolve(&maidt, &Value::Null).unwrap()), ["data", "selection"]);
-        let plain = offline.resolve(&json!({"algo": "maidt", "steps": 100}), &Value::Null).unwrap();
+        assert_eq!(offline.required_inputs(&offline.resolve(&maidt).unwrap()), ["data", "selection"]);
+        let plain = offline.resolve(&json!({"algo": "maidt", "steps": 100})).unwrap();
         assert!(plain.get("select").is_none(), "{plain}");
         assert_eq!(offline.required_inputs(&plain), ["data"]);
     }

@@ -379,13 +379,16 @@ impl StageKind for MaisacKind {
         // 8: with several games, the step runs beside the updates, which draw before it.
         8
     }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
             InputSpec { name: "scenario", all: false, optional: false },
             InputSpec { name: "selection", all: false, optional: true },
         ]
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
     fn numeric(&self, _: &Value) -> bool {
@@ -473,10 +476,13 @@ impl StageKind for IppoKind {
         // 3: history.csv has captures, penalty steps, contact ends and the reward by term.
         3
     }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[InputSpec { name: "scenario", all: false, optional: false }]
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse_ippo(params)?).expect("serialisable"))
     }
     fn numeric(&self, _: &Value) -> bool {

@@ -278,6 +278,9 @@ impl StageKind for OfflineKind {
         // 4: BC and CQL on it too (libtorch's Adam was not reproducible across processors).
         4
     }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
     fn inputs(&self) -> &'static [InputSpec] {
         &[
             InputSpec { name: "data", all: false, optional: false },
@@ -291,7 +294,7 @@ impl StageKind for OfflineKind {
             vec!["data"]
         }
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
     fn numeric(&self, _: &Value) -> bool {

@@ -67,6 +67,9 @@ fn parse(params: &Value) -> Result<ReportParams, ParamError> {
     Ok(p)
 }
 
+/// The code identity of the `report` kind (part of its keys only).
+pub const CODE: &str = concat!("mmots-report ", env!("CARGO_PKG_VERSION"));
+
 /// The `report` kind.
 pub struct ReportKind;
 
@@ -110,6 +113,9 @@ impl StageKind for ReportKind {
         // 5: the table of what the reward is made of; the training curve's captures.
         5
     }
+    fn code(&self) -> &'static str {
+        CODE
+    }
     fn reads_input_ids(&self) -> bool {
         true
     }
@@ -121,7 +127,7 @@ impl StageKind for ReportKind {
             InputSpec { name: "tracks", all: true, optional: true },
         ]
     }
-    fn resolve(&self, params: &Value, _: &Value) -> Result<Value, ParamError> {
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
         Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {

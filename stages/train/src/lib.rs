@@ -17,7 +17,7 @@ use mmots_kinds::offline::OfflineKind;
 
 /// Every kind of the game and the trainings with its implementation: what the worker runs.
 pub fn kinds() -> mmots_pipeline::Kinds {
-    mmots_game::with_loader(mmots_kinds::CODE_IDENTITY, Some(Arc::new(policy::Loader)))
+    mmots_game::with_loader(Some(Arc::new(policy::Loader)))
         .with(MaisacKind { run: Some(maisac::run_maisac) })
         .with(IppoKind { run: Some(maisac::run_ippo) })
         .with(OfflineKind { run: Some(offline::run_offline) })
