@@ -196,9 +196,11 @@ fn the_expert_picked_by_playing_is_the_best_candidate() {
         serde_json::from_slice(&std::fs::read(output(ws.path(), "select.yaml", "train", "model.json")).unwrap())
             .unwrap();
     let best = rows.iter().fold(rows[0], |b, r| if r.2 > b.2 { *r } else { b });
+    assert_eq!(card["type"], "maisac", "the card names its kind of model: {card}");
     assert_eq!(card["expert"][0].as_u64(), Some(best.0 as u64), "{card}\n{csv}");
-    assert_eq!(card["selection"]["candidates"].as_u64(), Some(rows.len() as u64));
-    assert!((card["selection"]["expert_reward"].as_f64().unwrap() - best.2).abs() < 1e-3, "{card}");
+    assert_eq!(card["selection"]["candidates"].as_array().map(Vec::len), Some(rows.len()), "{card}");
+    assert_eq!(card["selection"]["picked"].as_u64(), Some(best.0 as u64), "{card}");
+    assert!((card["selection"]["reward"].as_f64().unwrap() - best.2).abs() < 1e-3, "{card}");
     assert_eq!(card["selection"]["pursuers"], serde_json::json!([1, 3]), "{card}");
     // Without the scenario it plays in, the spec is refused before anything runs.
     let bad = SELECT.replace("inputs: {scenario: scenario, selection: scenario}", "inputs: {scenario: scenario}");
@@ -249,7 +251,8 @@ fn the_offline_model_picked_by_playing_is_the_best_candidate() {
     // The first of the highest capture rate, ties by the higher reward.
     let best = rows.iter().fold(rows[0], |b, r| if r.1 > b.1 || (r.1 == b.1 && r.2 > b.2) { *r } else { b });
     let card: serde_json::Value = serde_json::from_slice(&read("picked", "model.json")).unwrap();
-    assert_eq!(card["selection"]["step"].as_u64(), Some(best.0 as u64), "{card}\n{csv}");
+    assert_eq!((&card["type"], &card["settings"]["algo"]), (&"offline".into(), &"maidt".into()), "{card}");
+    assert_eq!(card["selection"]["picked"].as_u64(), Some(best.0 as u64), "{card}\n{csv}");
     assert_eq!(card["selection"]["candidates"], serde_json::json!([50, 100, 150]), "{card}");
     assert_eq!(card["selection"]["score"], "capture", "{card}");
     assert!((card["selection"]["capture"].as_f64().unwrap() - best.1).abs() < 1e-6, "{card}");

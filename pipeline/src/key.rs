@@ -45,6 +45,11 @@ pub struct KeyMaterial {
     /// they were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input_ids: Option<BTreeMap<String, Vec<String>>>,
+    /// Input name -> the upstream stage keys, for the same kinds (a report names the key each
+    /// figure came from, so an upstream whose key moved while its bytes did not still gives
+    /// another report); absent for every other kind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_keys: Option<BTreeMap<String, Vec<String>>>,
     /// The numeric environment (see [`crate::Kinds::with_numeric`]), for kinds whose float
     /// results depend on the kernels they run on; absent for every other kind, whose keys it
     /// leaves as they were.
@@ -97,6 +102,8 @@ impl KeyMaterial {
         for (name, digests) in &self.inputs {
             if old.inputs.get(name) != Some(digests) {
                 why.push(format!("input '{name}' changed"));
+            } else if self.input_keys.as_ref().map(|k| k.get(name)) != old.input_keys.as_ref().map(|k| k.get(name)) {
+                why.push(format!("input '{name}' has another key (the same bytes)"));
             }
         }
         why
@@ -169,6 +176,7 @@ mod tests {
             seed: 0,
             inputs: BTreeMap::from([("scenario".to_string(), vec!["ab".to_string()])]),
             input_ids: None,
+            input_keys: None,
             numeric: None,
         }
     }

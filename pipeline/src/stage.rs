@@ -348,8 +348,8 @@ pub trait StageKind: Send + Sync {
     fn work_units(&self, _params: &Value) -> u64 {
         1
     }
-    /// Whether the output depends on the upstream instance ids (a report that labels its
-    /// figures with them); if so they join the key. Default: no.
+    /// Whether the output depends on the upstream instance ids and keys (a report that labels
+    /// its figures with them); if so they join the key. Default: no.
     fn reads_input_ids(&self) -> bool {
         false
     }

@@ -466,6 +466,7 @@ mod tests {
             seed: 0,
             inputs: BTreeMap::new(),
             input_ids: None,
+            input_keys: None,
             numeric: None,
         }
     }

@@ -20,6 +20,9 @@ pub fn material(plan: &Plan, inst: &Instance, kinds: &Kinds, inputs: &BTreeMap<S
         seed: inst.seed,
         inputs: inputs.iter().map(|(k, v)| (k.clone(), v.iter().map(|m| m.output_digest.clone()).collect())).collect(),
         input_ids,
+        input_keys: kind
+            .reads_input_ids()
+            .then(|| inputs.iter().map(|(k, v)| (k.clone(), v.iter().map(|m| m.key.clone()).collect())).collect()),
         numeric: kind.numeric(&inst.params).then(|| kinds.numeric_identity().cloned()).flatten(),
     }
 }

@@ -43,7 +43,25 @@ mod tests {
         let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "cql_gap": 0})).unwrap_err();
         assert_eq!(e.path, "cql_gap");
         let plain = offline.resolve(&json!({"algo": "cql", "steps": 10})).unwrap();
-        assert!(plain.get("cql_gap").is_none(), "the fixed weight's key is what it was: {plain}");
+        assert!(plain.get("cql_gap").is_none(), "the fixed weight has no gap: {plain}");
+        // Each learner's own defaults are filled in, under its tag; MAIDT's warm-up is a
+        // tenth of its steps.
+        assert_eq!((&plain["algo"], &plain["q_lr"], &plain["batch"]), (&json!("cql"), &json!(3e-4), &json!(256)));
+        let dt = offline.resolve(&json!({"algo": "maidt", "steps": 3000})).unwrap();
+        assert_eq!(
+            (&dt["algo"], &dt["batch"], &dt["warmup"], &dt["context"]),
+            (&json!("maidt"), &json!(64), &json!(300), &json!(20))
+        );
+        let bc = offline.resolve(&json!({"algo": "bc", "steps": 10})).unwrap();
+        assert_eq!(bc, json!({"algo": "bc", "steps": 10, "batch": 256, "lr": 1e-3, "hidden": 256}));
+        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "select": {"every": 50, "episodes": 2}}));
+        assert_eq!(e.unwrap_err().message, "not a setting of bc");
+        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "hiden": 5})).unwrap_err();
+        assert!(e.message.contains("unknown field `hiden`"), "{e:?}");
+        let e = offline.resolve(&json!({"algo": "dqn", "steps": 10})).unwrap_err();
+        assert!(e.message.contains("unknown variant `dqn`"), "{e:?}");
+        let e = offline.resolve(&json!({"algo": "maidt", "steps": 10, "width": 64, "heads": 3})).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("heads", "expected a divisor of width 64, found 3"));
         let e = k.get("maisac").unwrap().resolve(&json!({"episodes": 2, "shaping": {"safety": -1}}));
         assert_eq!(e.unwrap_err().path, "shaping.safety");
         let maisac = k.get("maisac").unwrap();

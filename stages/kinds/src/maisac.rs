@@ -377,7 +377,9 @@ impl StageKind for MaisacKind {
         //    `games`, `utd` and `shaping`.
         // 7: history.csv says the stage of each game (`stage2_games`).
         // 8: with several games, the step runs beside the updates, which draw before it.
-        8
+        // 9: model.json carries its type tag (`"type": "maisac"`); its `selection` is the
+        //    offline stage's record (score, candidates, picked, capture, reward).
+        9
     }
     fn code(&self) -> &'static str {
         crate::CODE

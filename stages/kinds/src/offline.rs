@@ -53,202 +53,321 @@ impl Algo {
     }
 }
 
-/// Parameters of an offline stage; settings a learner does not use are refused.
+/// Parameters of an offline stage: one variant a learner, named by `algo`, each with its own
+/// settings and defaults; a setting of another learner is refused by name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "algo", rename_all = "kebab-case")]
+pub enum OfflineParams {
+    /// A Decision Transformer per vehicle (MAIDT).
+    Maidt(MaidtParams),
+    /// Behaviour cloning.
+    Bc(BcParams),
+    /// Conservative Q-learning.
+    Cql(CqlParams),
+}
+
+/// MAIDT's settings (the paper's Decision Transformer, eqs 34-37).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct OfflineParams {
-    /// Which learner.
-    pub algo: Algo,
-    /// Gradient steps per vehicle (paper: 5000 DT steps an iteration).
+pub struct MaidtParams {
+    /// Gradient steps per vehicle (paper: 5000 an iteration).
     pub steps: u32,
-    /// Batch size (default: DT 64, BC and CQL 256).
-    #[serde(default)]
-    pub batch: Option<usize>,
-    /// Learning rate (default: DT 1e-4, BC 1e-3; CQL has `policy_lr` and `q_lr`).
-    #[serde(default)]
-    pub lr: Option<f64>,
-    /// BC and CQL hidden width (256).
-    #[serde(default)]
-    pub hidden: Option<i64>,
-    /// DT context length K (20).
-    #[serde(default)]
-    pub context: Option<i64>,
-    /// DT width (128).
-    #[serde(default)]
-    pub width: Option<i64>,
-    /// DT blocks (3).
-    #[serde(default)]
-    pub layers: Option<i64>,
-    /// DT heads (1).
-    #[serde(default)]
-    pub heads: Option<i64>,
-    /// DT dropout (0.1).
-    #[serde(default)]
-    pub dropout: Option<f64>,
-    /// DT AdamW weight decay (1e-4).
-    #[serde(default)]
-    pub weight_decay: Option<f64>,
-    /// DT warm-up steps (default: a tenth of `steps`, at most 1000).
+    /// Batch size in segments (64).
+    #[serde(default = "d::dt_batch")]
+    pub batch: usize,
+    /// AdamW learning rate (1e-4).
+    #[serde(default = "d::dt_lr")]
+    pub lr: f64,
+    /// Context length K (20).
+    #[serde(default = "d::context")]
+    pub context: i64,
+    /// Embedding width (128).
+    #[serde(default = "d::width")]
+    pub width: i64,
+    /// Transformer blocks (3).
+    #[serde(default = "d::layers")]
+    pub layers: i64,
+    /// Attention heads (1).
+    #[serde(default = "d::heads")]
+    pub heads: i64,
+    /// Dropout (0.1).
+    #[serde(default = "d::dropout")]
+    pub dropout: f64,
+    /// AdamW weight decay (1e-4).
+    #[serde(default = "d::weight_decay")]
+    pub weight_decay: f64,
+    /// Linear learning-rate warm-up steps (default: a tenth of `steps`, 1 to 1000; filled in
+    /// by [`parse`]).
     #[serde(default)]
     pub warmup: Option<u32>,
-    /// DT gradient clip (0.25).
-    #[serde(default)]
-    pub clip: Option<f64>,
-    /// DT return-to-go divisor (1000).
-    #[serde(default)]
-    pub rtg_scale: Option<f64>,
-    /// DT target return when acting (default: the best episode return of that vehicle in the
+    /// Gradient-norm clip (0.25).
+    #[serde(default = "d::clip")]
+    pub clip: f64,
+    /// Return-to-go divisor (1000).
+    #[serde(default = "d::rtg_scale")]
+    pub rtg_scale: f64,
+    /// Target return when acting (default: the best episode return of that vehicle in the
     /// data; the paper conditions on 18817).
-    #[serde(default)]
-    pub target_return: Option<f64>,
-    /// CQL conservative weight (10).
-    #[serde(default)]
-    pub cql_weight: Option<f64>,
-    /// CQL actions sampled per state (10).
-    #[serde(default)]
-    pub samples: Option<i64>,
-    /// CQL actor learning rate (3e-5).
-    #[serde(default)]
-    pub policy_lr: Option<f64>,
-    /// CQL critic learning rate (3e-4).
-    #[serde(default)]
-    pub q_lr: Option<f64>,
-    /// CQL reward multiplier (0.01).
-    #[serde(default)]
-    pub reward_scale: Option<f64>,
-    /// CQL in its Lagrangian form: the target of `cql_weight` x (logsumexp_a Q - Q(s, a_data)),
-    /// held by a learned multiplier (default: none, the fixed weight).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cql_gap: Option<f64>,
-    /// Train the vehicles of these roles only (default: every vehicle of the data set); an
-    /// evaluation whose evader plays the scripted policy needs no evader model.
+    pub target_return: Option<f64>,
+    /// Train the vehicles of these roles only (default: every vehicle of the data set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roles: Option<Vec<Role>>,
-    /// MAIDT: write the candidate (every `select.every` steps, and the last) that plays best
-    /// in games of the `selection` input's scenario, on the selection seeds (stage seed +
-    /// 2 000 000 + i; default: the last step's model). `selection.csv` lists the candidates.
+    /// Write the candidate (every `select.every` steps, and the last) that plays best in games
+    /// of the `selection` input's scenario, on the selection seeds (stage seed + 2 000 000 + i;
+    /// default: the last step's model). `selection.csv` lists the candidates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub select: Option<Selection>,
 }
-type Checks<'a> = Vec<(&'a str, bool, String)>;
 
-/// Parse and check an `offline` stage's params; errors name the key below `params`.
-pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
-    let p: OfflineParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
-    let pos = |v: Option<f64>| v.is_none_or(|x| x.is_finite() && x > 0.0);
-    let unit = |v: Option<f64>| v.is_none_or(|x| (0.0..1.0).contains(&x));
-    let checks: Checks = vec![
-        ("steps", (1..=10_000_000).contains(&p.steps), format!("expected 1..=10000000, found {}", p.steps)),
-        (
-            "batch",
-            p.batch.is_none_or(|b| (1..=65_536).contains(&b)),
-            format!("expected 1..=65536, found {:?}", p.batch),
-        ),
-        ("lr", pos(p.lr) && p.lr.is_none_or(|x| x < 1.0), format!("expected 0 < lr < 1, found {:?}", p.lr)),
-        (
-            "hidden",
-            p.hidden.is_none_or(|h| (1..=4096).contains(&h)),
-            format!("expected 1..=4096, found {:?}", p.hidden),
-        ),
-        (
-            "context",
-            p.context.is_none_or(|k| (1..=1000).contains(&k)),
-            format!("expected 1..=1000, found {:?}", p.context),
-        ),
-        ("width", p.width.is_none_or(|w| (1..=4096).contains(&w)), format!("expected 1..=4096, found {:?}", p.width)),
-        ("layers", p.layers.is_none_or(|l| (1..=64).contains(&l)), format!("expected 1..=64, found {:?}", p.layers)),
-        ("dropout", unit(p.dropout), format!("expected 0 <= dropout < 1, found {:?}", p.dropout)),
-        (
-            "weight_decay",
-            p.weight_decay.is_none_or(|w| w.is_finite() && w >= 0.0),
-            format!("expected >= 0, found {:?}", p.weight_decay),
-        ),
-        ("clip", pos(p.clip), format!("expected a positive number, found {:?}", p.clip)),
-        ("rtg_scale", pos(p.rtg_scale), format!("expected a positive number, found {:?}", p.rtg_scale)),
-        (
-            "target_return",
-            p.target_return.is_none_or(f64::is_finite),
-            format!("expected a number, found {:?}", p.target_return),
-        ),
-        (
-            "cql_weight",
-            p.cql_weight.is_none_or(|w| w.is_finite() && w >= 0.0),
-            format!("expected >= 0, found {:?}", p.cql_weight),
-        ),
-        (
-            "samples",
-            p.samples.is_none_or(|n| (1..=1000).contains(&n)),
-            format!("expected 1..=1000, found {:?}", p.samples),
-        ),
-        ("policy_lr", pos(p.policy_lr), format!("expected a positive number, found {:?}", p.policy_lr)),
-        ("q_lr", pos(p.q_lr), format!("expected a positive number, found {:?}", p.q_lr)),
-        ("reward_scale", pos(p.reward_scale), format!("expected a positive number, found {:?}", p.reward_scale)),
-        ("cql_gap", pos(p.cql_gap), format!("expected a positive number, found {:?}", p.cql_gap)),
-        ("roles", p.roles.as_ref().is_none_or(|r| !r.is_empty()), "expected at least one role".to_string()),
-    ];
-    for (k, ok, msg) in checks {
-        if !ok {
-            return Err(ParamError::new(k, msg));
+/// Behaviour cloning's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BcParams {
+    /// Gradient steps per vehicle.
+    pub steps: u32,
+    /// Batch size (256).
+    #[serde(default = "d::batch")]
+    pub batch: usize,
+    /// Adam learning rate (1e-3).
+    #[serde(default = "d::bc_lr")]
+    pub lr: f64,
+    /// Hidden width, 2 layers (256).
+    #[serde(default = "d::hidden")]
+    pub hidden: i64,
+    /// Train the vehicles of these roles only (default: every vehicle of the data set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roles: Option<Vec<Role>>,
+}
+
+/// CQL's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CqlParams {
+    /// Gradient steps per vehicle.
+    pub steps: u32,
+    /// Batch size (256).
+    #[serde(default = "d::batch")]
+    pub batch: usize,
+    /// Hidden width (256).
+    #[serde(default = "d::hidden")]
+    pub hidden: i64,
+    /// Conservative weight (10).
+    #[serde(default = "d::cql_weight")]
+    pub cql_weight: f64,
+    /// Actions sampled per state (10).
+    #[serde(default = "d::samples")]
+    pub samples: i64,
+    /// Actor learning rate (3e-5).
+    #[serde(default = "d::policy_lr")]
+    pub policy_lr: f64,
+    /// Critic learning rate (3e-4).
+    #[serde(default = "d::q_lr")]
+    pub q_lr: f64,
+    /// Reward multiplier (0.01).
+    #[serde(default = "d::reward_scale")]
+    pub reward_scale: f64,
+    /// The Lagrangian form: the target of `cql_weight` x (logsumexp_a Q - Q(s, a_data)), held
+    /// by a learned multiplier (default: none, the fixed weight).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cql_gap: Option<f64>,
+    /// Train the vehicles of these roles only (default: every vehicle of the data set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roles: Option<Vec<Role>>,
+}
+
+/// The defaults of the learners' settings.
+mod d {
+    pub fn dt_batch() -> usize {
+        64
+    }
+    pub fn dt_lr() -> f64 {
+        1e-4
+    }
+    pub fn context() -> i64 {
+        20
+    }
+    pub fn width() -> i64 {
+        128
+    }
+    pub fn layers() -> i64 {
+        3
+    }
+    pub fn heads() -> i64 {
+        1
+    }
+    pub fn dropout() -> f64 {
+        0.1
+    }
+    pub fn weight_decay() -> f64 {
+        1e-4
+    }
+    pub fn clip() -> f64 {
+        0.25
+    }
+    pub fn rtg_scale() -> f64 {
+        1000.0
+    }
+    pub fn batch() -> usize {
+        256
+    }
+    pub fn bc_lr() -> f64 {
+        1e-3
+    }
+    pub fn hidden() -> i64 {
+        256
+    }
+    pub fn cql_weight() -> f64 {
+        10.0
+    }
+    pub fn samples() -> i64 {
+        10
+    }
+    pub fn policy_lr() -> f64 {
+        3e-5
+    }
+    pub fn q_lr() -> f64 {
+        3e-4
+    }
+    pub fn reward_scale() -> f64 {
+        0.01
+    }
+}
+
+impl OfflineParams {
+    /// The learner.
+    pub fn algo(&self) -> Algo {
+        match self {
+            OfflineParams::Maidt(_) => Algo::Maidt,
+            OfflineParams::Bc(_) => Algo::Bc,
+            OfflineParams::Cql(_) => Algo::Cql,
         }
     }
-    if let (Some(w), Some(h)) = (p.width.or(Some(128)), p.heads.or(Some(1))) {
-        if h < 1 || w % h != 0 {
-            return Err(ParamError::new("heads", format!("expected a divisor of width {w}, found {h}")));
+
+    /// Gradient steps per vehicle.
+    pub fn steps(&self) -> u32 {
+        match self {
+            OfflineParams::Maidt(p) => p.steps,
+            OfflineParams::Bc(p) => p.steps,
+            OfflineParams::Cql(p) => p.steps,
         }
     }
-    if let Some(sel) = &p.select {
-        sel.check()?;
-        if p.algo != Algo::Maidt {
-            return Err(ParamError::new("select", format!("{} keeps no candidates; only maidt does", p.algo.name())));
-        }
-        if sel.every % 50 != 0 {
-            return Err(ParamError::new(
-                "select.every",
-                format!("expected a multiple of 50 steps, found {}", sel.every),
-            ));
+
+    /// The roles trained, if limited.
+    pub fn roles(&self) -> Option<&[Role]> {
+        match self {
+            OfflineParams::Maidt(p) => p.roles.as_deref(),
+            OfflineParams::Bc(p) => p.roles.as_deref(),
+            OfflineParams::Cql(p) => p.roles.as_deref(),
         }
     }
-    // Settings of another learner are a mistake, not something to ignore.
-    let foreign: &[(&str, bool)] = match p.algo {
-        Algo::Maidt => &[
-            ("hidden", p.hidden.is_some()),
-            ("cql_weight", p.cql_weight.is_some()),
-            ("samples", p.samples.is_some()),
-            ("policy_lr", p.policy_lr.is_some()),
-            ("q_lr", p.q_lr.is_some()),
-            ("reward_scale", p.reward_scale.is_some()),
-            ("cql_gap", p.cql_gap.is_some()),
-        ],
-        Algo::Bc | Algo::Cql => &[
-            ("context", p.context.is_some()),
-            ("width", p.width.is_some()),
-            ("layers", p.layers.is_some()),
-            ("heads", p.heads.is_some()),
-            ("dropout", p.dropout.is_some()),
-            ("weight_decay", p.weight_decay.is_some()),
-            ("warmup", p.warmup.is_some()),
-            ("clip", p.clip.is_some()),
-            ("rtg_scale", p.rtg_scale.is_some()),
-            ("target_return", p.target_return.is_some()),
-        ],
-    };
-    let bc_only_not: &[(&str, bool)] = if p.algo == Algo::Bc {
+
+    /// The selection by playing, if asked for (MAIDT's only).
+    pub fn select(&self) -> Option<&Selection> {
+        match self {
+            OfflineParams::Maidt(p) => p.select.as_ref(),
+            _ => None,
+        }
+    }
+}
+
+/// Every setting name of every learner, for the error that names a setting of another one.
+const SETTINGS: [(&str, &[&str]); 3] = [
+    (
+        "maidt",
         &[
-            ("cql_weight", p.cql_weight.is_some()),
-            ("samples", p.samples.is_some()),
-            ("policy_lr", p.policy_lr.is_some()),
-            ("q_lr", p.q_lr.is_some()),
-            ("reward_scale", p.reward_scale.is_some()),
-            ("cql_gap", p.cql_gap.is_some()),
-        ]
-    } else if p.algo == Algo::Cql {
-        &[("lr", p.lr.is_some())]
-    } else {
-        &[]
+            "steps",
+            "batch",
+            "lr",
+            "context",
+            "width",
+            "layers",
+            "heads",
+            "dropout",
+            "weight_decay",
+            "warmup",
+            "clip",
+            "rtg_scale",
+            "target_return",
+            "roles",
+            "select",
+        ],
+    ),
+    ("bc", &["steps", "batch", "lr", "hidden", "roles"]),
+    (
+        "cql",
+        &["steps", "batch", "hidden", "cql_weight", "samples", "policy_lr", "q_lr", "reward_scale", "cql_gap", "roles"],
+    ),
+];
+
+/// Parse and check an `offline` stage's params, defaults filled in; errors name the key below
+/// `params`.
+pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
+    // A setting of another learner gets its own message, before serde's "unknown field".
+    if let (Some(m), Some(algo)) = (params.as_object(), params.get("algo").and_then(Value::as_str)) {
+        if let Some((_, mine)) = SETTINGS.iter().find(|(a, _)| *a == algo) {
+            let known = |k: &str| SETTINGS.iter().any(|(_, s)| s.contains(&k));
+            if let Some(k) = m.keys().find(|k| k.as_str() != "algo" && !mine.contains(&k.as_str()) && known(k)) {
+                return Err(ParamError::new(k.as_str(), format!("not a setting of {algo}")));
+            }
+        }
+    }
+    let mut p: OfflineParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    let steps = p.steps();
+    let range = |k: &str, ok: bool, found: String, want: &str| {
+        if ok {
+            Ok(())
+        } else {
+            Err(ParamError::new(k, format!("expected {want}, found {found}")))
+        }
     };
-    for (k, set) in foreign.iter().chain(bc_only_not) {
-        if *set {
-            return Err(ParamError::new(*k, format!("not a setting of {}", p.algo.name())));
+    let positive = |k: &str, x: f64| range(k, x.is_finite() && x > 0.0, x.to_string(), "a positive number");
+    range("steps", (1..=10_000_000).contains(&steps), steps.to_string(), "1..=10000000")?;
+    let roles = p.roles().map(<[Role]>::is_empty);
+    if roles == Some(true) {
+        return Err(ParamError::new("roles", "expected at least one role"));
+    }
+    match &mut p {
+        OfflineParams::Maidt(m) => {
+            range("batch", (1..=65_536).contains(&m.batch), m.batch.to_string(), "1..=65536")?;
+            range("lr", m.lr.is_finite() && m.lr > 0.0 && m.lr < 1.0, m.lr.to_string(), "0 < lr < 1")?;
+            range("context", (1..=1000).contains(&m.context), m.context.to_string(), "1..=1000")?;
+            range("width", (1..=4096).contains(&m.width), m.width.to_string(), "1..=4096")?;
+            range("layers", (1..=64).contains(&m.layers), m.layers.to_string(), "1..=64")?;
+            let divides = m.heads >= 1 && m.width % m.heads == 0;
+            range("heads", divides, m.heads.to_string(), &format!("a divisor of width {}", m.width))?;
+            range("dropout", (0.0..1.0).contains(&m.dropout), m.dropout.to_string(), "0 <= dropout < 1")?;
+            let wd = m.weight_decay;
+            range("weight_decay", wd.is_finite() && wd >= 0.0, wd.to_string(), ">= 0")?;
+            positive("clip", m.clip)?;
+            positive("rtg_scale", m.rtg_scale)?;
+            if let Some(t) = m.target_return {
+                range("target_return", t.is_finite(), t.to_string(), "a number")?;
+            }
+            m.warmup = Some(m.warmup.unwrap_or((m.steps / 10).clamp(1, 1000)));
+            if let Some(sel) = &m.select {
+                sel.check()?;
+                let every = sel.every;
+                range("select.every", every % 50 == 0, every.to_string(), "a multiple of 50 steps")?;
+            }
+        }
+        OfflineParams::Bc(b) => {
+            range("batch", (1..=65_536).contains(&b.batch), b.batch.to_string(), "1..=65536")?;
+            range("lr", b.lr.is_finite() && b.lr > 0.0 && b.lr < 1.0, b.lr.to_string(), "0 < lr < 1")?;
+            range("hidden", (1..=4096).contains(&b.hidden), b.hidden.to_string(), "1..=4096")?;
+        }
+        OfflineParams::Cql(c) => {
+            range("batch", (1..=65_536).contains(&c.batch), c.batch.to_string(), "1..=65536")?;
+            range("hidden", (1..=4096).contains(&c.hidden), c.hidden.to_string(), "1..=4096")?;
+            let w = c.cql_weight;
+            range("cql_weight", w.is_finite() && w >= 0.0, w.to_string(), ">= 0")?;
+            range("samples", (1..=1000).contains(&c.samples), c.samples.to_string(), "1..=1000")?;
+            positive("policy_lr", c.policy_lr)?;
+            positive("q_lr", c.q_lr)?;
+            positive("reward_scale", c.reward_scale)?;
+            if let Some(g) = c.cql_gap {
+                positive("cql_gap", g)?;
+            }
         }
     }
     Ok(p)
@@ -276,7 +395,9 @@ impl StageKind for OfflineKind {
         // 2: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
         // 3: the Decision Transformer on the fused AdamW (`mmots_learn::optim`).
         // 4: BC and CQL on it too (libtorch's Adam was not reproducible across processors).
-        4
+        // 5: model.json carries its type tag (`"type": "offline"`) and the learner's settings
+        //    as one tagged `settings`; its `selection` names the step written `picked`.
+        5
     }
     fn code(&self) -> &'static str {
         crate::CODE

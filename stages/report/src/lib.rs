@@ -111,7 +111,9 @@ impl StageKind for ReportKind {
         // 2: Fig 13 draws the offline learners only; twelve colours. 3: its title says so.
         // 4: a sweep that changes direction more than once "goes up and down".
         // 5: the table of what the reward is made of; the training curve's captures.
-        5
+        // 6: its inputs' keys, which report.md names, join its key (`input_keys`); the keys it
+        //    names are of key format 2.
+        6
     }
     fn code(&self) -> &'static str {
         CODE

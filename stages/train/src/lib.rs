@@ -3,6 +3,7 @@
 //! rollouts and evaluations ([`policy::Loader`]), and the numeric environment read back. The
 //! worker process runs stages with [`kinds`]; the command line never links this crate.
 
+pub mod learners;
 pub mod maisac;
 pub mod numeric;
 pub mod offline;

@@ -162,7 +162,8 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
     };
     let _ = Role::Pursuer;
     std::fs::write(out.join(maisac::HISTORY.name), csv).map_err(|e| e.to_string())?;
-    std::fs::write(out.join(maisac::MODEL_CARD.name), serde_json::to_vec_pretty(&card).expect("serialisable"))
+    let file = crate::policy::Card::Maisac(card);
+    std::fs::write(out.join(maisac::MODEL_CARD.name), serde_json::to_vec_pretty(&file).expect("serialisable"))
         .map_err(|e| e.to_string())?;
     Ok(StageOutput::default())
 }

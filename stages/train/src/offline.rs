@@ -12,24 +12,24 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
-use mmots_kinds::maisac::{Score, SELECTION_SEED_OFFSET};
-use mmots_kinds::offline::{self, Algo, OfflineParams};
-use mmots_learn::bc::{Bc, BcConfig};
-use mmots_learn::cql::{Cql, CqlConfig};
-use mmots_learn::dt::{DecisionTransformer, DtConfig};
+use mmots_kinds::maisac::SELECTION_SEED_OFFSET;
+use mmots_kinds::offline::{self, OfflineParams};
 use mmots_learn::maisac::from_command;
 use mmots_learn::offline::{LossCurve, Normaliser, OfflineData, Trajectory};
-use mmots_learn::Network;
 use mmots_pipeline::{StageContext, StageError, StageOutput};
 use mmots_sim::{Action, Role, ScenarioConfig};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-/// What `model.json` of an offline stage holds.
+use crate::learners::Settings;
+use crate::pick::SelectionCard;
+
+/// What `model.json` of an offline stage holds (as [`crate::policy::Card::Offline`], with the
+/// type tag `offline`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OfflineCard {
-    /// The learner.
-    pub algo: Algo,
+    /// The learner and its settings (`algo` names the learner).
+    pub settings: Settings,
     /// Trained vehicles in order: name and role.
     pub agents: Vec<(String, Role)>,
     /// Observation size per vehicle.
@@ -38,87 +38,13 @@ pub struct OfflineCard {
     pub norms: Vec<Normaliser>,
     /// Best episode return per vehicle in the data.
     pub best_returns: Vec<f64>,
-    /// MAIDT: the target return per vehicle.
+    /// MAIDT: the target return per vehicle (empty for the others).
     pub target_returns: Vec<f64>,
-    /// MAIDT settings.
-    pub dt: Option<DtConfig>,
-    /// BC settings.
-    pub bc: Option<BcConfig>,
-    /// CQL settings.
-    pub cql: Option<CqlConfig>,
     /// Where the data came from (the rollout's `dataset.json`).
     pub data: Value,
     /// How the written model was picked, when it was picked by playing (`select`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub selection: Option<OfflineSelectionCard>,
-}
-
-/// The record of an offline model picked by playing its candidates (`select`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct OfflineSelectionCard {
-    /// Games per candidate and number of pursuers.
-    pub episodes: u32,
-    /// Numbers of pursuers in those games.
-    pub pursuers: Vec<usize>,
-    /// Game i used the stage seed + this + i.
-    pub seed_offset: u64,
-    /// What ranked the candidates.
-    pub score: Score,
-    /// The gradient steps of the candidates played.
-    pub candidates: Vec<u32>,
-    /// The step of the model written.
-    pub step: u32,
-    /// Its share of games with a capture.
-    pub capture: f64,
-    /// Its mean total pursuer reward a game.
-    pub reward: f64,
-}
-/// The DT settings, with `max_timestep` from the data's step limit.
-pub fn dt_config(p: &OfflineParams, max_timestep: i64) -> DtConfig {
-    let d = DtConfig::default();
-    DtConfig {
-        context: p.context.unwrap_or(d.context),
-        width: p.width.unwrap_or(d.width),
-        layers: p.layers.unwrap_or(d.layers),
-        heads: p.heads.unwrap_or(d.heads),
-        dropout: p.dropout.unwrap_or(d.dropout),
-        lr: p.lr.unwrap_or(d.lr),
-        weight_decay: p.weight_decay.unwrap_or(d.weight_decay),
-        warmup: p.warmup.unwrap_or((p.steps / 10).clamp(1, 1000)),
-        clip: p.clip.unwrap_or(d.clip),
-        batch: p.batch.unwrap_or(d.batch),
-        steps: p.steps,
-        rtg_scale: p.rtg_scale.unwrap_or(d.rtg_scale),
-        max_timestep,
-    }
-}
-
-/// The BC settings.
-pub fn bc_config(p: &OfflineParams) -> BcConfig {
-    let d = BcConfig::default();
-    BcConfig {
-        hidden: p.hidden.unwrap_or(d.hidden),
-        lr: p.lr.unwrap_or(d.lr),
-        batch: p.batch.unwrap_or(d.batch),
-        steps: p.steps,
-    }
-}
-
-/// The CQL settings.
-pub fn cql_config(p: &OfflineParams) -> CqlConfig {
-    let d = CqlConfig::default();
-    CqlConfig {
-        hidden: p.hidden.unwrap_or(d.hidden),
-        policy_lr: p.policy_lr.unwrap_or(d.policy_lr),
-        q_lr: p.q_lr.unwrap_or(d.q_lr),
-        weight: p.cql_weight.unwrap_or(d.weight),
-        samples: p.samples.unwrap_or(d.samples),
-        batch: p.batch.unwrap_or(d.batch),
-        steps: p.steps,
-        reward_scale: p.reward_scale.unwrap_or(d.reward_scale),
-        lagrange: p.cql_gap,
-        ..d
-    }
+    pub selection: Option<SelectionCard>,
 }
 
 /// A rollout's data set split by vehicle: names and roles, and each vehicle's trajectories
@@ -202,7 +128,7 @@ pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
 pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
     let input = ctx.input("data")?;
     let mut vd = read_vehicle_data(input.file(mmots_game::rollout::DATA.name)?)?;
-    if let Some(roles) = &p.roles {
+    if let Some(roles) = p.roles() {
         let keep: Vec<bool> = vd.agents.iter().map(|(_, r)| roles.contains(r)).collect();
         let mut k = keep.iter();
         vd.agents.retain(|_| *k.next().expect("one flag per vehicle"));
@@ -220,28 +146,28 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         None => Value::Null,
     };
     let out = ctx.out_dir;
-    let algo = p.algo;
+    let algo = p.algo();
+    let steps = p.steps();
+    let settings = Settings::from_params(p, vd.scenario.max_steps as i64);
     // `select`: the games first (a bad `selection` input fails before any training), and a
     // clean folder for the candidates, one sub-folder per step.
-    let games = match &p.select {
+    let games = match p.select() {
         Some(sel) => Some((sel, crate::pick::SelectionGames::new(ctx, "selection", sel)?)),
         None => None,
     };
-    let candidates = games.as_ref().map(|(sel, _)| candidate_steps(sel.every, p.steps)).unwrap_or_default();
+    let candidates = games.as_ref().map(|(sel, _)| candidate_steps(sel.every, steps)).unwrap_or_default();
     let kept = ctx.checkpoint.join("candidates");
     if games.is_some() {
         let _ = std::fs::remove_dir_all(&kept);
     }
     let n = vd.agents.len();
     let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
-    let mut target_returns = Vec::new();
-    let max_t = vd.scenario.max_steps as i64;
     // The bar has steps/50 units for the whole stage: vehicle i's step s is at
     // (i * steps + s) / (50 n) of it.
-    let total_units = (p.steps as u64).div_ceil(50);
+    let total_units = (steps as u64).div_ceil(50);
     let done = std::cell::Cell::new(0u64);
     let advance = |i: usize, s: u64, msg: &str| {
-        let at = ((i as u64 * p.steps as u64 + s) * total_units) / (p.steps as u64 * n as u64);
+        let at = ((i as u64 * steps as u64 + s) * total_units) / (steps as u64 * n as u64);
         if at > done.get() {
             ctx.progress.inc(at - done.get(), msg);
             done.set(at);
@@ -254,43 +180,19 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         // Each vehicle's seed differs, so that two vehicles with the same data still differ.
         let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
         let file = out.join(format!("{}-{name}.safetensors", algo.name()));
-        let curve = match algo {
-            Algo::Maidt => {
-                let cfg = dt_config(p, max_t);
-                let (dt, curve) = DecisionTransformer::train(data, &cfg, seed, |step, loss, dt| {
-                    if ctx.cancelled() {
-                        return Err("cancelled".into());
-                    }
-                    // The last step's networks are the stage's own files.
-                    if step < p.steps && candidates.contains(&step) {
-                        let dir = kept.join(step.to_string());
-                        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-                        let f = dir.join(file.file_name().expect("a file name"));
-                        dt.save(&f).map_err(|e| format!("{}: {e}", f.display()))?;
-                    }
-                    advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
-                    Ok(())
-                })?;
-                dt.save(&file).map_err(|e| e.to_string())?;
-                target_returns.push(p.target_return.unwrap_or_else(|| data.best_return()));
-                curve
+        let curve = settings.learner().train(data, seed, &file, &mut |step, loss, save| {
+            if ctx.cancelled() {
+                return Err("cancelled".into());
             }
-            Algo::Bc => {
-                let (bc, curve) = Bc::train(data, &bc_config(p), seed).map_err(|e| e.to_string())?;
-                bc.save(&file).map_err(|e| e.to_string())?;
-                curve
+            // The last step's networks are the stage's own files.
+            if step < steps && candidates.contains(&step) {
+                let dir = kept.join(step.to_string());
+                std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                save(&dir.join(file.file_name().expect("a file name")))?;
             }
-            Algo::Cql => {
-                let (cql, curve) = Cql::train(data, &cql_config(p), seed).map_err(|e| e.to_string())?;
-                cql.save_actor(&file).map_err(|e| e.to_string())?;
-                curve
-            }
-        };
-        if algo != Algo::Maidt {
-            let units = (p.steps as u64).div_ceil(50);
-            ctx.progress
-                .inc(units, &format!("{name}: {} steps, loss {:.4}", p.steps, curve.loss.last().unwrap_or(&f64::NAN)));
-        }
+            advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
+            Ok(())
+        })?;
         if ctx.cancelled() {
             return Err("cancelled".into());
         }
@@ -309,25 +211,27 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         }
         csv.push('\n');
     }
+    let target_returns = match p {
+        OfflineParams::Maidt(m) => vd.data.iter().map(|d| m.target_return.unwrap_or_else(|| d.best_return())).collect(),
+        _ => Vec::new(),
+    };
     let mut card = OfflineCard {
-        algo,
+        settings,
         agents: vd.agents.clone(),
         obs_dims: vd.data.iter().map(|d| d.obs_dim).collect(),
         norms: vd.data.iter().map(OfflineData::normaliser).collect(),
         best_returns: vd.data.iter().map(OfflineData::best_return).collect(),
         target_returns,
-        dt: (algo == Algo::Maidt).then(|| dt_config(p, max_t)),
-        bc: (algo == Algo::Bc).then(|| bc_config(p)),
-        cql: (algo == Algo::Cql).then(|| cql_config(p)),
         data: data_info,
         selection: None,
     };
     if let Some((sel, games)) = &games {
-        card.selection = Some(pick(p, sel, games, &candidates, &card, &kept, ctx)?);
+        card.selection = Some(pick(steps, sel, games, &candidates, &card, &kept, ctx)?);
         let _ = std::fs::remove_dir_all(&kept);
     }
     std::fs::write(out.join(offline::LOSS.name), csv).map_err(|e| e.to_string())?;
-    std::fs::write(out.join(offline::MODEL_CARD.name), serde_json::to_vec_pretty(&card).expect("serialisable"))
+    let file = crate::policy::Card::Offline(Box::new(card));
+    std::fs::write(out.join(offline::MODEL_CARD.name), serde_json::to_vec_pretty(&file).expect("serialisable"))
         .map_err(|e| e.to_string())?;
     Ok(StageOutput::default())
 }
@@ -336,21 +240,21 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
 /// step's in `ctx.out_dir`) in the selection games, write `selection.csv`, and put the best
 /// candidate's networks in `ctx.out_dir`. Ties go to the earlier candidate.
 fn pick(
-    p: &OfflineParams,
+    last: u32,
     sel: &mmots_kinds::maisac::Selection,
     games: &crate::pick::SelectionGames,
     steps: &[u32],
     card: &OfflineCard,
     kept: &Path,
     ctx: &StageContext<'_>,
-) -> Result<OfflineSelectionCard, String> {
-    let algo = card.algo;
+) -> Result<SelectionCard, String> {
+    let algo = card.settings.algo();
     // The kind allows `select` for MAIDT only.
     let policy = mmots_game::policy::PolicyChoice::Maidt;
     let file = |name: &str| format!("{}-{name}.safetensors", algo.name());
     let mut scores: Vec<crate::pick::Scored> = Vec::with_capacity(steps.len());
     for &step in steps {
-        let dir = if step == p.steps { ctx.out_dir.to_path_buf() } else { kept.join(step.to_string()) };
+        let dir = if step == last { ctx.out_dir.to_path_buf() } else { kept.join(step.to_string()) };
         let files = card.agents.iter().map(|(n, _)| (file(n), dir.join(file(n)))).collect();
         let model = crate::policy::Model::offline(card.clone(), ctx.instance, files);
         let s = games.play(std::sync::Arc::new(model), policy, &|| ctx.cancelled())?;
@@ -363,7 +267,7 @@ fn pick(
             best = k;
         }
     }
-    if steps[best] != p.steps {
+    if steps[best] != last {
         for (n, _) in &card.agents {
             let from = kept.join(steps[best].to_string()).join(file(n));
             std::fs::copy(&from, ctx.out_dir.join(file(n))).map_err(|e| format!("{}: {e}", from.display()))?;
@@ -374,13 +278,13 @@ fn pick(
         let _ = writeln!(csv, "{step},{:.6},{:.6}", s.capture, s.reward);
     }
     std::fs::write(ctx.out_dir.join(offline::SELECTION_CSV.name), csv).map_err(|e| e.to_string())?;
-    Ok(OfflineSelectionCard {
+    Ok(SelectionCard {
         episodes: sel.episodes,
         pursuers: sel.pursuers.clone(),
         seed_offset: SELECTION_SEED_OFFSET,
         score: sel.score,
         candidates: steps.to_vec(),
-        step: steps[best],
+        picked: steps[best],
         capture: scores[best].capture,
         reward: scores[best].reward,
     })

@@ -41,6 +41,28 @@ pub struct Scored {
     pub reward: f64,
 }
 
+/// What a model card records of a selection by playing (`select`), MAISAC's and the offline
+/// stage's alike.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SelectionCard {
+    /// Games per candidate and number of pursuers.
+    pub episodes: u32,
+    /// Numbers of pursuers in those games (`episodes` games with each).
+    pub pursuers: Vec<usize>,
+    /// Game i used the stage seed + this + i.
+    pub seed_offset: u64,
+    /// What ranked the candidates.
+    pub score: Score,
+    /// The candidates played: MAISAC's training episodes, an offline stage's gradient steps.
+    pub candidates: Vec<u32>,
+    /// The candidate written (MAISAC: the expert).
+    pub picked: u32,
+    /// Its share of selection games with a capture.
+    pub capture: f64,
+    /// Its mean total pursuer reward a selection game.
+    pub reward: f64,
+}
+
 impl SelectionGames {
     /// The games of `sel` in the scenario of input `input`.
     pub fn new(ctx: &StageContext<'_>, input: &str, sel: &Selection) -> Result<Self, StageError> {
@@ -200,15 +222,18 @@ impl<'s> Picker<'s> {
     }
 
     /// The expert (episode, training reward) and the card's record of the selection.
-    pub(crate) fn finish(self) -> ((u32, f64), Option<crate::policy::SelectionCard>) {
+    pub(crate) fn finish(self) -> ((u32, f64), Option<SelectionCard>) {
         let b = self.best.expect("the first episode is a candidate");
-        let (e, t, r, _) = self.tried[b];
-        let card = crate::policy::SelectionCard {
+        let (e, t, r, c) = self.tried[b];
+        let card = SelectionCard {
             episodes: self.sel.episodes,
             pursuers: self.sel.pursuers.clone(),
             seed_offset: SELECTION_SEED_OFFSET,
-            candidates: self.tried.len(),
-            expert_reward: r,
+            score: self.sel.score,
+            candidates: self.tried.iter().map(|t| t.0).collect(),
+            picked: e,
+            capture: c,
+            reward: r,
         };
         ((e, t), Some(card))
     }

@@ -12,10 +12,8 @@ use std::sync::{Arc, Mutex};
 
 use mmots_game::policy::{ModelLoader, PolicyChoice, TrainedModel};
 use mmots_kinds::offline::Algo;
-use mmots_learn::bc::Bc;
 use mmots_learn::dt::{DecisionTransformer, DtRow, DtState};
 use mmots_learn::maisac::{to_command, SacPolicy};
-use mmots_learn::offline::Normaliser;
 use mmots_learn::sac::Actor;
 use mmots_pipeline::{InputArtifact, StageError};
 use mmots_sim::policy::Policy;
@@ -61,37 +59,10 @@ impl TrainedModel for Model {
                     Actor::load(self.path(&file)?, obs_dim as i64, 2, c.hidden).map_err(|e| format!("{file}: {e}"))?;
                 Ok(Box::new(SacPolicy::new(actor)))
             }
-            (Card::Offline(c), Some(algo)) if algo == c.algo => {
+            (Card::Offline(c), Some(algo)) if algo == c.settings.algo() => {
                 let file = format!("{}-{}.safetensors", algo.name(), c.agents[t].0);
-                let path = self.path(&file)?;
-                let norm = c.norms[t].clone();
-                let e = |e: mmots_learn::TchError| format!("{file}: {e}");
-                Ok(match algo {
-                    Algo::Maidt => {
-                        let cfg = c.dt.ok_or("the MAIDT card has no settings")?;
-                        let mut dts = lock(&self.dts);
-                        let shared = match dts.get(&file) {
-                            Some(d) => d.clone(),
-                            None => {
-                                let dt = DecisionTransformer::load(path, obs_dim, 2, cfg, norm).map_err(e)?;
-                                let d = Arc::new(Mutex::new(DtBatch { dt, queue: Vec::new(), out: Vec::new() }));
-                                dts.insert(file.clone(), d.clone());
-                                d
-                            }
-                        };
-                        let state = DtState::new(&lock(&shared).dt, c.target_returns[t]);
-                        Box::new(DtPolicy { shared, state, slot: None })
-                    }
-                    Algo::Bc => {
-                        let cfg = c.bc.ok_or("the BC card has no settings")?;
-                        Box::new(BcPolicy(Bc::load(path, obs_dim, 2, cfg.hidden, norm).map_err(e)?))
-                    }
-                    Algo::Cql => {
-                        let cfg = c.cql.ok_or("the CQL card has no settings")?;
-                        let actor = Actor::load(path, obs_dim as i64, 2, cfg.hidden).map_err(e)?;
-                        Box::new(NormalisedSac { actor, norm })
-                    }
-                })
+                let target = c.target_returns.get(t).copied();
+                c.settings.learner().policy(self.path(&file)?, obs_dim, c.norms[t].clone(), target, &self.dts)
             }
             (Card::Maisac(_), Some(_)) => Err(format!(
                 "policy '{}' needs an offline model; model {} is a MAISAC run",
@@ -102,7 +73,7 @@ impl TrainedModel for Model {
                 "policy '{}' does not fit model {}, an offline model trained by {}",
                 which.name(),
                 self.instance,
-                c.algo.name()
+                c.settings.algo().name()
             )),
         }
     }
@@ -139,26 +110,13 @@ pub struct ModelCard {
     pub suboptimal: (u32, f64),
     /// How the expert was picked, when it was picked by playing (`select`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub selection: Option<SelectionCard>,
+    pub selection: Option<crate::pick::SelectionCard>,
 }
 
-/// The record of an expert picked by playing candidate checkpoints.
+/// What `model.json` holds: a MAISAC run's card or an offline stage's, told apart by its
+/// `type` tag (`maisac`, `offline`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SelectionCard {
-    /// Games per candidate.
-    pub episodes: u32,
-    /// Numbers of pursuers in those games (`episodes` games with each).
-    pub pursuers: Vec<usize>,
-    /// Game i used the stage seed + this + i.
-    pub seed_offset: u64,
-    /// Candidates played.
-    pub candidates: usize,
-    /// The expert's mean pursuer reward over those games.
-    pub expert_reward: f64,
-}
-
-/// The card of a model input: a MAISAC run's or an offline stage's.
-#[derive(Debug, Clone)]
+#[serde(tag = "type", rename_all = "kebab-case")]
 pub enum Card {
     /// From a `maisac` stage.
     Maisac(ModelCard),
@@ -173,8 +131,11 @@ pub struct Model {
     instance: String,
     files: std::collections::BTreeMap<String, PathBuf>,
     /// Each Decision Transformer loaded once, shared by every vehicle that acts with it.
-    dts: Arc<Mutex<std::collections::BTreeMap<String, SharedDt>>>,
+    dts: DtCache,
 }
+
+/// The Decision Transformers of a model, by file, loaded once each.
+pub type DtCache = Arc<Mutex<std::collections::BTreeMap<String, SharedDt>>>;
 
 impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -194,6 +155,16 @@ pub struct DtBatch {
 }
 
 impl DtBatch {
+    /// A network with an empty queue.
+    pub fn new(dt: DecisionTransformer) -> Self {
+        Self { dt, queue: Vec::new(), out: Vec::new() }
+    }
+
+    /// The network.
+    pub fn net(&self) -> &DecisionTransformer {
+        &self.dt
+    }
+
     fn flush(&mut self) {
         if !self.queue.is_empty() {
             self.out = self.dt.act_rows(&self.queue);
@@ -202,7 +173,7 @@ impl DtBatch {
     }
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+pub(crate) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
@@ -210,14 +181,7 @@ impl Model {
     /// Read the card of a model artifact.
     pub fn open(art: &InputArtifact) -> Result<Self, StageError> {
         let name = mmots_kinds::maisac::MODEL_CARD.name;
-        let v: serde_json::Value = art.read_json(name)?;
-        let p = art.file(name)?.display();
-        let unfit = |e: serde_json::Error| StageError::new(format!("{name} of {}: {e}", art.instance)).in_file(&p);
-        let card = if v.get("algo").is_some() {
-            Card::Offline(Box::new(serde_json::from_value(v).map_err(unfit)?))
-        } else {
-            Card::Maisac(serde_json::from_value(v).map_err(unfit)?)
-        };
+        let card: Card = art.read_json(name)?;
         Ok(Self { card, instance: art.instance.clone(), files: art.files.clone(), dts: Default::default() })
     }
 
@@ -268,10 +232,17 @@ impl Model {
 /// A vehicle driven by its Decision Transformer, conditioned on a falling target return. It
 /// acts alone (`act`), or queues its context with the other vehicles' of the same network
 /// (`request`) for one batched pass.
-struct DtPolicy {
+pub(crate) struct DtPolicy {
     shared: SharedDt,
     state: DtState,
     slot: Option<usize>,
+}
+
+impl DtPolicy {
+    /// A vehicle acting with the shared network `shared` from `state`.
+    pub(crate) fn new(shared: SharedDt, state: DtState) -> Self {
+        Self { shared, state, slot: None }
+    }
 }
 
 impl Policy for DtPolicy {
@@ -299,28 +270,5 @@ impl Policy for DtPolicy {
         let a = lock(&self.shared).out[slot].clone();
         self.state.record(&a);
         to_command(&a, env.limits(env.role(agent)))
-    }
-}
-
-/// A vehicle driven by behaviour cloning.
-struct BcPolicy(Bc);
-
-impl Policy for BcPolicy {
-    fn act(&mut self, env: &Env, agent: usize) -> Action {
-        to_command(&self.0.act(env.obs(agent)), env.limits(env.role(agent)))
-    }
-}
-
-/// A vehicle driven by a CQL actor, which reads normalised observations.
-struct NormalisedSac {
-    actor: Actor,
-    norm: Normaliser,
-}
-
-impl Policy for NormalisedSac {
-    fn act(&mut self, env: &Env, agent: usize) -> Action {
-        let mut o = env.obs(agent).to_vec();
-        self.norm.apply(&mut o);
-        to_command(&self.actor.act(&o), env.limits(env.role(agent)))
     }
 }
