@@ -32,6 +32,7 @@ stages:
       stage2_games: 2
       shaping: {safety: 400, safety_range: 30, current: 1000}
       shield: {penalty: 10}
+      suboptimal_at: 0.05
       select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout

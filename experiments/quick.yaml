@@ -4,8 +4,9 @@
 #   stage-1 games where each pursuer chases its own slow scripted evader and 2 the stage-2
 #   game with both on one evader; one update of each pursuer per 16 game steps, 3200 episodes
 #   of 500 steps); the expert is the candidate checkpoint that scores best in stage-2 games,
-#   10 with each of 1 to 4 pursuers (`select`), the suboptimal one the checkpoint 20 % into
-#   training; each rolls out a data set of 40 games with 2 pursuers and 1 evader;
+#   10 with each of 1 to 4 pursuers (`select`), the suboptimal one the checkpoint 5 % into
+#   training (episode 159: at 20 % it already played as well as the scripted pursuers,
+#   docs/model.md "The suboptimal checkpoint"); each rolls out a data set of 40 games with 2 pursuers and 1 evader;
 #   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from the data sets;
 #   everything is evaluated with 1 to 4 pursuers (pursuer k uses the model of trained pursuer
 #   k mod 2) against the scripted evader in 50 games a cell (the capture rates' Wilson
@@ -61,6 +62,7 @@ stages:
       stage2_games: 2
       shaping: {safety: 400, safety_range: 30, current: 1000}
       shield: {penalty: 10}
+      suboptimal_at: 0.05
       select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
@@ -254,6 +256,7 @@ profiles:
     stages.train.params.replay: 500000
     stages.train.params.learn_evaders: true
     stages.train.params.select: null
+    stages.train.params.suboptimal_at: 0.2
     stages.expert-data.params.episodes: 140
     stages.expert-data.params.max_steps: 6000
     stages.suboptimal-data.params.episodes: 140
