@@ -43,6 +43,17 @@ pub enum Algo {
 }
 
 impl Algo {
+    /// The learner whose models policy `p` plays, if it is an offline learner's.
+    pub fn of(p: mmots_game::policy::PolicyChoice) -> Option<Self> {
+        use mmots_game::policy::PolicyChoice as P;
+        match p {
+            P::Maidt => Some(Algo::Maidt),
+            P::Bc => Some(Algo::Bc),
+            P::Cql => Some(Algo::Cql),
+            _ => None,
+        }
+    }
+
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {

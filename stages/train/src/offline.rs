@@ -59,16 +59,16 @@ pub struct VehicleData {
 }
 
 /// Read a trajectory file into per-vehicle data.
-pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
-    let t = mmots_traj::read(path).map_err(|e| e.to_string())?;
+pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, StageError> {
+    let bad = |m: String| StageError::new(m).in_file(path.display());
+    let t = mmots_traj::read(path).map_err(|e| StageError::new(e.to_string()))?;
     let meta: BTreeMap<&str, &str> = t.metadata.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
-    let scenario: ScenarioConfig = serde_json::from_str(
-        meta.get("mmots.scenario").ok_or_else(|| format!("{}: no mmots.scenario metadata", path.display()))?,
-    )
-    .map_err(|e| format!("{}: mmots.scenario: {e}", path.display()))?;
+    let scenario: ScenarioConfig =
+        serde_json::from_str(meta.get("mmots.scenario").ok_or_else(|| bad("no mmots.scenario metadata".into()))?)
+            .map_err(|e| bad(format!("mmots.scenario: {e}")))?;
     let n = t.agent.iter().map(|&a| a as usize + 1).max().unwrap_or(0);
     if n == 0 {
-        return Err(format!("{}: no rows", path.display()));
+        return Err(bad("no rows".into()));
     }
     let np = scenario.pursuers;
     let mut agents = Vec::with_capacity(n);
@@ -85,12 +85,7 @@ pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
         let i = t.agent[r] as usize;
         let role = agents[i].1;
         if t.role[r] != role.as_str() {
-            return Err(format!(
-                "{}: row {r}: agent {i} is a {}, the scenario says {}",
-                path.display(),
-                t.role[r],
-                role.as_str()
-            ));
+            return Err(bad(format!("row {r}: agent {i} is a {}, the scenario says {}", t.role[r], role.as_str())));
         }
         let limits = if role == Role::Pursuer { &scenario.pursuer } else { &scenario.evader };
         let ep = t.episode[r];
@@ -103,12 +98,7 @@ pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, String> {
         if data[i].obs_dim == 0 {
             data[i].obs_dim = obs.len();
         } else if data[i].obs_dim != obs.len() {
-            return Err(format!(
-                "{}: row {r}: observation of {} values, earlier {}",
-                path.display(),
-                obs.len(),
-                data[i].obs_dim
-            ));
+            return Err(bad(format!("row {r}: observation of {} values, earlier {}", obs.len(), data[i].obs_dim)));
         }
         tr.obs.extend_from_slice(obs);
         let a = from_command(Action::new(t.action_v[r], t.action_w[r]), limits);

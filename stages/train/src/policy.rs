@@ -22,16 +22,6 @@ use mmots_sim::{Action, Env, Role};
 use crate::offline::OfflineCard;
 use serde::{Deserialize, Serialize};
 
-/// The offline learner a policy names, if any.
-pub fn algo_of(p: PolicyChoice) -> Option<Algo> {
-    match p {
-        PolicyChoice::Maidt => Some(Algo::Maidt),
-        PolicyChoice::Bc => Some(Algo::Bc),
-        PolicyChoice::Cql => Some(Algo::Cql),
-        _ => None,
-    }
-}
-
 /// Opens `model` inputs as [`Model`]s.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Loader;
@@ -52,7 +42,7 @@ impl TrainedModel for Model {
         obs_dim: usize,
     ) -> Result<Box<dyn Policy + Send>, String> {
         let t = self.pick(role, k, obs_dim)?;
-        match (&self.card, algo_of(which)) {
+        match (&self.card, Algo::of(which)) {
             (Card::Maisac(c), None) => {
                 let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
                 let actor =
