@@ -364,6 +364,24 @@ fn verify_recomputes_from_the_lockfile_and_names_what_diverges() {
     assert!(files[0].starts_with("len.txt: ffffffffffff -> "), "{files:?}");
     assert_eq!(by["len[text=ab]"], &Verdict::Same);
     assert_eq!(by["all"], &Verdict::InputDiverged("len[text=xyz]".into()));
+    // A lockfile made under another key (its code identity, say) but the same bytes: the key
+    // change is named with "the same bytes" (no file), and what reads it is compared as usual.
+    let mut old = lock.clone();
+    let e = old.instances.iter_mut().find(|i| i.id == "len[text=xyz]").unwrap();
+    e.key = "0".repeat(64);
+    e.material.code = "older".into();
+    let lines = verify(&p, &k, &empty, &old, None);
+    let by: BTreeMap<&str, &Verdict> = lines.iter().map(|l| (l.id.as_str(), &l.verdict)).collect();
+    let Verdict::KeyChanged(why, files) = by["len[text=xyz]"] else { panic!("{lines:?}") };
+    assert_eq!((why.as_slice(), files.len()), (["code changed (older v1 -> test v1)".to_string()].as_slice(), 0));
+    assert!(by["len[text=xyz]"].same_bytes() && by["all"] == &Verdict::Same, "{lines:?}");
+    // With other bytes as well, those files are named too.
+    let e = old.instances.iter_mut().find(|i| i.id == "len[text=xyz]").unwrap();
+    e.outputs.get_mut("len.txt").unwrap().sha256 = "f".repeat(64);
+    let lines = verify(&p, &k, &empty, &old, Some("len[text=xyz]"));
+    let line = lines.iter().find(|l| l.id == "len[text=xyz]").unwrap();
+    let Verdict::KeyChanged(_, files) = &line.verdict else { panic!("{lines:?}") };
+    assert!(files.len() == 1 && files[0].starts_with("len.txt: ffffffffffff -> ") && !line.verdict.same_bytes());
     // With the true inputs in the store, `all` itself is compared, and matches.
     let lines = verify(&p, &k, &store, &bad, Some("all"));
     assert_eq!(lines.iter().map(|l| (&l.id[..], &l.verdict)).collect::<Vec<_>>(), [("all", &Verdict::Same)]);

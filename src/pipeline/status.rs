@@ -175,7 +175,12 @@ pub fn verify(a: &VerifyArgs) -> Result<()> {
         let what = match &l.verdict {
             Verdict::Same => "same".to_string(),
             Verdict::Diverged(files) => format!("DIVERGED: {}", files.join("; ")),
-            Verdict::KeyChanged(why) => format!("KEY CHANGED: {}", why.join("; ")),
+            Verdict::KeyChanged(why, files) if files.is_empty() => {
+                format!("KEY CHANGED, the same bytes: {}", why.join("; "))
+            }
+            Verdict::KeyChanged(why, files) => {
+                format!("KEY CHANGED: {}; DIVERGED: {}", why.join("; "), files.join("; "))
+            }
             Verdict::InputDiverged(u) => format!("not compared: its input {u} diverged"),
             Verdict::Failed(e) => format!("FAILED: {e}"),
         };

@@ -10,8 +10,11 @@ pub enum Verdict {
     /// Recomputed with the locked key but other bytes: the files that differ, each as
     /// `name: locked sha -> recomputed sha` (`missing` where one side has no such file).
     Diverged(Vec<String>),
-    /// Its key is not the locked one (code, params, numeric environment changed): what changed.
-    KeyChanged(Vec<String>),
+    /// Its key is not the locked one (code, params, numeric environment changed): what changed,
+    /// and the files whose bytes differ from the locked ones as for [`Verdict::Diverged`]
+    /// (empty: the same bytes under a new key, as when only the key's encoding or a code
+    /// identity moved).
+    KeyChanged(Vec<String>, Vec<String>),
     /// An input it had to recompute did not match the lockfile, so it could not be compared.
     InputDiverged(String),
     /// It failed.
@@ -28,6 +31,34 @@ pub struct VerifyLine {
     pub selected: bool,
     /// What was found.
     pub verdict: Verdict,
+}
+
+impl Verdict {
+    /// Whether the recomputed bytes are the locked ones (under the locked key or another).
+    pub fn same_bytes(&self) -> bool {
+        matches!(self, Verdict::Same) || matches!(self, Verdict::KeyChanged(_, f) if f.is_empty())
+    }
+}
+
+/// The files of `m` whose bytes are not `want`'s, each as `name: locked sha -> recomputed
+/// sha` (`missing` where one side has no such file); empty when they are all the same.
+fn differing(m: &Manifest, want: &LockedInstance) -> Vec<String> {
+    if m.output_digest == want.output_digest && m.outputs == want.outputs {
+        return Vec::new();
+    }
+    let names: BTreeSet<&String> = m.outputs.keys().chain(want.outputs.keys()).collect();
+    let sha =
+        |e: Option<&crate::store::FileEntry>| e.map_or_else(|| "missing".to_string(), |e| e.sha256[..12].to_string());
+    let mut files: Vec<String> = names
+        .into_iter()
+        .filter(|f| m.outputs.get(*f) != want.outputs.get(*f))
+        .map(|f| format!("{f}: {} -> {}", sha(want.outputs.get(f)), sha(m.outputs.get(f))))
+        .collect();
+    if files.is_empty() {
+        // The files match their entries; the locked digest of them does not.
+        files.push(format!("output digest: {} -> {}", &want.output_digest[..12], &m.output_digest[..12]));
+    }
+    files
 }
 
 impl Runner<'_> {
@@ -97,7 +128,7 @@ impl Runner<'_> {
                         None => {
                             let all = results.lock().unwrap_or_else(|e| e.into_inner());
                             let (m, v) = all[u].clone().ok_or("an input was not recomputed")?;
-                            if v != Verdict::Same && tainted.is_none() {
+                            if !v.same_bytes() && tainted.is_none() {
                                 tainted = Some(self.plan.instances[u].id.clone());
                             }
                             m
@@ -110,26 +141,14 @@ impl Runner<'_> {
             let inputs: BTreeMap<String, Vec<&Manifest>> =
                 owned.iter().map(|(k, v)| (k.clone(), v.iter().collect())).collect();
             let (m, _) = inner.compute(inst, &inputs, true)?;
+            let files = differing(&m, want);
             let verdict = if let Some(u) = tainted {
                 Verdict::InputDiverged(u)
             } else if m.key != want.key {
-                Verdict::KeyChanged(m.material.diff(&want.material))
-            } else if m.output_digest == want.output_digest && m.outputs == want.outputs {
+                Verdict::KeyChanged(m.material.diff(&want.material), files)
+            } else if files.is_empty() {
                 Verdict::Same
             } else {
-                let names: BTreeSet<&String> = m.outputs.keys().chain(want.outputs.keys()).collect();
-                let sha = |e: Option<&crate::store::FileEntry>| {
-                    e.map_or_else(|| "missing".to_string(), |e| e.sha256[..12].to_string())
-                };
-                let mut files: Vec<String> = names
-                    .into_iter()
-                    .filter(|f| m.outputs.get(*f) != want.outputs.get(*f))
-                    .map(|f| format!("{f}: {} -> {}", sha(want.outputs.get(f)), sha(m.outputs.get(f))))
-                    .collect();
-                if files.is_empty() {
-                    // The files match their entries; the locked digest of them does not.
-                    files.push(format!("output digest: {} -> {}", &want.output_digest[..12], &m.output_digest[..12]));
-                }
                 Verdict::Diverged(files)
             };
             results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some((m, verdict));

@@ -171,7 +171,13 @@ impl Model {
     /// Read the card of a model artifact.
     pub fn open(art: &InputArtifact) -> Result<Self, StageError> {
         let name = mmots_kinds::maisac::MODEL_CARD.name;
-        let card: Card = art.read_json(name)?;
+        let v: serde_json::Value = art.read_json(name)?;
+        let file = art.file(name)?.display().to_string();
+        let bad = |m: String| StageError::new(format!("{name} of {}: {m}", art.instance)).in_file(&file);
+        if v.get("type").is_none() {
+            return Err(bad("no `type` tag: a card of before key format 2 (rerun the stage that wrote it)".into()));
+        }
+        let card: Card = serde_json::from_value(v).map_err(|e| bad(e.to_string()))?;
         Ok(Self { card, instance: art.instance.clone(), files: art.files.clone(), dts: Default::default() })
     }
 
@@ -260,5 +266,47 @@ impl Policy for DtPolicy {
         let a = lock(&self.shared).out[slot].clone();
         self.state.record(&a);
         to_command(&a, env.limits(env.role(agent)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn artifact(dir: &std::path::Path, card: &str) -> InputArtifact {
+        let f = dir.join("model.json");
+        std::fs::write(&f, card).unwrap();
+        InputArtifact {
+            instance: "train".into(),
+            stage: "train".into(),
+            axes: Vec::new(),
+            key: "k".into(),
+            datasets: Vec::new(),
+            files: [("model.json".to_string(), f)].into(),
+        }
+    }
+
+    #[test]
+    fn a_model_card_is_read_by_its_type_tag_and_one_without_is_refused_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let card = ModelCard {
+            agents: vec![("pursuer_0".into(), Role::Pursuer)],
+            obs_dims: vec![3],
+            hidden: 8,
+            expert: (4, 1.5),
+            suboptimal: (1, -2.0),
+            selection: None,
+        };
+        let text = serde_json::to_string(&Card::Maisac(card.clone())).unwrap();
+        assert!(text.contains(r#""type":"maisac""#), "{text}");
+        let m = Model::open(&artifact(dir.path(), &text)).unwrap();
+        assert_eq!(m.maisac(), Some(&card));
+        // A card of before key format 2 (no tag) and one of an unknown type: errors that name
+        // the file and say what is wrong.
+        let old = serde_json::to_string(&card).unwrap();
+        let e = Model::open(&artifact(dir.path(), &old)).unwrap_err();
+        assert!(e.to_string().contains("model.json") && e.message.contains("no `type` tag"), "{e}");
+        let e = Model::open(&artifact(dir.path(), r#"{"type": "dqn"}"#)).unwrap_err();
+        assert!(e.message.contains("unknown variant `dqn`"), "{e}");
     }
 }
