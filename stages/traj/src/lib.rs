@@ -3,8 +3,13 @@
 //! destination and renamed into place when complete, so a reader never sees half a file.
 
 pub mod minari;
+mod reader;
 pub mod rows;
 pub mod stats;
+mod writer;
+
+pub use reader::{read, Table};
+pub use writer::TrajectoryWriter;
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -154,156 +159,6 @@ pub fn schema() -> SchemaRef {
     ]))
 }
 
-#[derive(Default)]
-struct Columns {
-    episode: UInt32Builder,
-    agent: UInt16Builder,
-    role: StringBuilder,
-    step: UInt32Builder,
-    f64s: [Float64Builder; 18],
-    obs: ListBuilder<Float32Builder>,
-    terminated: BooleanBuilder,
-    truncated: BooleanBuilder,
-    end_reason: StringBuilder,
-    captures: UInt32Builder,
-    final_obs: ListBuilder<Float32Builder>,
-    len: usize,
-}
-
-/// Streams rows into a Parquet file; `finish` publishes it atomically.
-pub struct TrajectoryWriter {
-    dest: PathBuf,
-    tmp: PathBuf,
-    writer: Option<ArrowWriter<File>>,
-    cols: Columns,
-    rows: u64,
-}
-
-/// Rows buffered before a record batch is written.
-const BATCH_ROWS: usize = 65_536;
-
-impl TrajectoryWriter {
-    /// Start a file at `dest`, with `metadata` stored as Parquet key-value metadata.
-    pub fn create(dest: &Path, metadata: Vec<(String, String)>) -> Result<Self> {
-        let io = |source| Error::Io { path: dest.to_path_buf(), source };
-        if let Some(dir) = dest.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(io)?;
-        }
-        let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let tmp = dest.with_file_name(format!(".{name}.{}.partial", std::process::id()));
-        let file = File::create(&tmp).map_err(|source| Error::Io { path: tmp.clone(), source })?;
-        let kv = metadata.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
-        let props =
-            WriterProperties::builder().set_compression(Compression::SNAPPY).set_key_value_metadata(Some(kv)).build();
-        let writer = ArrowWriter::try_new(file, schema(), Some(props))
-            .map_err(|source| Error::Parquet { path: tmp.clone(), source })?;
-        Ok(Self { dest: dest.to_path_buf(), tmp, writer: Some(writer), cols: Columns::default(), rows: 0 })
-    }
-
-    /// Append one row.
-    pub fn push(&mut self, r: &Row<'_>) -> Result<()> {
-        let c = &mut self.cols;
-        c.episode.append_value(r.episode);
-        c.agent.append_value(r.agent);
-        c.role.append_value(r.role);
-        c.step.append_value(r.step);
-        let vals = [
-            r.t,
-            r.x,
-            r.y,
-            r.heading,
-            r.surge,
-            r.sway,
-            r.yaw_rate,
-            r.current_x,
-            r.current_y,
-            r.action_v,
-            r.action_w,
-            r.reward,
-            r.return_to_go,
-            r.clearance,
-            r.reward_terms[0],
-            r.reward_terms[1],
-            r.reward_terms[2],
-            r.reward_terms[3],
-        ];
-        for (b, v) in c.f64s.iter_mut().zip(vals) {
-            b.append_value(v);
-        }
-        c.obs.values().append_slice(r.obs);
-        c.obs.append(true);
-        c.terminated.append_value(r.terminated);
-        c.truncated.append_value(r.truncated);
-        c.end_reason.append_option(r.end_reason);
-        c.captures.append_value(r.captures);
-        match r.final_obs {
-            Some(o) => {
-                c.final_obs.values().append_slice(o);
-                c.final_obs.append(true);
-            }
-            None => c.final_obs.append(false),
-        }
-        c.len += 1;
-        self.rows += 1;
-        if c.len >= BATCH_ROWS {
-            self.flush()?;
-        }
-        Ok(())
-    }
-
-    fn flush(&mut self) -> Result<()> {
-        if self.cols.len == 0 {
-            return Ok(());
-        }
-        let c = &mut self.cols;
-        // The f64 builders are in schema order; the other columns sit between them.
-        let mut f = c.f64s.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef);
-        let mut columns: Vec<ArrayRef> = vec![
-            Arc::new(c.episode.finish()),
-            Arc::new(c.agent.finish()),
-            Arc::new(c.role.finish()),
-            Arc::new(c.step.finish()),
-        ];
-        columns.extend(f.by_ref().take(9)); // t .. current_y
-        columns.push(Arc::new(c.obs.finish()));
-        columns.extend(f.by_ref().take(4)); // action_v, action_w, reward, return_to_go
-        columns.push(Arc::new(c.terminated.finish()));
-        columns.push(Arc::new(c.truncated.finish()));
-        columns.push(Arc::new(c.end_reason.finish()));
-        columns.push(Arc::new(c.captures.finish()));
-        columns.extend(f); // clearance, the reward's terms
-        columns.push(Arc::new(c.final_obs.finish()));
-        c.len = 0;
-        let batch = RecordBatch::try_new(schema(), columns)
-            .map_err(|source| Error::Arrow { path: self.tmp.clone(), source })?;
-        let w = self.writer.as_mut().expect("writer is open until finish");
-        w.write(&batch).map_err(|source| Error::Parquet { path: self.tmp.clone(), source })
-    }
-
-    /// Rows pushed so far.
-    pub fn rows(&self) -> u64 {
-        self.rows
-    }
-
-    /// Write the footer, fsync and rename the file into place; returns the row count.
-    pub fn finish(mut self) -> Result<u64> {
-        self.flush()?;
-        let w = self.writer.take().expect("writer is open until finish");
-        let file = w.into_inner().map_err(|source| Error::Parquet { path: self.tmp.clone(), source })?;
-        file.sync_all().map_err(|source| Error::Io { path: self.tmp.clone(), source })?;
-        drop(file);
-        std::fs::rename(&self.tmp, &self.dest).map_err(|source| Error::Io { path: self.dest.clone(), source })?;
-        Ok(self.rows)
-    }
-}
-
-impl Drop for TrajectoryWriter {
-    fn drop(&mut self) {
-        // An unfinished file never reaches its destination.
-        let _ = std::fs::remove_file(&self.tmp);
-    }
-}
-
 /// Returns-to-go of one vehicle's episode (eq 35): `R_t = r_t + R_{t+1}`, the last one equal
 /// to the last reward. Summed in f64 from the end.
 pub fn returns_to_go(rewards: &[f64]) -> Vec<f64> {
@@ -314,95 +169,6 @@ pub fn returns_to_go(rewards: &[f64]) -> Vec<f64> {
         *o = acc;
     }
     out
-}
-
-/// The columns of a trajectory file that the offline learners read, one entry per row.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Table {
-    /// Episode index.
-    pub episode: Vec<u32>,
-    /// Agent index.
-    pub agent: Vec<u16>,
-    /// Role name per row.
-    pub role: Vec<String>,
-    /// Step index.
-    pub step: Vec<u32>,
-    /// Position x before the step (m).
-    pub x: Vec<f64>,
-    /// Position y before the step (m).
-    pub y: Vec<f64>,
-    /// Captures during the step.
-    pub captures: Vec<u32>,
-    /// Observations, `obs_dim` values per row (every row of one role has the same size).
-    pub obs: Vec<Vec<f32>>,
-    /// Commanded surge speed.
-    pub action_v: Vec<f64>,
-    /// Commanded yaw rate.
-    pub action_w: Vec<f64>,
-    /// Reward.
-    pub reward: Vec<f64>,
-    /// Return-to-go.
-    pub return_to_go: Vec<f64>,
-    /// Terminated flag.
-    pub terminated: Vec<bool>,
-    /// Truncated flag.
-    pub truncated: Vec<bool>,
-    /// The file's key-value metadata.
-    pub metadata: Vec<(String, String)>,
-}
-
-/// Read a trajectory file written by [`TrajectoryWriter`]. A file that is not Parquet, is
-/// truncated, or lacks a column is an error naming the path and the problem.
-pub fn read(path: &Path) -> Result<Table> {
-    use arrow_array::cast::AsArray;
-    use arrow_array::types::{Float32Type, Float64Type, UInt16Type, UInt32Type};
-    use arrow_array::Array;
-    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-    let file = File::open(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
-    let pq = |source| Error::Parquet { path: path.to_path_buf(), source };
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq)?;
-    let mut out = Table::default();
-    if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
-        out.metadata = kv.iter().map(|k| (k.key.clone(), k.value.clone().unwrap_or_default())).collect();
-    }
-    let reader = builder.build().map_err(pq)?;
-    let missing = |name: &str| Error::Arrow {
-        path: path.to_path_buf(),
-        source: arrow_schema::ArrowError::SchemaError(format!("no column '{name}' of the expected type")),
-    };
-    for batch in reader {
-        let b = batch.map_err(|source| Error::Arrow { path: path.to_path_buf(), source })?;
-        let col = |n: &str| b.column_by_name(n).ok_or_else(|| missing(n));
-        macro_rules! prim {
-            ($name:literal, $t:ty, $dst:expr) => {{
-                let a = col($name)?.as_primitive_opt::<$t>().ok_or_else(|| missing($name))?;
-                $dst.extend(a.values().iter().copied());
-            }};
-        }
-        prim!("episode", UInt32Type, out.episode);
-        prim!("agent", UInt16Type, out.agent);
-        prim!("step", UInt32Type, out.step);
-        prim!("x", Float64Type, out.x);
-        prim!("y", Float64Type, out.y);
-        prim!("captures", UInt32Type, out.captures);
-        prim!("action_v", Float64Type, out.action_v);
-        prim!("action_w", Float64Type, out.action_w);
-        prim!("reward", Float64Type, out.reward);
-        prim!("return_to_go", Float64Type, out.return_to_go);
-        let role = col("role")?.as_string_opt::<i32>().ok_or_else(|| missing("role"))?;
-        out.role.extend(role.iter().map(|s| s.unwrap_or_default().to_string()));
-        for (name, dst) in [("terminated", &mut out.terminated), ("truncated", &mut out.truncated)] {
-            let a = col(name)?.as_boolean_opt().ok_or_else(|| missing(name))?;
-            dst.extend(a.iter().map(|v| v.unwrap_or(false)));
-        }
-        let obs = col("obs")?.as_list_opt::<i32>().ok_or_else(|| missing("obs"))?;
-        for i in 0..obs.len() {
-            let v = obs.value(i);
-            let f = v.as_primitive_opt::<Float32Type>().ok_or_else(|| missing("obs"))?;
-            out.obs.push(f.values().to_vec());
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
