@@ -271,7 +271,7 @@ fn the_offline_model_picked_by_playing_is_the_best_candidate() {
             "algo: maidt, steps: 150, batch: 8, context: 4, width: 16, layers: 1, roles: [pursuer],\n       select",
             "algo: bc, steps: 150, batch: 8, roles: [pursuer],\n       select",
             "stages.picked.params.select",
-            "only maidt",
+            "not a setting of bc",
         ),
         ("every: 50,", "every: 30,", "stages.picked.params.select.every", "multiple of 50"),
     ] {

@@ -107,7 +107,7 @@ impl SpecFile {
         if top.as_ref().and_then(|v| v.get("scenario")).is_some() {
             return Err(SpecError {
                 file: file.into(),
-                line: locate(text, "scenario"),
+                line: text.lines().position(|l| l.starts_with("scenario:")).map(|i| i + 1),
                 column: None,
                 path: "scenario".into(),
                 message: "a spec has no top-level scenario block: give it as the params of a stage of kind \
@@ -294,7 +294,8 @@ mod tests {
 
     #[test]
     fn a_top_level_scenario_block_says_where_the_scenario_went() {
-        let text = "name: t\nstages:\n  a:\n    kind: k\nscenario: {base: simple}\n";
+        // The line is the top-level key's, not that of a stage named `scenario` above it.
+        let text = "name: t\nstages:\n  scenario:\n    kind: k\nscenario: {base: simple}\n";
         let e = SpecFile::parse("t.yaml", text).unwrap_err();
         assert_eq!((e.line, e.path.as_str()), (Some(5), "scenario"));
         assert!(e.message.contains("params of a stage of kind `scenario`"), "{e}");
