@@ -102,21 +102,22 @@ pub struct SpecFile {
 impl SpecFile {
     /// Parse `text` read from `file`.
     pub fn parse(file: &str, text: &str) -> Result<Self, SpecError> {
-        // The top-level `scenario` block of earlier specs: say where it went.
-        let top: Option<serde_yaml::Value> = serde_yaml::from_str(text).ok();
-        if top.as_ref().and_then(|v| v.get("scenario")).is_some() {
-            return Err(SpecError {
-                file: file.into(),
-                line: text.lines().position(|l| l.starts_with("scenario:")).map(|i| i + 1),
-                column: None,
-                path: "scenario".into(),
-                message: "a spec has no top-level scenario block: give it as the params of a stage of kind \
-                          `scenario` (`stages: {scenario: {kind: scenario, params: {base: simple, overrides: ...}}}`), \
-                          and sweep or override it at `stages.<that stage>.params...`"
-                    .into(),
-            });
-        }
         let spec: Spec = serde_yaml::from_str(text).map_err(|e| {
+            // The top-level `scenario` block of earlier specs (refused as an unknown field):
+            // say where it went. The text is read a second time on this error path only.
+            let top: Option<serde_yaml::Value> = serde_yaml::from_str(text).ok();
+            if top.as_ref().and_then(|v| v.get("scenario")).is_some() {
+                return SpecError {
+                    file: file.into(),
+                    line: text.lines().position(|l| l.starts_with("scenario:")).map(|i| i + 1),
+                    column: None,
+                    path: "scenario".into(),
+                    message: "a spec has no top-level scenario block: give it as the params of a stage of kind \
+                              `scenario` (`stages: {scenario: {kind: scenario, params: {base: simple, overrides: ...}}}`), \
+                              and sweep or override it at `stages.<that stage>.params...`"
+                        .into(),
+                };
+            }
             let loc = e.location();
             // serde_yaml prefixes the path it was at ("stages.x: ..."); keep its message whole.
             SpecError {

@@ -245,6 +245,13 @@ mod d {
     }
 }
 
+impl MaidtParams {
+    /// The warm-up steps: as given, else a tenth of `steps`, 1 to 1000 (what [`parse`] fills in).
+    pub fn warmup_steps(&self) -> u32 {
+        self.warmup.unwrap_or((self.steps / 10).clamp(1, 1000))
+    }
+}
+
 impl OfflineParams {
     /// The learner.
     pub fn algo(&self) -> Algo {
@@ -355,7 +362,7 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             if let Some(t) = m.target_return {
                 range("target_return", t.is_finite(), t.to_string(), "a number")?;
             }
-            m.warmup = Some(m.warmup.unwrap_or((m.steps / 10).clamp(1, 1000)));
+            m.warmup = Some(m.warmup_steps());
             if let Some(sel) = &m.select {
                 sel.check()?;
                 let every = sel.every;

@@ -74,7 +74,7 @@ impl Settings {
                 dropout: m.dropout,
                 lr: m.lr,
                 weight_decay: m.weight_decay,
-                warmup: m.warmup.unwrap_or((m.steps / 10).clamp(1, 1000)),
+                warmup: m.warmup_steps(),
                 clip: m.clip,
                 batch: m.batch,
                 steps: m.steps,
