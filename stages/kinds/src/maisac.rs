@@ -379,7 +379,10 @@ impl StageKind for MaisacKind {
         // 8: with several games, the step runs beside the updates, which draw before it.
         // 9: model.json carries its type tag (`"type": "maisac"`); its `selection` is the
         //    offline stage's record (score, candidates, picked, capture, reward).
-        9
+        // 10: with several games, the games (their act pass included) run on a thread of
+        //    their own in blocks, acting with a copy of the actors, beside the updates of the
+        //    block before (`mmots_learn::maisac`'s run.rs).
+        10
     }
     fn code(&self) -> &'static str {
         crate::CODE

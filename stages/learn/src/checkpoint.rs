@@ -3,16 +3,17 @@
 //! on from its last checkpoint and ends with the bytes of an uninterrupted run: the networks,
 //! target networks and temperatures (safetensors, exact), the fused Adam's moments and step
 //! counts, every replay buffer with its sampling generator, the exploration generator, the
-//! number of torch draws so far (see [`crate::draw`]), the step and update counters and the
-//! episode records. Everything else a round uses is rebuilt from the seed (each game is reset
+//! number of torch draws so far of the updates and of the act pass (see [`crate::draw`]), the
+//! step and update counters and the episode records. Everything else a round uses is rebuilt from the seed (each game is reset
 //! from its episode's seed).
 
 use std::path::Path;
 
 use rand_chacha::ChaCha8Rng;
 
-/// Version of the folder's layout; a checkpoint of another version is not resumed from.
-pub const FORMAT: u32 = 1;
+/// Version of the folder's layout; a checkpoint of another version is not resumed from (2: the
+/// draws of the games' thread, see [`crate::on_stream`]).
+pub const FORMAT: u32 = 2;
 
 /// Little-endian bytes being written.
 #[derive(Default)]

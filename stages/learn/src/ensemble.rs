@@ -21,6 +21,32 @@ pub struct SacEnsemble {
     core: SacCore<Stack>,
 }
 
+/// Every vehicle's actor of a [`SacEnsemble`] as it was at one point of its training (detached
+/// copies of the weights): the games of a training act with it on their own thread while the
+/// ensemble updates on the training's.
+pub struct ActorCopy {
+    net: Stack,
+    vehicles: i64,
+    act_dim: i64,
+}
+
+impl ActorCopy {
+    /// [`SacEnsemble::act_rows`] of the ensemble as it was when copied.
+    pub fn act_rows(&self, flat: &[f32], rows: i64, deterministic: bool) -> Vec<f32> {
+        act_rows(&self.net, self.vehicles, self.act_dim, flat, rows, deterministic)
+    }
+}
+
+/// The act pass of a stack of actors; a sampled action is a draw (see [`crate::draw`]).
+fn act_rows(actor: &Stack, vehicles: i64, act_dim: i64, flat: &[f32], rows: i64, deterministic: bool) -> Vec<f32> {
+    tch::no_grad(|| {
+        let o = Tensor::from_slice(flat).view([vehicles, rows, -1]);
+        let out = actor.forward(&o);
+        let a = if deterministic { out.split(act_dim, -1)[0].tanh() } else { crate::sac::squash(&out, act_dim).0 };
+        Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
+    })
+}
+
 impl SacEnsemble {
     /// Fresh networks for `vehicles` vehicles (a draw, see [`crate::draw`]).
     pub fn new(vehicles: i64, obs_dim: i64, act_dim: i64, cfg: SacConfig) -> Result<Self, tch::TchError> {
@@ -61,9 +87,14 @@ impl SacEnsemble {
 
     /// One SAC update of every vehicle, vehicle i on `batches[i]` (all of one size).
     pub fn update(&mut self, batches: &[Batch]) {
-        let stack = |f: fn(&Batch) -> &Tensor| Tensor::stack(&batches.iter().map(f).collect::<Vec<_>>(), 0);
-        let (obs, act, rew, next, term) =
-            (stack(|b| &b.obs), stack(|b| &b.act), stack(|b| &b.rew), stack(|b| &b.next), stack(|b| &b.term));
+        self.update_stacked(&Batch::stack(batches));
+    }
+
+    /// [`Self::update`] on the batches stacked by [`Batch::stack`] (which may be done on
+    /// another thread).
+    pub fn update_stacked(&mut self, batch: &Batch) {
+        let [obs, act, rew, next, term] =
+            [&batch.obs, &batch.act, &batch.rew, &batch.next, &batch.term].map(Tensor::shallow_clone);
         let alpha = self.core.log_alpha.exp().detach();
         // As in `Sac::update`: the sample at s' under no_grad, apart from the one at s.
         let (a_new, logp) = crate::sac::squash(&self.core.actor.forward(&obs), self.core.act_dim);
@@ -112,16 +143,18 @@ impl SacEnsemble {
     /// Every vehicle's actions for `rows` observations each: `flat` is [vehicles, rows, obs]
     /// row-major, the result [vehicles, rows, act] the same way; one pass for all.
     pub fn act_rows(&self, flat: &[f32], rows: i64, deterministic: bool) -> Vec<f32> {
-        tch::no_grad(|| {
-            let o = Tensor::from_slice(flat).view([self.vehicles, rows, -1]);
-            let out = self.core.actor.forward(&o);
-            let a = if deterministic {
-                out.split(self.core.act_dim, -1)[0].tanh()
-            } else {
-                crate::sac::squash(&out, self.core.act_dim).0
-            };
-            Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
-        })
+        act_rows(&self.core.actor, self.vehicles, self.core.act_dim, flat, rows, deterministic)
+    }
+
+    /// A copy of every vehicle's actor as it is now, which acts as [`Self::act_rows`] does now,
+    /// on any thread, while the ensemble goes on updating.
+    pub fn actor_copy(&self) -> ActorCopy {
+        ActorCopy { net: self.core.actor.detached_copy(), vehicles: self.vehicles, act_dim: self.core.act_dim }
+    }
+
+    /// Bring a copy of [`Self::actor_copy`] up to the actors as they are now.
+    pub fn refresh(&self, copy: &mut ActorCopy) {
+        copy.net.copy_from(&self.core.actor);
     }
 
     /// Vehicle `i`'s actor as a stand-alone [`crate::sac::Actor`]: the network that a saved

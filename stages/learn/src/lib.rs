@@ -69,6 +69,18 @@ pub fn draws_so_far() -> Option<u64> {
     DRAWS.with(|d| d.get()).map(|(_, n)| n)
 }
 
+/// Run `f` with this thread's draws numbered on `stream` (a seed and the draws made on it so
+/// far), which it advances: a thread that acts beside a training's updates (its games'
+/// thread) draws on a stream of its own, so that neither's draws depend on the other's timing.
+pub fn on_stream<T>(stream: &mut (u64, u64), f: impl FnOnce() -> T) -> T {
+    let outer = DRAWS.with(|d| d.replace(Some(*stream)));
+    let out = f();
+    if let Some(s) = DRAWS.with(|d| d.replace(outer)) {
+        *stream = s;
+    }
+    out
+}
+
 /// Go on from draw `n` of the training this thread runs inside [`seeded`] (a resumed
 /// checkpoint); no effect outside one.
 pub fn resume_draws(n: u64) {

@@ -37,6 +37,22 @@ pub struct Batch {
     pub term: Tensor,
 }
 
+impl Batch {
+    /// Batches of one size stacked along a new leading axis ([V, B, ...]): the batches of the
+    /// vehicles of an ensemble, one each, as [`crate::ensemble::SacEnsemble::update_stacked`]
+    /// takes them.
+    pub fn stack(batches: &[Batch]) -> Batch {
+        let stack = |f: fn(&Batch) -> &Tensor| Tensor::stack(&batches.iter().map(f).collect::<Vec<_>>(), 0);
+        Batch {
+            obs: stack(|b| &b.obs),
+            act: stack(|b| &b.act),
+            rew: stack(|b| &b.rew),
+            next: stack(|b| &b.next),
+            term: stack(|b| &b.term),
+        }
+    }
+}
+
 impl Replay {
     /// An empty buffer of `cap` transitions; `seed` seeds its sampling.
     pub fn new(cap: usize, obs_dim: usize, act_dim: usize, seed: u64) -> Self {

@@ -154,6 +154,22 @@ impl Stack {
         h
     }
 
+    /// A copy of the weights, detached from every graph and optimiser (it acts as `self` did
+    /// when copied, bit for bit: the same kernels on the same layouts).
+    pub(crate) fn detached_copy(&self) -> Stack {
+        Stack { layers: self.layers.iter().map(|(w, b)| (w.detach().copy(), b.detach().copy())).collect() }
+    }
+
+    /// Overwrite the weights of a [`Stack::detached_copy`] with `from`'s.
+    pub(crate) fn copy_from(&mut self, from: &Stack) {
+        tch::no_grad(|| {
+            for ((w, b), (fw, fb)) in self.layers.iter_mut().zip(&from.layers) {
+                w.copy_(fw);
+                b.copy_(fb);
+            }
+        });
+    }
+
     /// Member `i` as the tensors of an `nn::linear` MLP under `prefix` (`prefix.layer<k>.weight`
     /// [out, in] and `.bias` [out]), the layout [`Actor::load`] reads.
     pub fn member_tensors(&self, i: i64, prefix: &str) -> Vec<(String, Tensor)> {

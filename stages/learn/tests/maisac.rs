@@ -83,6 +83,39 @@ fn a_saved_actor_acts_as_the_trained_one() {
     }
 }
 
+/// Games side by side act with a copy of the actors taken on the training's thread and used on
+/// another: it acts as the learners themselves, bit for bit, there too; and a training of
+/// games side by side gives the same bytes run after run (its two threads never wait on each
+/// other's timing) and learns: its weights move from their start.
+#[test]
+fn the_games_thread_acts_as_the_learners_and_the_same_seed_gives_the_same_bytes() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let run = || {
+        let mut e = env();
+        let c = MaisacConfig { episodes: 6, games: 3, utd: 0.5, ..cfg() };
+        let (agents, hist) = train(&mut e, &c, 5, |_, _| Ok(())).unwrap();
+        ((0..agents.len()).map(|i| agents.weights(i)).collect::<Vec<_>>(), hist, agents)
+    };
+    let (a, ha, agents) = run();
+    let (b, hb, _) = run();
+    assert_eq!(ha, hb);
+    assert!(a.iter().zip(&b).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())));
+    // The same seed with no update (a warm-up longer than the training): the start.
+    let mut e = env();
+    let (fresh, _) = train(&mut e, &MaisacConfig { episodes: 1, warmup: 1 << 20, ..cfg() }, 5, |_, _| Ok(())).unwrap();
+    assert_ne!(fresh.weights(0), a[0], "the updates moved the weights");
+    e.reset(2).unwrap();
+    let obs: Vec<Vec<&[f32]>> = (0..agents.len()).map(|i| vec![e.obs(i), e.obs(i)]).collect();
+    let here = agents.act_games(&obs, true);
+    let mut copy = fresh.actors();
+    agents.refresh(&mut copy);
+    let o = &obs;
+    let there = std::thread::scope(|s| s.spawn(move || copy.act_games(o, true)).join().unwrap());
+    let bits = |v: &Vec<Vec<[f32; 2]>>| v.iter().flatten().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&here), bits(&there));
+    assert_ne!(bits(&here), bits(&fresh.act_games(&obs, true)));
+}
+
 #[test]
 fn ippo_trains_one_ppo_per_vehicle_deterministically() {
     use mmots_learn::ppo::{train as ippo, PpoConfig};

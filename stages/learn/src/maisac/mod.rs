@@ -11,7 +11,7 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::ensemble::SacEnsemble;
+use crate::ensemble::{ActorCopy, SacEnsemble};
 use crate::replay::Replay;
 use crate::sac::{Actor, SacConfig};
 
@@ -76,8 +76,9 @@ pub struct ShieldConfig {
 }
 
 /// The filter of [`ShieldConfig`]: the safe command nearest to `u` for vehicle `i` of `env`
-/// (implemented on the CBF-QP by the training crate, which has it).
-pub trait Shield {
+/// (implemented on the CBF-QP by the training crate, which has it). It runs on the games'
+/// thread.
+pub trait Shield: Send {
     /// The command to let through.
     fn safe(&mut self, env: &Env, i: usize, u: Action) -> Action;
 }
@@ -275,16 +276,23 @@ impl Learners {
     /// Every learner's actions in several games: `obs[i][r]` is learner i's observation in
     /// game r (the same number of games for every learner); one ensemble pass per group.
     pub fn act_games(&self, obs: &[Vec<&[f32]>], deterministic: bool) -> Vec<Vec<[f32; 2]>> {
-        let mut out = vec![Vec::new(); self.len()];
-        for (ens, members) in &self.groups {
-            let rows = obs[members[0]].len();
-            let flat: Vec<f32> = members.iter().flat_map(|&i| obs[i].iter().flat_map(|o| o.iter().copied())).collect();
-            let a = ens.act_rows(&flat, rows as i64, deterministic);
-            for (m, &i) in members.iter().enumerate() {
-                out[i] = (0..rows).map(|r| [a[(m * rows + r) * 2], a[(m * rows + r) * 2 + 1]]).collect();
-            }
+        games_pass(
+            self.len(),
+            obs,
+            self.groups.iter().map(|(e, m)| (m, |f: &[f32], r| e.act_rows(f, r, deterministic))),
+        )
+    }
+
+    /// Every learner's actor as it is now, to act with on another thread ([`Actors`]).
+    pub fn actors(&self) -> Actors {
+        Actors { groups: self.groups.iter().map(|(e, m)| (e.actor_copy(), m.clone())).collect(), n: self.len() }
+    }
+
+    /// Bring `actors` (of [`Self::actors`]) up to the learners as they are now.
+    pub fn refresh(&self, actors: &mut Actors) {
+        for ((e, _), (c, _)) in self.groups.iter().zip(actors.groups.iter_mut()) {
+            e.refresh(c);
         }
-        out
     }
 
     /// Learner `i`'s actor on its own, acting bit for bit as its saved file will.
@@ -304,6 +312,39 @@ impl Learners {
         let (g, m) = self.slot[i];
         self.groups[g].0.member_weights(m)
     }
+}
+
+/// Every learner's actor as it was at one point of a training ([`Learners::actors`]): the
+/// training's games act with it on their own thread while the learners update.
+pub struct Actors {
+    groups: Vec<(ActorCopy, Vec<usize>)>,
+    n: usize,
+}
+
+impl Actors {
+    /// [`Learners::act_games`] of the learners as they were when copied or last refreshed.
+    pub fn act_games(&self, obs: &[Vec<&[f32]>], deterministic: bool) -> Vec<Vec<[f32; 2]>> {
+        games_pass(self.n, obs, self.groups.iter().map(|(c, m)| (m, |f: &[f32], r| c.act_rows(f, r, deterministic))))
+    }
+}
+
+/// One act pass per group for every learner of several games (`obs[i][r]`: learner i in game
+/// r), `groups` giving each group's members and its pass over [members, rows, obs] rows.
+fn games_pass<'a, F: Fn(&[f32], i64) -> Vec<f32>>(
+    n: usize,
+    obs: &[Vec<&[f32]>],
+    groups: impl Iterator<Item = (&'a Vec<usize>, F)>,
+) -> Vec<Vec<[f32; 2]>> {
+    let mut out = vec![Vec::new(); n];
+    for (members, pass) in groups {
+        let rows = obs[members[0]].len();
+        let flat: Vec<f32> = members.iter().flat_map(|&i| obs[i].iter().flat_map(|o| o.iter().copied())).collect();
+        let a = pass(&flat, rows as i64);
+        for (m, &i) in members.iter().enumerate() {
+            out[i] = (0..rows).map(|r| [a[(m * rows + r) * 2], a[(m * rows + r) * 2 + 1]]).collect();
+        }
+    }
+    out
 }
 
 /// Train one SAC per vehicle of `env`; episode k runs with seed `seed * 1_000_003 + k`.

@@ -1,15 +1,216 @@
 //! MAISAC's training loop: rounds of games stepped side by side, the replay buffers, the
 //! updates of every vehicle, the optional shield, and the records of every episode.
+//!
+//! With one game it is the paper's loop: a step of the game, then the step's updates, which
+//! see its transitions. With several games the games run on a second thread (one for the
+//! whole training) in blocks: a block is the rounds (one step of every running game) that make
+//! at least one update due. While the games play block b, acting with a copy of the actors as
+//! they were after the updates of block b - 2 ([`Actors`]), this thread runs the updates of
+//! block b - 1, on batches drawn and stacked at its end. What either computes never depends
+//! on the other's timing, so the same seed gives the same bytes, and the update thread does
+//! little but updates.
 
 use super::snapshot::restore;
 use super::*;
+use crate::replay::Batch;
+
+/// Mixed into the training's seed for the draws of the act pass on the games' thread (see
+/// [`crate::on_stream`]): "act_pass".
+const ACT_STREAM: u64 = 0x6163_745f_7061_7373;
+
+/// The updates a block of rounds made due: for each, every group with its members' batches
+/// stacked.
+type Work = Vec<Vec<(usize, Batch)>>;
+
+/// Every game of a round and what the learners collect from them: all that the games' thread
+/// owns while the updates run.
+struct Games {
+    envs: Vec<Env>,
+    sizes: Vec<usize>,
+    learners: usize,
+    scripted: Vec<Vec<Box<dyn Policy + Send>>>,
+    acts: Vec<Vec<Action>>,
+    raw: Vec<Vec<[f32; 2]>>,
+    phi: Vec<Vec<f64>>,
+    correction: Vec<Vec<f64>>,
+    before: Vec<Vec<Vec<f32>>>,
+    active: Vec<Vec<bool>>,
+    buffers: Vec<Replay>,
+    tallies: Vec<Tally>,
+    /// The warm-up's random actions.
+    rng: ChaCha8Rng,
+    /// Environment steps so far, all games together.
+    steps: usize,
+    /// Updates earned and not yet due (`utd` per game step).
+    credit: f64,
+}
+
+impl Games {
+    /// One step of every running game among the first `here`: the scripted vehicles act, the
+    /// learners act by `policy` (uniformly at random in the warm-up), the shield sees their
+    /// commands, the games step and every learner's buffer takes its transition. Gives the
+    /// updates of every vehicle it made due.
+    fn round<'s>(
+        &mut self,
+        cfg: &MaisacConfig,
+        here: usize,
+        share: f64,
+        policy: impl FnOnce(&[Vec<&[f32]>]) -> Vec<Vec<[f32; 2]>>,
+        mut shield: Option<&mut (dyn Shield + 's)>,
+    ) -> Result<usize, String> {
+        let learners = self.learners;
+        let running: Vec<usize> = (0..here).filter(|&g| self.envs[g].running()).collect();
+        for &g in &running {
+            let e = &self.envs[g];
+            for i in 0..self.sizes[g] {
+                self.before[g][i].clear();
+                self.before[g][i].extend_from_slice(e.obs(i));
+                self.active[g][i] = e.active(i);
+            }
+            for i in learners..self.sizes[g] {
+                if self.active[g][i] {
+                    self.acts[g][i] = self.scripted[g][i - learners].act(e, i);
+                }
+            }
+        }
+        // One pass per group for every learner of every running game; a vehicle that has
+        // left ignores its action.
+        let policy_acts = if self.steps < cfg.warmup {
+            None
+        } else {
+            let obs: Vec<Vec<&[f32]>> =
+                (0..learners).map(|i| running.iter().map(|&g| self.before[g][i].as_slice()).collect()).collect();
+            Some(policy(&obs))
+        };
+        for (r, &g) in running.iter().enumerate() {
+            for i in 0..learners {
+                if !self.active[g][i] {
+                    continue;
+                }
+                let a = match &policy_acts {
+                    None => [self.rng.random_range(-1.0..1.0f32), self.rng.random_range(-1.0..1.0f32)],
+                    Some(p) => p[i][r],
+                };
+                self.raw[g][i] = a;
+                let lim = self.envs[g].limits(self.envs[g].role(i));
+                self.acts[g][i] = to_command(&a, lim);
+                if let (Some(sc), Some(sh)) = (&cfg.shield, shield.as_deref_mut()) {
+                    let u = sh.safe(&self.envs[g], i, self.acts[g][i]);
+                    let f = from_command(u, lim);
+                    let d = (a[0] - f[0]).powi(2) + (a[1] - f[1]).powi(2);
+                    self.correction[g][i] = sc.penalty * d as f64;
+                    if sc.execute {
+                        self.acts[g][i] = u;
+                    }
+                }
+            }
+        }
+        for &g in &running {
+            let e = &mut self.envs[g];
+            let n = self.sizes[g];
+            e.step_in_place(&self.acts[g][..n]).map_err(|err| err.to_string())?;
+            for i in 0..n {
+                if !self.active[g][i] {
+                    continue;
+                }
+                self.tallies[g].see(e, i);
+                if i >= learners {
+                    continue;
+                }
+                let (r, next_phi) = cfg.shaping.reward(e, i, self.phi[g][i], cfg.sac.gamma, share);
+                let r = r - self.correction[g][i];
+                self.phi[g][i] = next_phi;
+                self.tallies[g].shaped(i, r - e.rewards()[i]);
+                // Truncation is not an end: the learner bootstraps through it.
+                self.buffers[i].push(
+                    &self.before[g][i],
+                    &self.raw[g][i],
+                    (r * cfg.reward_scale) as f32,
+                    e.obs(i),
+                    e.terminated()[i],
+                );
+            }
+        }
+        self.steps += running.len();
+        // `utd` updates per vehicle per game step (every vehicle of a group at once, each on
+        // its own batch), once the warm-up is over.
+        let mut due = 0;
+        if self.steps >= cfg.warmup {
+            self.credit += cfg.utd * running.len() as f64;
+            while self.credit >= 1.0 - 1e-9 {
+                self.credit -= 1.0;
+                due += 1;
+            }
+        }
+        Ok(due)
+    }
+
+    /// Whether a game among the first `here` is still running.
+    fn running(&self, here: usize) -> bool {
+        self.envs[..here].iter().any(Env::running)
+    }
+
+    /// The batches of `due` updates, drawn in a fixed order: update by update, group by group,
+    /// member by member; a group some of whose buffers hold less than a batch is left out.
+    fn batches(&mut self, due: usize, groups: &[Vec<usize>], batch: usize) -> Work {
+        (0..due)
+            .map(|_| {
+                let mut work = Vec::new();
+                for (k, members) in groups.iter().enumerate() {
+                    if members.iter().all(|&i| self.buffers[i].len() >= batch) {
+                        let b: Vec<Batch> = members.iter().map(|&i| self.buffers[i].sample(batch)).collect();
+                        work.push((k, Batch::stack(&b)));
+                    }
+                }
+                work
+            })
+            .collect()
+    }
+}
+
+/// What the games' thread holds while it plays a block: the games, the actors' copy, the
+/// draws of its act pass and the shield.
+struct Block<'s> {
+    games: Games,
+    actors: Actors,
+    /// The act pass's draws (see [`crate::on_stream`]).
+    stream: (u64, u64),
+    shield: Option<&'s mut dyn Shield>,
+    /// Games of the round of episodes being played, and its share of the penalties.
+    here: usize,
+    share: f64,
+}
+
+impl Block<'_> {
+    /// Rounds until one makes an update due or every game has ended; the batches of the
+    /// updates it made due.
+    fn play(&mut self, cfg: &MaisacConfig, groups: &[Vec<usize>]) -> Result<Work, String> {
+        let Block { games, actors, stream, shield, here, share } = self;
+        let mut due = 0;
+        crate::on_stream(stream, || {
+            while due == 0 && games.running(*here) {
+                due = games.round(cfg, *here, *share, |obs| actors.act_games(obs, false), shield.as_deref_mut())?;
+            }
+            Ok::<(), String>(())
+        })?;
+        Ok(games.batches(due, groups, cfg.batch))
+    }
+}
+
+fn update(agents: &mut Learners, work: &Work) {
+    for round_work in work {
+        for (k, batch) in round_work {
+            agents.groups[*k].0.update_stacked(batch);
+        }
+    }
+}
 
 pub(super) fn train_seeded(
     env: &mut Env,
     cfg: &MaisacConfig,
     seed: u64,
     resume: Option<&Path>,
-    mut shield: Option<&mut dyn Shield>,
+    shield: Option<&mut dyn Shield>,
     mut round_end: impl FnMut(&TrainSnapshot<'_>) -> Result<(), String>,
     mut after: impl FnMut(&EpisodeRecord, &Learners) -> Result<(), String>,
 ) -> Result<(Learners, Vec<EpisodeRecord>), String> {
@@ -18,7 +219,7 @@ pub(super) fn train_seeded(
     // Learners first (every vehicle, or the pursuers only); the others are scripted.
     let learners = if cfg.learn_evaders { n } else { env.config().pursuers };
     let mut agents = Learners::new(env, learners, cfg.sac).map_err(|e| e.to_string())?;
-    let mut buffers: Vec<Replay> = (0..learners)
+    let buffers: Vec<Replay> = (0..learners)
         .map(|i| Replay::new(cfg.replay, env.obs_size(env.role(i)), 2, seed.wrapping_add(i as u64)))
         .collect();
     if cfg.stage2_games > ng || (cfg.stage2_games > 0 && cfg.learn_evaders) {
@@ -43,193 +244,127 @@ pub(super) fn train_seeded(
         return Err("shield: the training's settings and its filter must come together".into());
     }
     let sizes: Vec<usize> = envs.iter().map(Env::n_agents).collect();
-    let mut scripted: Vec<Vec<Box<dyn Policy + Send>>> = envs
+    let scripted = envs
         .iter()
         .map(|e| (learners..e.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(e.role(i), 0)).collect())
         .collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let gamma = cfg.sac.gamma;
-    let mut steps = 0usize;
-    let mut credit = 0.0f64;
+    let games = Games {
+        envs,
+        sizes,
+        learners,
+        scripted,
+        acts: vec![vec![Action::default(); n]; ng],
+        raw: vec![vec![[0.0; 2]; n]; ng],
+        phi: vec![vec![0.0f64; n]; ng],
+        correction: vec![vec![0.0f64; n]; ng],
+        before: vec![vec![Vec::new(); n]; ng],
+        active: vec![vec![false; n]; ng],
+        buffers,
+        tallies: Vec::new(),
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        steps: 0,
+        credit: 0.0,
+    };
+    let actors = agents.actors();
+    let mut b = Block { games, actors, stream: (seed ^ ACT_STREAM, 0), shield, here: 0, share: 0.0 };
     let mut history = Vec::new();
-    let mut acts = vec![vec![Action::default(); n]; ng];
-    let mut raw: Vec<Vec<[f32; 2]>> = vec![vec![[0.0; 2]; n]; ng];
-    let mut phi = vec![vec![0.0f64; n]; ng];
-    let mut correction = vec![vec![0.0f64; n]; ng];
-    let mut before: Vec<Vec<Vec<f32>>> = vec![vec![Vec::new(); n]; ng];
-    let mut active = vec![vec![false; n]; ng];
     let mut round = 0u32;
     if let Some(dir) = resume {
-        let r = restore(dir, &mut agents, &mut buffers, &mut rng)?;
+        let r = restore(dir, &mut agents, &mut b.games.buffers, &mut b.games.rng)?;
         round = r.round;
-        steps = r.steps;
-        credit = r.credit;
+        b.games.steps = r.steps;
+        b.games.credit = r.credit;
         history = r.history;
+        b.stream.1 = r.act_draws;
+        agents.refresh(&mut b.actors);
     }
-    while round * (ng as u32) < cfg.episodes {
-        let first = round * ng as u32;
-        let here = (cfg.episodes - first).min(ng as u32) as usize;
-        let mut tallies: Vec<Tally> = (0..here).map(|g| Tally::new(sizes[g])).collect();
-        let share = cfg.shaping.penalty_share(first);
-        for g in 0..here {
-            let ep_seed = seed.wrapping_mul(1_000_003).wrapping_add((first as usize + g) as u64);
-            envs[g].reset_in_place(ep_seed).map_err(|e| e.to_string())?;
-            for p in scripted[g].iter_mut() {
-                p.reset(ep_seed);
-            }
-            for (i, p) in phi[g].iter_mut().enumerate().take(learners) {
-                *p = cfg.shaping.potential(&envs[g], i);
-            }
+    let groups: Vec<Vec<usize>> = agents.groups.iter().map(|(_, m)| m.clone()).collect();
+    std::thread::scope(|sc| {
+        // The games' thread, with several games: it takes a block, plays it and gives it back
+        // with the batches of the updates it made due.
+        let (to_games, games_rx) = std::sync::mpsc::channel::<Block<'_>>();
+        let (games_tx, from_games) = std::sync::mpsc::channel::<(Block<'_>, Result<Work, String>)>();
+        if ng > 1 {
+            let groups = &groups;
+            sc.spawn(move || {
+                for mut b in games_rx {
+                    let work = b.play(cfg, groups);
+                    if games_tx.send((b, work)).is_err() {
+                        break;
+                    }
+                }
+            });
         }
-        while envs[..here].iter().any(Env::running) {
-            let running: Vec<usize> = (0..here).filter(|&g| envs[g].running()).collect();
-            for &g in &running {
-                let e = &envs[g];
-                let n = sizes[g];
-                for i in 0..n {
-                    before[g][i].clear();
-                    before[g][i].extend_from_slice(e.obs(i));
-                    active[g][i] = e.active(i);
+        while round * (ng as u32) < cfg.episodes {
+            let first = round * ng as u32;
+            let here = (cfg.episodes - first).min(ng as u32) as usize;
+            b.here = here;
+            b.share = cfg.shaping.penalty_share(first);
+            let games = &mut b.games;
+            games.tallies = (0..here).map(|g| Tally::new(games.sizes[g])).collect();
+            for g in 0..here {
+                let ep_seed = seed.wrapping_mul(1_000_003).wrapping_add((first as usize + g) as u64);
+                games.envs[g].reset_in_place(ep_seed).map_err(|e| e.to_string())?;
+                for p in games.scripted[g].iter_mut() {
+                    p.reset(ep_seed);
                 }
-                for i in learners..n {
-                    if active[g][i] {
-                        acts[g][i] = scripted[g][i - learners].act(e, i);
-                    }
-                }
-            }
-            // One pass per group for every learner of every running game; a vehicle that has
-            // left ignores its action.
-            let policy_acts = if steps < cfg.warmup {
-                None
-            } else {
-                let obs: Vec<Vec<&[f32]>> =
-                    (0..learners).map(|i| running.iter().map(|&g| before[g][i].as_slice()).collect()).collect();
-                Some(agents.act_games(&obs, false))
-            };
-            for (r, &g) in running.iter().enumerate() {
-                for i in 0..learners {
-                    if !active[g][i] {
-                        continue;
-                    }
-                    let a = match &policy_acts {
-                        None => [rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32)],
-                        Some(p) => p[i][r],
-                    };
-                    raw[g][i] = a;
-                    let lim = envs[g].limits(envs[g].role(i));
-                    acts[g][i] = to_command(&a, lim);
-                    if let (Some(sc), Some(sh)) = (&cfg.shield, shield.as_deref_mut()) {
-                        let u = sh.safe(&envs[g], i, acts[g][i]);
-                        let f = from_command(u, lim);
-                        let d = (a[0] - f[0]).powi(2) + (a[1] - f[1]).powi(2);
-                        correction[g][i] = sc.penalty * d as f64;
-                        if sc.execute {
-                            acts[g][i] = u;
-                        }
-                    }
-                }
-            }
-            // The games' step and the buffers' new transitions (a closure, so that with several
-            // games it can run on a second core while the updates run on this one).
-            let step_games = |envs: &mut [Env],
-                              buffers: &mut [Replay],
-                              tallies: &mut [Tally],
-                              phi: &mut [Vec<f64>]|
-             -> Result<(), String> {
-                for &g in &running {
-                    let e = &mut envs[g];
-                    let n = sizes[g];
-                    e.step_in_place(&acts[g][..n]).map_err(|err| err.to_string())?;
-                    for i in 0..n {
-                        if !active[g][i] {
-                            continue;
-                        }
-                        tallies[g].see(e, i);
-                        if i >= learners {
-                            continue;
-                        }
-                        let (r, next_phi) = cfg.shaping.reward(e, i, phi[g][i], gamma, share);
-                        let r = r - correction[g][i];
-                        phi[g][i] = next_phi;
-                        tallies[g].shaped(i, r - e.rewards()[i]);
-                        // Truncation is not an end: the learner bootstraps through it.
-                        buffers[i].push(
-                            &before[g][i],
-                            &raw[g][i],
-                            (r * cfg.reward_scale) as f32,
-                            e.obs(i),
-                            e.terminated()[i],
-                        );
-                    }
-                }
-                Ok(())
-            };
-            steps += running.len();
-            // `utd` updates per vehicle per game step (every vehicle of a group at once, each
-            // on its own batch), once the warm-up is over and every buffer of the group holds
-            // a batch.
-            let mut due = 0;
-            if steps >= cfg.warmup {
-                credit += cfg.utd * running.len() as f64;
-                while credit >= 1.0 - 1e-9 {
-                    credit -= 1.0;
-                    due += 1;
+                for (i, p) in games.phi[g].iter_mut().enumerate().take(learners) {
+                    *p = cfg.shaping.potential(&games.envs[g], i);
                 }
             }
             if ng == 1 {
                 // The paper's loop: the step, then the updates, which see its transitions.
-                step_games(&mut envs, &mut buffers, &mut tallies, &mut phi)?;
-                for _ in 0..due {
-                    for (ens, members) in agents.groups.iter_mut() {
-                        if members.iter().all(|&i| buffers[i].len() >= cfg.batch) {
-                            let batches: Vec<_> = members.iter().map(|&i| buffers[i].sample(cfg.batch)).collect();
-                            ens.update(&batches);
-                        }
-                    }
+                while b.games.running(here) {
+                    let due = b.games.round(
+                        cfg,
+                        here,
+                        b.share,
+                        |obs| agents.act_games(obs, false),
+                        b.shield.as_deref_mut(),
+                    )?;
+                    let work = b.games.batches(due, &groups, cfg.batch);
+                    update(&mut agents, &work);
                 }
             } else {
-                // Games side by side: the updates' batches are drawn first, from the buffers
-                // as they were before this step; then the games step on a second thread while
-                // the updates run on this one (torch stays on the thread of `seeded`). The
-                // same seed gives the same bytes: every draw happens in a fixed order.
-                let mut work: Vec<Vec<(usize, Vec<crate::replay::Batch>)>> = Vec::with_capacity(due);
-                for _ in 0..due {
-                    let mut round_work = Vec::new();
-                    for (k, (_, members)) in agents.groups.iter().enumerate() {
-                        if members.iter().all(|&i| buffers[i].len() >= cfg.batch) {
-                            round_work.push((k, members.iter().map(|&i| buffers[i].sample(cfg.batch)).collect()));
-                        }
+                // Games side by side in blocks (the module's text); the first block of a
+                // round of episodes has no updates to run beside it, and the updates of its
+                // last run before the round's end, so that a checkpoint holds none pending.
+                let mut pending: Work = Vec::new();
+                while b.games.running(here) {
+                    to_games.send(b).map_err(|_| "the games' thread stopped".to_string())?;
+                    update(&mut agents, &pending);
+                    let (back, next) = from_games.recv().map_err(|_| "the games' thread stopped".to_string())?;
+                    b = back;
+                    if !pending.is_empty() {
+                        agents.refresh(&mut b.actors);
                     }
-                    work.push(round_work);
+                    pending = next?;
                 }
-                let groups = &mut agents.groups;
-                std::thread::scope(|sc| {
-                    let stepper = sc.spawn(|| step_games(&mut envs, &mut buffers, &mut tallies, &mut phi));
-                    for round_work in &work {
-                        for (k, batches) in round_work {
-                            groups[*k].0.update(batches);
-                        }
-                    }
-                    stepper.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
-                })?;
+                if !pending.is_empty() {
+                    update(&mut agents, &pending);
+                    agents.refresh(&mut b.actors);
+                }
             }
+            let games = &mut b.games;
+            for (g, tally) in std::mem::take(&mut games.tallies).into_iter().enumerate() {
+                let rec = tally.finish_padded(first + g as u32, games.envs[g].t(), games.envs[g].config().stage, n);
+                after(&rec, &agents)?;
+                history.push(rec);
+            }
+            round += 1;
+            round_end(&TrainSnapshot {
+                agents: &agents,
+                buffers: &games.buffers,
+                rng: &games.rng,
+                steps: games.steps,
+                credit: games.credit,
+                act_draws: b.stream.1,
+                round,
+                episodes: (round * ng as u32).min(cfg.episodes),
+                history: &history,
+            })?;
         }
-        for (g, tally) in tallies.into_iter().enumerate() {
-            let rec = tally.finish_padded(first + g as u32, envs[g].t(), envs[g].config().stage, n);
-            after(&rec, &agents)?;
-            history.push(rec);
-        }
-        round += 1;
-        round_end(&TrainSnapshot {
-            agents: &agents,
-            buffers: &buffers,
-            rng: &rng,
-            steps,
-            credit,
-            round,
-            episodes: (round * ng as u32).min(cfg.episodes),
-            history: &history,
-        })?;
-    }
+        Ok::<(), String>(())
+    })?;
     Ok((agents, history))
 }

@@ -10,6 +10,8 @@ pub struct TrainSnapshot<'a> {
     pub(super) rng: &'a ChaCha8Rng,
     pub(super) steps: usize,
     pub(super) credit: f64,
+    /// Draws of the act pass on the games' thread (see [`crate::on_stream`]).
+    pub(super) act_draws: u64,
     pub(super) round: u32,
     pub(super) episodes: u32,
     pub(super) history: &'a [EpisodeRecord],
@@ -42,6 +44,7 @@ impl TrainSnapshot<'_> {
         w.u64(self.steps as u64);
         w.u64(self.credit.to_bits());
         w.u64(crate::draws_so_far().unwrap_or(0));
+        w.u64(self.act_draws);
         put_rng(&mut w, self.rng);
         w.u64(self.buffers.len() as u64);
         for b in self.buffers {
@@ -73,6 +76,7 @@ pub(super) struct Resumed {
     pub(super) round: u32,
     pub(super) steps: usize,
     pub(super) credit: f64,
+    pub(super) act_draws: u64,
     pub(super) history: Vec<EpisodeRecord>,
 }
 
@@ -98,6 +102,7 @@ pub(super) fn restore(
     let steps = r.u64()? as usize;
     let credit = f64::from_bits(r.u64()?);
     let draws = r.u64()?;
+    let act_draws = r.u64()?;
     *rng = get_rng(&mut r)?;
     let nb = r.u64()? as usize;
     if nb != buffers.len() {
@@ -144,5 +149,5 @@ pub(super) fn restore(
         ens.load_state(dir, &format!("group{k}"))?;
     }
     crate::resume_draws(draws);
-    Ok(Resumed { round, steps, credit, history })
+    Ok(Resumed { round, steps, credit, act_draws, history })
 }
