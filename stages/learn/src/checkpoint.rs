@@ -4,8 +4,8 @@
 //! target networks and temperatures (safetensors, exact), the fused Adam's moments and step
 //! counts, every replay buffer with its sampling generator, the exploration generator, the
 //! number of torch draws so far of the updates and of the act pass (see [`crate::draw`]), the
-//! step and update counters and the episode records. Everything else a round uses is rebuilt from the seed (each game is reset
-//! from its episode's seed).
+//! step and update counters and the episode records. Everything else a round uses is rebuilt
+//! from the seed (each game is reset from its episode's seed).
 
 use std::path::Path;
 
