@@ -124,20 +124,8 @@ impl SacEnsemble {
 
     /// Every vehicle's action for its observation (`obs[i]`), sampled or by the mean.
     pub fn act(&self, obs: &[&[f32]], deterministic: bool) -> Vec<Vec<f32>> {
-        tch::no_grad(|| {
-            let d = obs[0].len() as i64;
-            let flat: Vec<f32> = obs.iter().flat_map(|o| o.iter().copied()).collect();
-            let o = Tensor::from_slice(&flat).view([obs.len() as i64, 1, d]);
-            let out = self.core.actor.forward(&o);
-            let a = if deterministic {
-                out.split(self.core.act_dim, -1)[0].tanh()
-            } else {
-                crate::sac::squash(&out, self.core.act_dim).0
-            };
-            (0..obs.len() as i64)
-                .map(|i| Vec::<f32>::try_from(a.get(i).flatten(0, -1)).expect("float tensor"))
-                .collect()
-        })
+        let flat: Vec<f32> = obs.iter().flat_map(|o| o.iter().copied()).collect();
+        self.act_rows(&flat, 1, deterministic).chunks(self.core.act_dim as usize).map(<[f32]>::to_vec).collect()
     }
 
     /// Every vehicle's actions for `rows` observations each: `flat` is [vehicles, rows, obs]
