@@ -76,8 +76,18 @@ mod tests {
             (ok["shield"]["execute"].as_bool(), ok["shield"]["filter"]["gain"].as_f64()),
             (Some(false), Some(0.5))
         );
+        // More stage-2 pursuers than the training's, in stage-2 games only; the default is
+        // left out of the resolved params (and so of every existing key).
+        let s2 = json!({"episodes": 2, "games": 4, "stage2_games": 1, "learn_evaders": false, "stage2_pursuers": 4});
+        assert_eq!(maisac.resolve(&s2).unwrap()["stage2_pursuers"].as_u64(), Some(4));
+        for bad in [json!({"stage2_pursuers": 1}), json!({"stage2_games": 0}), json!({"stage2_pursuers": 17})] {
+            let mut p = s2.clone();
+            p.as_object_mut().unwrap().extend(bad.as_object().unwrap().clone());
+            assert_eq!(maisac.resolve(&p).unwrap_err().path, "stage2_pursuers", "{p}");
+        }
         let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2})).unwrap();
         assert_eq!((ok["batch"].as_u64(), ok["hidden"].as_i64()), (Some(256), Some(256)), "defaults filled in: {ok}");
+        assert!(ok.get("stage2_pursuers").is_none(), "{ok}");
     }
 
     #[test]

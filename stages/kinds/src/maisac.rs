@@ -116,6 +116,11 @@ training_params! {
         /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
         #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
         pub stage2_evader_v_max: f64,
+        /// Pursuers of the stage-2 games (default: `pursuers`, the training's). With more, pursuer
+        /// k is driven by trained pursuer k mod `pursuers` and its transitions go to that
+        /// pursuer's buffer, the map the evaluations use (docs/model.md, "Training levers").
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub stage2_pursuers: Option<usize>,
         /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
         /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
         #[serde(default, skip_serializing_if = "Shaping::is_default")]
@@ -337,6 +342,14 @@ pub fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
             "stage2_games",
             p.stage2_games <= p.games && (p.stage2_games == 0 || !p.learn_evaders),
             format!("expected at most `games` ({}), with learn_evaders: false; found {}", p.games, p.stage2_games),
+        ),
+        (
+            "stage2_pursuers",
+            p.stage2_pursuers.is_none_or(|k| k >= p.pursuers && k <= 16 && p.stage2_games > 0),
+            format!(
+                "expected {}..=16 (at least the training's pursuers), with stage2_games above 0; found {:?}",
+                p.pursuers, p.stage2_pursuers
+            ),
         ),
         (
             "stage2_evader_v_max",

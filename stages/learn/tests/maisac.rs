@@ -247,6 +247,43 @@ fn stage2_games_play_beside_the_training_game() {
     }
 }
 
+/// With `stage2_pursuers` the stage-2 games hold more pursuers than there are learners (pursuer
+/// k plays learner k mod 2, the evaluations' map): the training runs to the same bytes for
+/// the same seed, its records keep the training game's columns, and the stage-2 game's
+/// pursuers are not the 2-pursuer game's. Fewer pursuers than learners is refused.
+#[test]
+fn stage2_games_may_hold_more_pursuers_than_learners() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let base = MaisacConfig { games: 2, stage2_games: 1, learn_evaders: false, episodes: 4, ..cfg() };
+    let run = |c: &MaisacConfig| {
+        let mut e = env();
+        let (agents, hist) = train(&mut e, c, 3, |_, _| Ok(())).unwrap();
+        ((0..agents.len()).map(|i| agents.weights(i)).collect::<Vec<_>>(), hist)
+    };
+    let four = MaisacConfig { stage2_pursuers: 4, ..base };
+    let (w, hist) = run(&four);
+    let (w2, hist2) = run(&four);
+    assert_eq!(w.len(), 2);
+    for (x, y) in w.iter().zip(&w2) {
+        assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()));
+    }
+    assert_eq!(hist, hist2);
+    let (w_two, hist_two) = run(&base);
+    assert_ne!(w, w_two);
+    for (h, h2) in hist.iter().zip(&hist_two) {
+        assert_eq!((h.rewards.len(), h.stage), (4, h2.stage));
+        if h.stage == 2 {
+            assert_eq!((h.rewards[3], h.ends[3]), (0.0, "absent"));
+            assert_ne!(h.rewards[..2], h2.rewards[..2]);
+        }
+    }
+    let mut e = env();
+    match train(&mut e, &MaisacConfig { stage2_pursuers: 1, ..base }, 1, |_, _| Ok(())) {
+        Err(msg) => assert!(msg.contains("stage2_pursuers"), "{msg}"),
+        Ok(_) => panic!("fewer stage-2 pursuers than learners was accepted"),
+    }
+}
+
 /// Bad shaping settings are refused with the field's name; the default is the paper's reward.
 #[test]
 fn shaping_settings_are_checked() {

@@ -54,6 +54,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         shaping: p.shaping,
         stage2_games: p.stage2_games,
         stage2_evader_v_max: p.stage2_evader_v_max,
+        stage2_pursuers: p.stage2_pursuers.unwrap_or(0),
         shield: p.shield.as_ref().map(|sh| ShieldConfig { penalty: sh.penalty, execute: sh.execute }),
     };
     let mut filter = p.shield.as_ref().map(|sh| CbfShield(mmots_safety::SafetyFilter::new(sh.filter)));

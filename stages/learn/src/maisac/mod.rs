@@ -55,6 +55,11 @@ pub struct MaisacConfig {
     pub stage2_games: usize,
     /// Largest speed of the stage-2 games' evader (m/s).
     pub stage2_evader_v_max: f64,
+    /// Pursuers of the stage-2 games (0: the training game's). With more than the learners,
+    /// pursuer k is driven by learner k mod learners and its transitions go to that
+    /// learner's buffer, as the evaluations play more pursuers than were trained, so that
+    /// the pursuers that share an actor meet each other while they learn.
+    pub stage2_pursuers: usize,
     /// A safety filter in training ([`ShieldConfig`]; `None`: the paper's training). The
     /// filter itself is the [`Shield`] given to [`train_resumable`].
     pub shield: Option<ShieldConfig>,
@@ -98,6 +103,7 @@ impl Default for MaisacConfig {
             shaping: Shaping::default(),
             stage2_games: 0,
             stage2_evader_v_max: 2.0,
+            stage2_pursuers: 0,
             shield: None,
         }
     }
@@ -172,15 +178,42 @@ impl Tally {
         }
     }
 
-    /// The record of episode `episode`, which lasted `steps`, padded to `n` vehicles.
-    pub(crate) fn finish_padded(mut self, episode: u32, steps: u32, stage: u8, n: usize) -> EpisodeRecord {
-        self.rewards.resize(n, 0.0);
-        self.near_steps.resize(n, 0);
-        self.captures.resize(n, 0);
-        self.ends.resize(n, "absent");
-        self.terms.resize(n, [0.0; 4]);
-        self.shaping.resize(n, 0.0);
-        let mut r = self.finish(episode, steps);
+    /// The record of episode `episode`, which lasted `steps`, in the `n` vehicles of the
+    /// training's game: a vehicle driven by learner k (`drivers`) counts in column k, the
+    /// others (scripted, after the driven ones) in the columns after the learners', and a
+    /// column no vehicle of this game fills is padded with zeros ("absent"). A column that
+    /// holds several vehicles (a stage-2 game with `stage2_pursuers`) sums their rewards,
+    /// captures, penalty steps and terms, and says a contact end if any of them had one.
+    pub(crate) fn finish_folded(
+        self,
+        episode: u32,
+        steps: u32,
+        stage: u8,
+        drivers: &[Option<usize>],
+        n: usize,
+    ) -> EpisodeRecord {
+        let learners = drivers.iter().flatten().max().map_or(0, |k| k + 1);
+        let driven = drivers.iter().filter(|d| d.is_some()).count();
+        let mut out = Tally::new(n);
+        out.ends = vec!["absent"; n];
+        for (i, d) in drivers.iter().enumerate() {
+            let c = d.unwrap_or(learners + i - driven);
+            if c >= n {
+                continue;
+            }
+            out.rewards[c] += self.rewards[i];
+            out.near_steps[c] += self.near_steps[i];
+            out.captures[c] += self.captures[i];
+            out.shaping[c] += self.shaping[i];
+            for (a, x) in out.terms[c].iter_mut().zip(self.terms[i]) {
+                *a += x;
+            }
+            let contact = |e: &str| matches!(e, "collision" | "boundary" | "vortex");
+            if out.ends[c] == "absent" || (contact(self.ends[i]) && !contact(out.ends[c])) {
+                out.ends[c] = self.ends[i];
+            }
+        }
+        let mut r = out.finish(episode, steps);
         r.stage = stage;
         r
     }
@@ -390,5 +423,40 @@ impl SacPolicy {
 impl Policy for SacPolicy {
     fn act(&mut self, env: &Env, agent: usize) -> Action {
         to_command(&self.actor.act(env.obs(agent)), env.limits(env.role(agent)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Tally;
+
+    /// A stage-2 game of 4 pursuers and an evader, learners 0 and 1 driving pursuers k mod 2:
+    /// each learner's column sums its two vehicles, the evader takes the column after the
+    /// learners', the training game's second evader's column is absent, and a contact end of
+    /// either vehicle shows.
+    #[test]
+    fn a_record_folds_the_vehicles_of_a_learner_into_its_column() {
+        let mut t = Tally::new(5);
+        t.rewards = vec![1.0, 2.0, 4.0, 8.0, 16.0];
+        t.near_steps = vec![1, 0, 3, 5, 0];
+        t.captures = vec![0, 1, 1, 0, 2];
+        t.ends = vec!["capture", "truncated", "collision", "truncated", "captured"];
+        t.terms = (0..5).map(|i| [i as f64, 1.0, 0.0, -1.0]).collect();
+        t.shaping = vec![0.5, 0.25, 0.5, 0.0, 0.0];
+        let r = t.finish_folded(7, 90, 2, &[Some(0), Some(1), Some(0), Some(1), None], 4);
+        assert_eq!((r.episode, r.steps, r.stage), (7, 90, 2));
+        assert_eq!(r.rewards, [5.0, 10.0, 16.0, 0.0]);
+        assert_eq!(r.near_steps, [4, 5, 0, 0]);
+        assert_eq!(r.captures, [1, 1, 2, 0]);
+        assert_eq!(r.ends, ["collision", "truncated", "captured", "absent"]);
+        assert_eq!(r.terms[0], [2.0, 2.0, 0.0, -2.0]);
+        assert_eq!(r.terms[1], [4.0, 2.0, 0.0, -2.0]);
+        assert_eq!(r.shaping, [1.0, 0.25, 0.0, 0.0]);
+        // The training's own game: every vehicle in its own column.
+        let mut t = Tally::new(3);
+        t.rewards = vec![1.0, 2.0, 3.0];
+        let r = t.finish_folded(0, 1, 2, &[Some(0), Some(1), None], 4);
+        assert_eq!(r.rewards, [1.0, 2.0, 3.0, 0.0]);
+        assert_eq!(r.ends, ["running", "running", "running", "absent"]);
     }
 }

@@ -27,8 +27,11 @@ type Work = Vec<Vec<(usize, Batch)>>;
 struct Games {
     envs: Vec<Env>,
     sizes: Vec<usize>,
-    learners: usize,
-    scripted: Vec<Vec<Box<dyn Policy + Send>>>,
+    /// Each game's vehicles: the learner that drives it, or none (scripted). The driven
+    /// vehicles come first.
+    drivers: Vec<Vec<Option<usize>>>,
+    /// Each game's scripted vehicles and their policies.
+    scripted: Vec<Vec<(usize, Box<dyn Policy + Send>)>>,
     acts: Vec<Vec<Action>>,
     raw: Vec<Vec<[f32; 2]>>,
     phi: Vec<Vec<f64>>,
@@ -47,9 +50,10 @@ struct Games {
 
 impl Games {
     /// One step of every running game among the first `here`: the scripted vehicles act, the
-    /// learners act by `policy` (uniformly at random in the warm-up), the shield sees their
-    /// commands, the games step and every learner's buffer takes its transition. Gives the
-    /// updates of every vehicle it made due.
+    /// learners act by `policy` (uniformly at random in the warm-up) for every vehicle they
+    /// drive, the shield sees their commands, the games step and every learner's buffer takes
+    /// the transitions of the vehicles it drives. Gives the updates of every learner it made
+    /// due.
     fn round<'s>(
         &mut self,
         cfg: &MaisacConfig,
@@ -58,7 +62,6 @@ impl Games {
         policy: impl FnOnce(&[Vec<&[f32]>]) -> Vec<Vec<[f32; 2]>>,
         mut shield: Option<&mut (dyn Shield + 's)>,
     ) -> Result<usize, String> {
-        let learners = self.learners;
         let running: Vec<usize> = (0..here).filter(|&g| self.envs[g].running()).collect();
         for &g in &running {
             let e = &self.envs[g];
@@ -67,29 +70,53 @@ impl Games {
                 self.before[g][i].extend_from_slice(e.obs(i));
                 self.active[g][i] = e.active(i);
             }
-            for i in learners..self.sizes[g] {
-                if self.active[g][i] {
-                    self.acts[g][i] = self.scripted[g][i - learners].act(e, i);
+            for (i, p) in self.scripted[g].iter_mut() {
+                if self.active[g][*i] {
+                    self.acts[g][*i] = p.act(e, *i);
                 }
             }
         }
-        // One pass per group for every learner of every running game; a vehicle that has
-        // left ignores its action.
+        // Every learner's rows: the vehicles it drives in the running games, game by game
+        // (one a game unless `stage2_pursuers` gives the stage-2 games more), padded with its
+        // last row to the longest learner's count, since a group's members act in one pass.
+        let mut rows: Vec<Vec<(usize, usize)>> = vec![Vec::new(); self.buffers.len()];
+        for &g in &running {
+            for (i, d) in self.drivers[g].iter().enumerate() {
+                if let Some(k) = d {
+                    rows[*k].push((g, i));
+                }
+            }
+        }
+        // One pass per group for every driven vehicle of every running game; a vehicle that
+        // has left ignores its action.
         let policy_acts = if self.steps < cfg.warmup {
             None
         } else {
-            let obs: Vec<Vec<&[f32]>> =
-                (0..learners).map(|i| running.iter().map(|&g| self.before[g][i].as_slice()).collect()).collect();
+            let longest = rows.iter().map(Vec::len).max().unwrap_or(0);
+            let obs: Vec<Vec<&[f32]>> = rows
+                .iter()
+                .map(|r| {
+                    let mut o: Vec<&[f32]> = r.iter().map(|&(g, i)| self.before[g][i].as_slice()).collect();
+                    while o.len() < longest {
+                        o.push(o[o.len() - 1]);
+                    }
+                    o
+                })
+                .collect();
             Some(policy(&obs))
         };
-        for (r, &g) in running.iter().enumerate() {
-            for i in 0..learners {
+        let mut next_row = vec![0usize; rows.len()];
+        for &g in &running {
+            for i in 0..self.sizes[g] {
+                let Some(k) = self.drivers[g][i] else { continue };
+                let row = next_row[k];
+                next_row[k] += 1;
                 if !self.active[g][i] {
                     continue;
                 }
                 let a = match &policy_acts {
                     None => [self.rng.random_range(-1.0..1.0f32), self.rng.random_range(-1.0..1.0f32)],
-                    Some(p) => p[i][r],
+                    Some(p) => p[k][row],
                 };
                 self.raw[g][i] = a;
                 let lim = self.envs[g].limits(self.envs[g].role(i));
@@ -114,15 +141,13 @@ impl Games {
                     continue;
                 }
                 self.tallies[g].see(e, i);
-                if i >= learners {
-                    continue;
-                }
+                let Some(k) = self.drivers[g][i] else { continue };
                 let (r, next_phi) = cfg.shaping.reward(e, i, self.phi[g][i], cfg.sac.gamma, share);
                 let r = r - self.correction[g][i];
                 self.phi[g][i] = next_phi;
                 self.tallies[g].shaped(i, r - e.rewards()[i]);
                 // Truncation is not an end: the learner bootstraps through it.
-                self.buffers[i].push(
+                self.buffers[k].push(
                     &self.before[g][i],
                     &self.raw[g][i],
                     (r * cfg.reward_scale) as f32,
@@ -228,6 +253,12 @@ pub(super) fn train_seeded(
             cfg.stage2_games
         ));
     }
+    if cfg.stage2_pursuers != 0 && cfg.stage2_pursuers < learners {
+        return Err(format!(
+            "stage2_pursuers: expected 0 (the training's) or at least its pursuers ({learners}); found {}",
+            cfg.stage2_pursuers
+        ));
+    }
     let mut envs: Vec<Env> = Vec::with_capacity(ng);
     for g in 0..ng {
         if g < ng - cfg.stage2_games {
@@ -237,6 +268,9 @@ pub(super) fn train_seeded(
             c.stage = 2;
             c.on_capture = None;
             c.evader.v_max = cfg.stage2_evader_v_max;
+            if cfg.stage2_pursuers != 0 {
+                c.pursuers = cfg.stage2_pursuers;
+            }
             envs.push(Env::new(c).map_err(|e| format!("stage2_games: {e}"))?);
         }
     }
@@ -244,21 +278,36 @@ pub(super) fn train_seeded(
         return Err("shield: the training's settings and its filter must come together".into());
     }
     let sizes: Vec<usize> = envs.iter().map(Env::n_agents).collect();
+    // The training's game: vehicle i is learner i's. A stage-2 game with more pursuers: pursuer
+    // k is learner k mod pursuers's, as in the evaluations.
+    let drivers: Vec<Vec<Option<usize>>> = envs
+        .iter()
+        .map(|e| {
+            let driven = if cfg.learn_evaders { e.n_agents() } else { e.config().pursuers };
+            (0..e.n_agents()).map(|i| (i < driven).then_some(i % learners)).collect()
+        })
+        .collect();
     let scripted = envs
         .iter()
-        .map(|e| (learners..e.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(e.role(i), 0)).collect())
+        .zip(&drivers)
+        .map(|(e, d)| {
+            (0..e.n_agents())
+                .filter(|&i| d[i].is_none())
+                .map(|i| (i, mmots_sim::BuiltinPolicy::Scripted.build(e.role(i), 0)))
+                .collect()
+        })
         .collect();
     let games = Games {
+        acts: sizes.iter().map(|&m| vec![Action::default(); m]).collect(),
+        raw: sizes.iter().map(|&m| vec![[0.0; 2]; m]).collect(),
+        phi: sizes.iter().map(|&m| vec![0.0f64; m]).collect(),
+        correction: sizes.iter().map(|&m| vec![0.0f64; m]).collect(),
+        before: sizes.iter().map(|&m| vec![Vec::new(); m]).collect(),
+        active: sizes.iter().map(|&m| vec![false; m]).collect(),
         envs,
         sizes,
-        learners,
+        drivers,
         scripted,
-        acts: vec![vec![Action::default(); n]; ng],
-        raw: vec![vec![[0.0; 2]; n]; ng],
-        phi: vec![vec![0.0f64; n]; ng],
-        correction: vec![vec![0.0f64; n]; ng],
-        before: vec![vec![Vec::new(); n]; ng],
-        active: vec![vec![false; n]; ng],
         buffers,
         tallies: Vec::new(),
         rng: ChaCha8Rng::seed_from_u64(seed),
@@ -305,11 +354,13 @@ pub(super) fn train_seeded(
             for g in 0..here {
                 let ep_seed = seed.wrapping_mul(1_000_003).wrapping_add((first as usize + g) as u64);
                 games.envs[g].reset_in_place(ep_seed).map_err(|e| e.to_string())?;
-                for p in games.scripted[g].iter_mut() {
+                for (_, p) in games.scripted[g].iter_mut() {
                     p.reset(ep_seed);
                 }
-                for (i, p) in games.phi[g].iter_mut().enumerate().take(learners) {
-                    *p = cfg.shaping.potential(&games.envs[g], i);
+                for (i, p) in games.phi[g].iter_mut().enumerate() {
+                    if games.drivers[g][i].is_some() {
+                        *p = cfg.shaping.potential(&games.envs[g], i);
+                    }
                 }
             }
             if ng == 1 {
@@ -347,7 +398,13 @@ pub(super) fn train_seeded(
             }
             let games = &mut b.games;
             for (g, tally) in std::mem::take(&mut games.tallies).into_iter().enumerate() {
-                let rec = tally.finish_padded(first + g as u32, games.envs[g].t(), games.envs[g].config().stage, n);
+                let rec = tally.finish_folded(
+                    first + g as u32,
+                    games.envs[g].t(),
+                    games.envs[g].config().stage,
+                    &games.drivers[g],
+                    n,
+                );
                 after(&rec, &agents)?;
                 history.push(rec);
             }
