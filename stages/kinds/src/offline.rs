@@ -129,6 +129,29 @@ pub struct MaidtParams {
     /// default: the last step's model). `selection.csv` lists the candidates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub select: Option<Selection>,
+    /// The blocks' GELU (default `tanh`, GPT-2's approximation; `exact`).
+    #[serde(default, skip_serializing_if = "Gelu::is_tanh")]
+    pub gelu: Gelu,
+}
+
+/// The GELU of MAIDT's blocks (`gelu`): GPT-2's tanh approximation (the default) or the exact
+/// one, which computes the same function within 1e-3 in about two thirds of the training time
+/// in the reproducible numeric mode (docs/model.md, MAIDT).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Gelu {
+    /// GPT-2's tanh approximation.
+    #[default]
+    Tanh,
+    /// 0.5 x (1 + erf(x / sqrt 2)).
+    Exact,
+}
+
+impl Gelu {
+    /// Whether it is the default (left out of the resolved params, so no key moves).
+    pub fn is_tanh(&self) -> bool {
+        *self == Gelu::Tanh
+    }
 }
 
 /// Behaviour cloning's settings.

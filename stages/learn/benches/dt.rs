@@ -80,6 +80,41 @@ fn bench(c: &mut Criterion) {
             row.expect("one step at least")
         })
         .collect();
+    // A training step at the quick profile's size (K 10, width 64, 2 blocks, batch 32, 38
+    // inputs, 1000-step games): what each of the main job's two MAIDT stages runs 12 000 times.
+    let quick = DtConfig { batch: 32, ..small };
+    let data_quick = OfflineData {
+        obs_dim: d38,
+        act_dim: act,
+        trajectories: (0..20)
+            .map(|_| Trajectory {
+                obs: (0..d38 * 1000).map(|_| rng.random_range(-1.0..1.0f32)).collect(),
+                act: (0..act * 1000).map(|_| rng.random_range(-1.0..1.0f32)).collect(),
+                rew: vec![1.0; 1000],
+                rtg: (0..1000).map(|i| (1000 - i) as f32).collect(),
+                ..Trajectory::default()
+            })
+            .collect(),
+    };
+    let dt_quick = mmots_learn::seeded(2, || DecisionTransformer::new(d38, act, quick, data_quick.normaliser()));
+    let mut opt_quick = dt_quick.optimizer().unwrap();
+    let mut sampler_quick =
+        SegmentSampler::new(&data_quick, &dt_quick.norm, quick.context as usize, quick.rtg_scale, 0).unwrap();
+    g.bench_function("step_quick_k10_width64_layers2_batch32", |b| {
+        b.iter(|| {
+            let seg = sampler_quick.sample(quick.batch);
+            black_box(mmots_learn::seeded(0, || dt_quick.step(&mut opt_quick, &seg)))
+        })
+    });
+    let quick_exact = DtConfig { gelu: mmots_learn::dt::Gelu::Exact, ..quick };
+    let dt_exact = mmots_learn::seeded(2, || DecisionTransformer::new(d38, act, quick_exact, data_quick.normaliser()));
+    let mut opt_exact = dt_exact.optimizer().unwrap();
+    g.bench_function("step_quick_k10_width64_layers2_batch32_exact_gelu", |b| {
+        b.iter(|| {
+            let seg = sampler_quick.sample(quick.batch);
+            black_box(mmots_learn::seeded(0, || dt_exact.step(&mut opt_exact, &seg)))
+        })
+    });
     g.bench_function("act_k10_width64_64_contexts_one_by_one", |b| {
         b.iter(|| {
             for r in &rows {

@@ -15,6 +15,37 @@ use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
 
+/// The GELU of the blocks' MLP: GPT-2's tanh approximation (the default, as the Decision
+/// Transformer's GPT-2 has it) or the exact one, 0.5 x (1 + erf(x / sqrt 2)). The two differ
+/// by less than 1e-3 everywhere; in the reproducible numeric mode (ATen's baseline kernels)
+/// the tanh one costs about a third of a training step at the quick profile's size
+/// (`cargo bench -p mmots-learn --bench dt -- step_quick`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Gelu {
+    /// 0.5 x (1 + tanh(sqrt(2 / pi) (x + 0.044715 x^3))).
+    #[default]
+    Tanh,
+    /// 0.5 x (1 + erf(x / sqrt 2)).
+    Exact,
+}
+
+impl Gelu {
+    /// Whether it is the default (left out of a model card, so that cards of before read and
+    /// write the same).
+    pub fn is_tanh(&self) -> bool {
+        *self == Gelu::Tanh
+    }
+
+    /// libtorch's name of it.
+    fn approximate(self) -> &'static str {
+        match self {
+            Gelu::Tanh => "tanh",
+            Gelu::Exact => "none",
+        }
+    }
+}
+
 /// Settings of a Decision Transformer (the defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DtConfig {
@@ -44,6 +75,9 @@ pub struct DtConfig {
     pub rtg_scale: f64,
     /// Largest timestep the embedding knows (later steps use the last entry).
     pub max_timestep: i64,
+    /// The blocks' GELU.
+    #[serde(default, skip_serializing_if = "Gelu::is_tanh")]
+    pub gelu: Gelu,
 }
 
 impl Default for DtConfig {
@@ -62,6 +96,7 @@ impl Default for DtConfig {
             steps: 5000,
             rtg_scale: 1000.0,
             max_timestep: 6000,
+            gelu: Gelu::Tanh,
         }
     }
 }
@@ -206,7 +241,7 @@ impl DecisionTransformer {
                 let att = crate::dropout(att.softmax(-1, Kind::Float), p, train);
                 let y = att.matmul(&kv.get(1)).transpose(1, 2).reshape([b, k, h]);
                 let xs = x.view([b, k, 3, h]).select(2, 1) + crate::dropout(blk.proj.forward(&y), p, train);
-                let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&xs)).gelu("tanh"));
+                let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&xs)).gelu(self.cfg.gelu.approximate()));
                 let xs = xs + crate::dropout(y, p, train);
                 return self.head.forward(&self.ln_out.forward(&xs)).tanh();
             }
@@ -215,7 +250,7 @@ impl DecisionTransformer {
             let att = crate::dropout(att.softmax(-1, Kind::Float), p, train);
             let y = att.matmul(&qkv.get(2)).permute([0, 2, 1, 3]).reshape([b, 3 * k, h]);
             x = x + crate::dropout(blk.proj.forward(&y), p, train);
-            let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&x)).gelu("tanh"));
+            let y = blk.out.forward(&blk.fc.forward(&blk.ln2.forward(&x)).gelu(self.cfg.gelu.approximate()));
             x = x + crate::dropout(y, p, train);
         }
         let x = self.ln_out.forward(&x).view([b, k, 3, h]).select(2, 1);

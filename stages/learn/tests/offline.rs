@@ -106,6 +106,27 @@ fn the_short_last_block_computes_the_same_actions() {
     assert!(f64::try_from((short - full).abs().max()).unwrap() < 1e-5);
 }
 
+/// The exact GELU (`gelu: exact`) computes the same network within the two functions' gap
+/// (under 1e-3 at every unit), not the same bits, and still learns the data.
+#[test]
+fn the_exact_gelu_is_the_tanh_one_within_its_gap_and_learns() {
+    use mmots_learn::dt::Gelu;
+    let d = data(6, 30, 1, smooth);
+    let tanh = small_dt();
+    let exact = DtConfig { gelu: Gelu::Exact, ..tanh };
+    let a = mmots_learn::seeded(5, || DecisionTransformer::new(4, 2, tanh, d.normaliser()));
+    let b = mmots_learn::seeded(5, || DecisionTransformer::new(4, 2, exact, d.normaliser()));
+    assert!(a.weights() == b.weights(), "the same initialisation");
+    let s = SegmentSampler::new(&d, &a.norm, tanh.context as usize, tanh.rtg_scale, 2).unwrap().sample(64);
+    let gap = f64::try_from((a.forward(&s, false) - b.forward(&s, false)).abs().max()).unwrap();
+    assert!(gap > 0.0 && gap < 1e-2, "exact against tanh GELU: largest action difference {gap}");
+    let probe = SegmentSampler::new(&d, &a.norm, tanh.context as usize, tanh.rtg_scale, 9).unwrap().sample(256);
+    let before = a.loss(&probe, false).double_value(&[]);
+    let (dt, _) = DecisionTransformer::train(&d, &exact, 3, |_, _, _| Ok(())).unwrap();
+    let after = dt.loss(&probe, false).double_value(&[]);
+    assert!(before / after >= 5.0, "the loss fell {:.1}-fold only", before / after);
+}
+
 #[test]
 fn dt_save_then_load_acts_identically_and_weights_are_deterministic() {
     let d = data(3, 20, 4, smooth);

@@ -80,6 +80,10 @@ impl Settings {
                 steps: m.steps,
                 rtg_scale: m.rtg_scale,
                 max_timestep,
+                gelu: match m.gelu {
+                    mmots_kinds::offline::Gelu::Tanh => mmots_learn::dt::Gelu::Tanh,
+                    mmots_kinds::offline::Gelu::Exact => mmots_learn::dt::Gelu::Exact,
+                },
             }),
             OfflineParams::Bc(b) => {
                 Settings::Bc(BcConfig { hidden: b.hidden, lr: b.lr, batch: b.batch, steps: b.steps })
@@ -235,6 +239,12 @@ mod tests {
         let steps = 10_000;
         let dt = DtConfig { steps, ..DtConfig::default() };
         assert_eq!(parse(json!({"algo": "maidt", "steps": steps})), Settings::Maidt(dt));
+        let exact = DtConfig { gelu: mmots_learn::dt::Gelu::Exact, ..dt };
+        assert_eq!(parse(json!({"algo": "maidt", "steps": steps, "gelu": "exact"})), Settings::Maidt(exact));
+        // The default GELU is left out of the card, so the cards of before read and write the
+        // same; the exact one is named.
+        assert!(serde_json::to_value(Settings::Maidt(dt)).unwrap().get("gelu").is_none());
+        assert_eq!(serde_json::to_value(Settings::Maidt(exact)).unwrap()["gelu"], "exact");
         let bc = BcConfig { steps, ..BcConfig::default() };
         assert_eq!(parse(json!({"algo": "bc", "steps": steps})), Settings::Bc(bc));
         let cql = CqlConfig { steps, ..CqlConfig::default() };
