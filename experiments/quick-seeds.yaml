@@ -46,13 +46,13 @@ stages:
     kind: offline
     inputs: {data: expert-data, selection: scenario}
     params:
-      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, gelu: exact, roles: [pursuer],
        select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data, selection: scenario}
     params:
-      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, gelu: exact, roles: [pursuer],
        select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   bc-expert:
     kind: offline

@@ -21,10 +21,12 @@
 # the squared correction the CBF-QP safety filter would make to its command (`shield`,
 # experiments/shield-weight.yaml; the game plays its own command). Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
-# blocks, 6000 steps at lr 1e-3, the count experiments/maidt-steps.yaml chose on validation
-# games); each MAIDT writes the candidate of steps 1000, 2000, ..., 6000 that captures most
-# often in the selection games, 10 with each of 1 to 4 pursuers (`select`, score: capture, the
-# rule maidt-steps.yaml chose the count by, now per training). CQL trains 2000 steps at hidden 64. The `report` stage draws Figs 8
+# blocks, the exact GELU rather than GPT-2's tanh one, for time; 6000 steps at lr 1e-3, the
+# count experiments/maidt-steps.yaml chose on validation games); each MAIDT writes the
+# candidate of steps 1000, 2000, ..., 6000 that captures most often in the selection games, 10
+# with each of 1 to 4 pursuers (`select`, score: capture, the rule maidt-steps.yaml chose the
+# count by, now per training). CQL trains 12 000 steps at hidden 64 in its Lagrangian form with
+# gap 5 (the budget experiments/cql-lagrange.yaml's rule chose). The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
@@ -76,13 +78,13 @@ stages:
     kind: offline
     inputs: {data: expert-data, selection: scenario}
     params:
-      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, gelu: exact, roles: [pursuer],
        select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   maidt-suboptimal:
     kind: offline
     inputs: {data: suboptimal-data, selection: scenario}
     params:
-      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, roles: [pursuer],
+      {algo: maidt, steps: 6000, batch: 32, lr: 0.001, context: 10, width: 64, layers: 2, gelu: exact, roles: [pursuer],
        select: {every: 1000, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, score: capture}}
   bc-expert:
     kind: offline
@@ -91,7 +93,7 @@ stages:
   cql-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: cql, steps: 2000, hidden: 64, batch: 64, roles: [pursuer]}
+    params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
@@ -269,6 +271,9 @@ profiles:
     stages.maidt-suboptimal.params.lr: 0.0001
     stages.maidt-expert.params.select: null
     stages.maidt-suboptimal.params.select: null
+    stages.maidt-expert.params.gelu: tanh
+    stages.maidt-suboptimal.params.gelu: tanh
+    stages.cql-expert.params.cql_gap: null
     stages.bc-expert.params.steps: 5000
     stages.cql-expert.params.steps: 5000
     stages.cql-expert.params.hidden: 256
