@@ -121,10 +121,15 @@ fn the_exact_gelu_is_the_tanh_one_within_its_gap_and_learns() {
     let gap = f64::try_from((a.forward(&s, false) - b.forward(&s, false)).abs().max()).unwrap();
     assert!(gap > 0.0 && gap < 1e-2, "exact against tanh GELU: largest action difference {gap}");
     let probe = SegmentSampler::new(&d, &a.norm, tanh.context as usize, tanh.rtg_scale, 9).unwrap().sample(256);
-    let before = a.loss(&probe, false).double_value(&[]);
-    let (dt, _) = DecisionTransformer::train(&d, &exact, 3, |_, _, _| Ok(())).unwrap();
-    let after = dt.loss(&probe, false).double_value(&[]);
-    assert!(before / after >= 5.0, "the loss fell {:.1}-fold only", before / after);
+    let mut falls = Vec::new();
+    for seed in [3, 4, 5] {
+        let fresh = mmots_learn::seeded(seed, || DecisionTransformer::new(4, 2, exact, d.normaliser()));
+        let before = fresh.loss(&probe, false).double_value(&[]);
+        let (dt, _) = DecisionTransformer::train(&d, &exact, seed, |_, _, _| Ok(())).unwrap();
+        falls.push(before / dt.loss(&probe, false).double_value(&[]));
+    }
+    let m = median(falls.clone());
+    assert!(m >= 10.0, "with the exact GELU the loss did not fall tenfold: median {m:.1} over {falls:.1?}");
 }
 
 #[test]
