@@ -347,8 +347,11 @@ pub fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
             "stage2_pursuers",
             p.stage2_pursuers.is_none_or(|k| k >= p.pursuers && k <= 16 && p.stage2_games > 0),
             format!(
-                "expected {}..=16 (at least the training's pursuers), with stage2_games above 0; found {:?}",
-                p.pursuers, p.stage2_pursuers
+                "expected {}..=16 (at least the training's pursuers), with stage2_games above 0; found {} with \
+                 stage2_games {}",
+                p.pursuers,
+                p.stage2_pursuers.unwrap_or(0),
+                p.stage2_games
             ),
         ),
         (
