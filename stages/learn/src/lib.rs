@@ -129,10 +129,28 @@ pub fn mlp_init(vs: &nn::Path, sizes: &[i64], zeros: bool) -> nn::Sequential {
     for (k, w) in sizes.windows(2).enumerate() {
         seq = seq.add(nn::linear(vs / format!("layer{k}"), w[0], w[1], linear_config(zeros)));
         if k + 2 < sizes.len() {
-            seq = seq.add_fn(|x| x.relu());
+            seq = seq.add_fn(|x| relu(x.shallow_clone()));
         }
     }
     seq
+}
+
+/// ReLU, the same values and gradients as `x.relu()` for every finite input (a negative one
+/// gives -0 for +0, which no sum or product downstream tells apart from +0; only at -inf or
+/// NaN, where the loss is no number already, do they differ), and in a graph as `x` times the mask of `x > 0`,
+/// taken without gradient: its backward is then one multiply. ATen's `threshold_backward`,
+/// ReLU's own backward, takes about 6 ns an element in this build (89 us on [4, 64, 64],
+/// against 6.6 us for the multiply and 13 us for the mask); at the quick profile's size it
+/// was a sixth of a SAC update (`cargo bench -p mmots-learn --bench sac`, docs/guide.md).
+/// Without a graph (acting, targets) it is `relu_`, in place.
+pub fn relu(x: tch::Tensor) -> tch::Tensor {
+    if x.requires_grad() {
+        let mask = tch::no_grad(|| x.gt_scalar_out(&x.empty_like(), 0.0));
+        x * mask
+    } else {
+        let mut x = x;
+        x.relu_()
+    }
 }
 
 /// Mean squared error of `net` on `(x, y)`.
@@ -205,4 +223,40 @@ pub fn flat_weights(stores: &[&nn::VarStore]) -> Vec<f32> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use tch::{Kind, Tensor};
+
+    fn bits(t: &Tensor) -> Vec<u32> {
+        Vec::<f32>::try_from(t.flatten(0, -1)).unwrap().iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// [`super::relu`] in a graph gives `relu`'s values and its gradient bit for bit for every
+    /// finite input, zeros of both signs, subnormals and the extremes included, up to the sign
+    /// of a zero; without a graph, `relu`'s values exactly.
+    #[test]
+    fn relu_by_mask_is_relu_and_its_backward() {
+        let mut v: Vec<f32> = (0..997).map(|i| ((i * 7919) % 2003) as f32 / 100.0 - 10.0).collect();
+        v.extend([0.0, -0.0, 1e-40, -1e-40, f32::MAX, f32::MIN]);
+        let g: Vec<f32> = (0..v.len()).map(|i| ((i * 104_729) % 1009) as f32 / 50.0 - 10.0).collect();
+        let g = Tensor::from_slice(&g);
+        let grads = |f: &dyn Fn(Tensor) -> Tensor| {
+            let x = Tensor::from_slice(&v).set_requires_grad(true);
+            let y = f(x.shallow_clone());
+            (&y * &g).sum(Kind::Float).backward();
+            (y.detach(), x.grad())
+        };
+        let (y_ours, g_ours) = grads(&super::relu);
+        let (y_torch, g_torch) = grads(&|x| x.relu());
+        let same = |a: &Tensor, b: &Tensor| {
+            let zero = |x: u32| x & 0x7fff_ffff == 0;
+            bits(a).iter().zip(bits(b)).all(|(&p, q)| p == q || (zero(p) && zero(q)))
+        };
+        assert!(same(&y_ours, &y_torch), "values");
+        assert!(same(&g_ours, &g_torch), "gradients");
+        let plain = tch::no_grad(|| super::relu(Tensor::from_slice(&v)));
+        assert_eq!(bits(&plain), bits(&Tensor::from_slice(&v).relu()));
+    }
 }

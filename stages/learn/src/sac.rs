@@ -148,7 +148,7 @@ impl Stack {
         for (k, (w, b)) in self.layers.iter().enumerate() {
             h = b.baddbmm(&h, w, 1.0, 1.0);
             if k + 1 < n {
-                h = h.relu_();
+                h = crate::relu(h);
             }
         }
         h
