@@ -44,6 +44,11 @@ mod tests {
         assert_eq!(e.path, "cql_gap");
         let plain = offline.resolve(&json!({"algo": "cql", "steps": 10})).unwrap();
         assert!(plain.get("cql_gap").is_none(), "the fixed weight has no gap: {plain}");
+        assert!(plain.get("cql_tau").is_none(), "the default soft update stays out of the key: {plain}");
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "cql_tau": 1.5})).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("cql_tau", "expected 0 < cql_tau <= 1, found 1.5"));
+        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "cql_tau": 0.01})).unwrap_err();
+        assert_eq!(e.message, "not a setting of bc");
         // Each learner's own defaults are filled in, under its tag; MAIDT's warm-up is a
         // tenth of its steps.
         assert_eq!((&plain["algo"], &plain["q_lr"], &plain["batch"]), (&json!("cql"), &json!(3e-4), &json!(256)));

@@ -205,6 +205,10 @@ pub struct CqlParams {
     /// by a learned multiplier (default: none, the fixed weight).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cql_gap: Option<f64>,
+    /// Soft-update coefficient of the target critics (default: none, 0.005, Kumar et al.
+    /// 2020's; left out of the key then, so the keys of earlier specs stand).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cql_tau: Option<f64>,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roles: Option<Vec<Role>>,
@@ -337,7 +341,19 @@ const SETTINGS: [(&str, &[&str]); 3] = [
     ("bc", &["steps", "batch", "lr", "hidden", "roles"]),
     (
         "cql",
-        &["steps", "batch", "hidden", "cql_weight", "samples", "policy_lr", "q_lr", "reward_scale", "cql_gap", "roles"],
+        &[
+            "steps",
+            "batch",
+            "hidden",
+            "cql_weight",
+            "samples",
+            "policy_lr",
+            "q_lr",
+            "reward_scale",
+            "cql_gap",
+            "cql_tau",
+            "roles",
+        ],
     ),
 ];
 
@@ -408,6 +424,9 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             positive("reward_scale", c.reward_scale)?;
             if let Some(g) = c.cql_gap {
                 positive("cql_gap", g)?;
+            }
+            if let Some(t) = c.cql_tau {
+                range("cql_tau", t > 0.0 && t <= 1.0, t.to_string(), "0 < cql_tau <= 1")?;
             }
         }
     }

@@ -98,6 +98,7 @@ impl Settings {
                 steps: c.steps,
                 reward_scale: c.reward_scale,
                 lagrange: c.cql_gap,
+                tau: c.cql_tau.unwrap_or(CqlConfig::default().tau),
                 ..CqlConfig::default()
             }),
         }
