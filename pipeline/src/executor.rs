@@ -26,14 +26,32 @@ pub enum TaskState<T> {
 /// Runs tasks with dependencies.
 pub trait Executor {
     /// Run every task `i` once all of `deps[i]` are `Done`, calling `work(i)`. Every dependency
-    /// index is smaller than its user's. After `cancel` is set no new task starts; running
-    /// ones are expected to notice it themselves.
+    /// index is smaller than its user's. Of the tasks ready at once, one of higher `rank[i]`
+    /// starts first (equal ranks: the lower index; see [`ranks`]). After `cancel` is set no
+    /// new task starts; running ones are expected to notice it themselves.
     fn execute<T: Send>(
         &self,
         deps: &[Vec<usize>],
+        rank: &[u64],
         work: &(dyn Fn(usize) -> Result<T, StageError> + Sync),
         cancel: &AtomicBool,
     ) -> Vec<TaskState<T>>;
+}
+
+/// The weight of each task's longest chain of users: `weight[i]` plus the largest rank among
+/// the tasks that depend on it (`deps` as for [`Executor::execute`]). Started in this order, a
+/// long chain of heavy tasks (a training, the learners on its data sets) does not wait behind
+/// light tasks that only feed the end of the run (list scheduling by critical path).
+pub fn ranks(deps: &[Vec<usize>], weight: &[u64]) -> Vec<u64> {
+    let mut below = vec![0u64; deps.len()];
+    let mut rank = vec![0u64; deps.len()];
+    for i in (0..deps.len()).rev() {
+        rank[i] = weight[i] + below[i];
+        for &d in &deps[i] {
+            below[d] = below[d].max(rank[i]);
+        }
+    }
+    rank
 }
 
 /// Threads on this machine.
@@ -53,17 +71,20 @@ impl Executor for LocalExecutor {
     fn execute<T: Send>(
         &self,
         deps: &[Vec<usize>],
+        rank: &[u64],
         work: &(dyn Fn(usize) -> Result<T, StageError> + Sync),
         cancel: &AtomicBool,
     ) -> Vec<TaskState<T>> {
         let n = deps.len();
+        assert_eq!(rank.len(), n, "a rank for every task");
         let state: Mutex<Vec<Slot<T>>> = Mutex::new((0..n).map(|_| Slot::Waiting).collect());
         let wake = Condvar::new();
         let jobs = self.jobs.max(1).min(n.max(1));
         std::thread::scope(|s| {
             for _ in 0..jobs {
                 s.spawn(|| loop {
-                    // Pick the first runnable task, settle the ones that can never run.
+                    // Pick the runnable task of the highest rank (the first of them), settle the
+                    // ones that can never run.
                     let mut st = state.lock().unwrap_or_else(|e| e.into_inner());
                     let pick = loop {
                         let mut pick = None;
@@ -87,7 +108,9 @@ impl Executor for LocalExecutor {
                             }
                             if dead {
                                 st[i] = Slot::Finished(TaskState::Skipped);
-                            } else if ready && pick.is_none() {
+                            } else if ready && pick.is_none_or(|p: usize| rank[i] > rank[p]) {
+                                // A task picked before stays waiting.
+                                waiting |= pick.is_some();
                                 pick = Some(i);
                             } else {
                                 waiting = true;
@@ -147,7 +170,7 @@ mod tests {
                 Ok(i * 10)
             }
         };
-        let r = LocalExecutor { jobs: 3 }.execute(&deps, &work, &AtomicBool::new(false));
+        let r = LocalExecutor { jobs: 3 }.execute(&deps, &[0; 5], &work, &AtomicBool::new(false));
         assert_eq!(r[0], TaskState::Done(0));
         assert_eq!(r[3], TaskState::Done(30));
         assert_eq!(r[2], TaskState::Failed("boom".into()));
@@ -169,9 +192,31 @@ mod tests {
             live.fetch_sub(1, Ordering::SeqCst);
             Ok(())
         };
-        LocalExecutor { jobs: 2 }.execute(&deps, &work, &AtomicBool::new(false));
+        LocalExecutor { jobs: 2 }.execute(&deps, &[0; 4], &work, &AtomicBool::new(false));
         assert_eq!(peak.load(Ordering::SeqCst), 2);
-        let r = LocalExecutor { jobs: 2 }.execute(&deps, &work, &AtomicBool::new(true));
+        let r = LocalExecutor { jobs: 2 }.execute(&deps, &[0; 4], &work, &AtomicBool::new(true));
         assert!(r.iter().all(|s| *s == TaskState::Cancelled));
+    }
+
+    /// Of the ready tasks the one of the highest rank starts first; a chain of heavy tasks
+    /// ranks above light tasks that were ready before it in plan order.
+    #[test]
+    fn the_longest_chain_starts_first() {
+        // 0 -> {1, 2, 3, 4}; 4 (heavy) -> 5 (heavy) -> 6; 1, 2, 3 -> 6. Plan order would start
+        // 1, 2, 3 before 4 on one thread.
+        let deps = vec![vec![], vec![0], vec![0], vec![0], vec![0], vec![4], vec![1, 2, 3, 5]];
+        let rank = ranks(&deps, &[1, 1, 1, 1, 100, 100, 1]);
+        assert_eq!(rank, vec![202, 2, 2, 2, 201, 101, 1]);
+        let order = Mutex::new(Vec::new());
+        let work = |i: usize| {
+            order.lock().unwrap().push(i);
+            Ok(())
+        };
+        LocalExecutor { jobs: 1 }.execute(&deps, &rank, &work, &AtomicBool::new(false));
+        assert_eq!(*order.lock().unwrap(), vec![0, 4, 5, 1, 2, 3, 6]);
+        // Equal ranks keep plan order.
+        order.lock().unwrap().clear();
+        LocalExecutor { jobs: 1 }.execute(&deps, &[0; 7], &work, &AtomicBool::new(false));
+        assert_eq!(*order.lock().unwrap(), vec![0, 1, 2, 3, 4, 5, 6]);
     }
 }

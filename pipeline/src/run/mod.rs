@@ -143,6 +143,20 @@ impl Runner<'_> {
         stored_manifests(self.plan, self.kinds, self.store)
     }
 
+    /// The order in which ready instances start ([`crate::executor::ranks`]): each one's
+    /// longest chain of users, an instance that runs in the worker (a training or a learned
+    /// policy's games, minutes to hours) weighing 100 and any other 1. A run's bytes do not
+    /// depend on it, only its wall time.
+    pub(crate) fn ranks(&self, deps: &[Vec<usize>]) -> Vec<u64> {
+        let weight: Vec<u64> = (self.plan.instances.iter())
+            .map(|inst| match self.kinds.get(&inst.kind) {
+                Some(k) if k.isolated(&inst.params) => 100,
+                _ => 1,
+            })
+            .collect();
+        crate::executor::ranks(deps, &weight)
+    }
+
     /// Run the plan with `exec`; writes the lockfile `lock` (if given) with every instance
     /// that has an artifact.
     pub fn run(&self, exec: &impl Executor, opts: &RunOptions, lock: Option<&Path>) -> Result<RunReport> {
@@ -225,7 +239,7 @@ impl Runner<'_> {
             outcomes.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(outcome);
             Ok(())
         };
-        let mut states = exec.execute(&deps, &work, self.cancel);
+        let mut states = exec.execute(&deps, &self.ranks(&deps), &work, self.cancel);
         if self.remote.is_some() {
             // What the run publishes comes down from the remote: the outputs of the instances
             // nothing in the plan reads (reports, final tables) and the data sets to register.

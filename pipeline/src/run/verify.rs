@@ -154,7 +154,7 @@ impl Runner<'_> {
             results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some((m, verdict));
             Ok(())
         };
-        let states = exec.execute(&deps, &work, self.cancel);
+        let states = exec.execute(&deps, &self.ranks(&deps), &work, self.cancel);
         let results = results.into_inner().unwrap_or_else(|e| e.into_inner());
         let mut out = Vec::new();
         for (i, (state, inst)) in states.into_iter().zip(&self.plan.instances).enumerate() {
