@@ -137,8 +137,8 @@ pub fn mlp_init(vs: &nn::Path, sizes: &[i64], zeros: bool) -> nn::Sequential {
 
 /// ReLU, the same values and gradients as `x.relu()` for every finite input (a negative one
 /// gives -0 for +0, which no sum or product downstream tells apart from +0; only at -inf or
-/// NaN, where the loss is no number already, do they differ), and in a graph as `x` times the mask of `x > 0`,
-/// taken without gradient: its backward is then one multiply. ATen's `threshold_backward`,
+/// NaN, where the loss is no number already, do they differ). In a graph it is `x` times the
+/// mask of `x > 0`, taken without gradient: its backward is then one multiply. ATen's `threshold_backward`,
 /// ReLU's own backward, takes about 6 ns an element in this build (89 us on [4, 64, 64],
 /// against 6.6 us for the multiply and 13 us for the mask); at the quick profile's size it
 /// was a sixth of a SAC update (`cargo bench -p mmots-learn --bench sac`, docs/guide.md).
