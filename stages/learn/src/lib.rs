@@ -138,11 +138,12 @@ pub fn mlp_init(vs: &nn::Path, sizes: &[i64], zeros: bool) -> nn::Sequential {
 /// ReLU, the same values and gradients as `x.relu()` for every finite input (a negative one
 /// gives -0 for +0, which no sum or product downstream tells apart from +0; only at -inf or
 /// NaN, where the loss is no number already, do they differ). In a graph it is `x` times the
-/// mask of `x > 0`, taken without gradient: its backward is then one multiply. ATen's `threshold_backward`,
-/// ReLU's own backward, takes about 6 ns an element in this build (89 us on [4, 64, 64],
-/// against 6.6 us for the multiply and 13 us for the mask); at the quick profile's size it
-/// was a sixth of a SAC update (`cargo bench -p mmots-learn --bench sac`, docs/guide.md).
-/// Without a graph (acting, targets) it is `relu_`, in place.
+/// mask of `x > 0`, taken without gradient: its backward is then one multiply. ATen's
+/// `threshold_backward`, ReLU's own backward, was 17.5 % of the samples in a `perf record` of
+/// the quick-size ensemble update (`cargo bench -p mmots-learn --bench sac --
+/// two_as_ensemble_hidden64`, the reproducible mode), and the update bench went from about
+/// 2.3-2.4 ms to 1.9 ms with this (docs/guide.md). Without a graph (acting, targets) it is
+/// `relu_`, in place.
 pub fn relu(x: tch::Tensor) -> tch::Tensor {
     if x.requires_grad() {
         let mask = tch::no_grad(|| x.gt_scalar_out(&x.empty_like(), 0.0));
