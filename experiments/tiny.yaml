@@ -2,7 +2,9 @@
 # on it, evaluations with 1 and 4 pursuers, and a report. Its lockfile is committed, made in the
 # reproducible numeric mode, and `mmots verify experiments/tiny.yaml` recomputes it from an empty
 # store: on any x86-64 machine every output digest should be the committed one (CI checks it).
-# tests/learning.rs runs it too.
+# tests/learning.rs runs it too. Its MAIDT uses the exact GELU, which ATen hands to oneDNN, so
+# that the check covers oneDNN's kernel choice too (docs/guide.md, "The same bytes on every
+# machine").
 name: tiny
 seed: 3
 stages:
@@ -18,7 +20,7 @@ stages:
   maidt:
     kind: offline
     inputs: {data: data}
-    params: {algo: maidt, steps: 6, batch: 4, context: 4, width: 16, layers: 1, roles: [pursuer]}
+    params: {algo: maidt, steps: 6, batch: 4, context: 4, width: 16, layers: 1, gelu: exact, roles: [pursuer]}
   bc:
     kind: offline
     inputs: {data: data}

@@ -16,13 +16,13 @@ export LIBTORCH
 export MMOTS_PYTHON="$TORCH_VENV/bin/python"
 # A target directory outside the clone lets every clone on this machine reuse the heavy builds.
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$MMOTS_CACHE/target}"
-# The reproducible numeric mode's variables (stages/learn/src/numeric.rs), so that the test
+# The reproducible numeric mode's variables (stages/kinds/src/numeric.rs), so that the test
 # binaries of the learners compute as `mmots` does: MKL's COMPATIBLE branch, ATen's baseline
-# kernels, one thread. The `mmots` binary sets them itself (it starts again with them when they
-# are missing), so this only spares it that restart; MMOTS_NUMERIC=fast leaves them out.
+# kernels, oneDNN's SSE4.1 kernels, one thread. The `mmots` binary sets them itself on its
+# worker processes; MMOTS_NUMERIC=fast leaves them out.
 if [ "${MMOTS_NUMERIC:-reproducible}" = fast ]; then
-  unset MKL_CBWR ATEN_CPU_CAPABILITY
+  unset MKL_CBWR ATEN_CPU_CAPABILITY ONEDNN_MAX_CPU_ISA
 else
-  export MKL_CBWR=COMPATIBLE ATEN_CPU_CAPABILITY=default
+  export MKL_CBWR=COMPATIBLE ATEN_CPU_CAPABILITY=default ONEDNN_MAX_CPU_ISA=SSE41
 fi
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 MKL_DYNAMIC=FALSE

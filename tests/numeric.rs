@@ -29,8 +29,13 @@ fn numeric(args: &[&str], env: &[(&str, &str)]) -> serde_json::Value {
 }
 
 /// Variables that would put libtorch in another numeric environment.
-const OTHER: [(&str, &str); 4] =
-    [("MKL_CBWR", "AUTO"), ("ATEN_CPU_CAPABILITY", "avx2"), ("OMP_NUM_THREADS", "2"), ("MKL_NUM_THREADS", "2")];
+const OTHER: [(&str, &str); 5] = [
+    ("MKL_CBWR", "AUTO"),
+    ("ATEN_CPU_CAPABILITY", "avx2"),
+    ("ONEDNN_MAX_CPU_ISA", "AVX2"),
+    ("OMP_NUM_THREADS", "2"),
+    ("MKL_NUM_THREADS", "2"),
+];
 
 #[test]
 fn the_reproducible_mode_is_in_force_whatever_the_environment_says() {
@@ -40,6 +45,8 @@ fn the_reproducible_mode_is_in_force_whatever_the_environment_says() {
         assert_eq!(e["mode"], "reproducible", "{v}");
         assert_eq!(e["mkl_cbwr"], "COMPATIBLE", "{v}");
         assert_eq!(e["aten_capability"], "DEFAULT", "{v}");
+        assert_eq!(e["onednn_max_cpu_isa"], "SSE41", "{v}");
+        assert_eq!(v["key"]["onednn_max_cpu_isa"], "SSE41", "{v}");
         assert_eq!(e["threads"], 1, "{v}");
         assert!(e["mkl"].as_str().is_some_and(|s| s.contains("Intel")), "MKL's version is read: {v}");
         // The key of a reproducible artifact names no processor.
@@ -54,6 +61,7 @@ fn the_fast_mode_uses_the_processors_kernels_and_its_key_names_them() {
         let e = &v["environment"];
         assert_eq!(e["mode"], "fast", "{v}");
         assert_ne!(e["mkl_cbwr"], "COMPATIBLE", "{v}");
+        assert!(e["onednn_max_cpu_isa"].is_null(), "oneDNN picks its kernels: {v}");
         if e["isa"] != "default" {
             assert_ne!(e["aten_capability"], "DEFAULT", "ATen picks vector kernels: {v}");
         }

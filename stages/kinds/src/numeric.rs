@@ -9,8 +9,10 @@
 //! worker process with them ([`Mode::variables`]).
 //!
 //! - [`Mode::Reproducible`] (the default): MKL's COMPATIBLE branch (the one fixed branch every
-//!   x86-64 processor accepts), ATen's `default` (baseline x86-64) kernels, one thread: the
-//!   same bytes on every x86-64 machine.
+//!   x86-64 processor accepts), ATen's `default` (baseline x86-64) kernels, oneDNN's SSE4.1
+//!   kernels (`ONEDNN_MAX_CPU_ISA`: ATen hands some operators to oneDNN whatever its own
+//!   capability, the exact GELU among them, and oneDNN picks its own kernels for the processor
+//!   otherwise), one thread: the same bytes on every x86-64 machine with SSE4.1.
 //! - [`Mode::Fast`]: whatever the processor does best (MKL's and ATen's own choice), one
 //!   thread: the same bytes only on the same kind of processor, so its stage keys carry the
 //!   processor and its kernel path.
@@ -27,11 +29,19 @@ pub const TORCH_VERSION: &str = "2.13.0";
 /// side instead, and a fixed count is part of reproducibility.
 pub const THREADS: i32 = 1;
 
+/// The variable oneDNN reads its widest kernels from at its first use.
+pub const ONEDNN_ISA_ENV: &str = "ONEDNN_MAX_CPU_ISA";
+/// oneDNN's kernels in the reproducible mode: SSE4.1, its narrowest (every x86-64 machine of
+/// the last 15 years has it). Its exact GELU gives three different results with SSE4.1, AVX2
+/// and AVX-512 kernels (docs/guide.md, "The same bytes on every machine").
+pub const ONEDNN_REPRODUCIBLE_ISA: &str = "SSE41";
+
 /// How libtorch computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
-    /// The same bytes on every x86-64 machine (MKL COMPATIBLE, ATen `default`, one thread).
+    /// The same bytes on every x86-64 machine (MKL COMPATIBLE, ATen `default`, oneDNN SSE4.1,
+    /// one thread).
     #[default]
     Reproducible,
     /// The processor's best kernels: the same bytes only on the same processor.
@@ -79,10 +89,12 @@ impl Mode {
             Mode::Reproducible => {
                 v.push(("MKL_CBWR", Some("COMPATIBLE")));
                 v.push(("ATEN_CPU_CAPABILITY", Some("default")));
+                v.push((ONEDNN_ISA_ENV, Some(ONEDNN_REPRODUCIBLE_ISA)));
             }
             Mode::Fast => {
                 v.push(("MKL_CBWR", None));
                 v.push(("ATEN_CPU_CAPABILITY", None));
+                v.push((ONEDNN_ISA_ENV, None));
             }
         }
         v
@@ -93,15 +105,23 @@ impl Mode {
     /// (MKL's branch for it, `mkl_auto_branch`, which only a process with libtorch can read,
     /// and ATen's widest kernels). Does no libtorch work (`mmots status` computes keys too).
     pub fn identity(self, mkl_auto_branch: Option<&str>) -> Identity {
-        let (mkl, aten, cpu) = match self {
-            Mode::Reproducible => ("COMPATIBLE".to_string(), "default".to_string(), None),
-            Mode::Fast => (mkl_auto_branch.unwrap_or("unknown").to_string(), isa().to_string(), Some(cpu_model())),
+        let (mkl, aten, onednn, cpu) = match self {
+            Mode::Reproducible => {
+                ("COMPATIBLE".to_string(), "default".to_string(), ONEDNN_REPRODUCIBLE_ISA.to_string(), None)
+            }
+            Mode::Fast => (
+                mkl_auto_branch.unwrap_or("unknown").to_string(),
+                isa().to_string(),
+                "ALL".to_string(),
+                Some(cpu_model()),
+            ),
         };
         Identity {
             mode: self,
             torch: TORCH_VERSION.into(),
             mkl_cbwr: mkl,
             aten_capability: aten,
+            onednn_max_cpu_isa: onednn,
             threads: THREADS,
             cpu,
         }
@@ -119,6 +139,8 @@ pub struct Identity {
     pub mkl_cbwr: String,
     /// ATen's kernels: `default`, or in the fast mode the best the processor has.
     pub aten_capability: String,
+    /// oneDNN's widest kernels: `SSE41`, or `ALL` (the processor's best) in the fast mode.
+    pub onednn_max_cpu_isa: String,
     /// Thread count.
     pub threads: i32,
     /// The processor's model name (fast mode only).
@@ -142,6 +164,11 @@ pub struct Environment {
     pub mkl_auto_branch: Option<String>,
     /// ATen's kernel capability, read back (`DEFAULT`, `AVX2`, `AVX512`).
     pub aten_capability: Option<String>,
+    /// oneDNN's cap on its kernels, as the process's environment gives it to oneDNN at its
+    /// first use (`SSE41`; none: the processor's best). oneDNN does not export its query, so
+    /// this is the variable, not a read-back. Records made before it existed have none.
+    #[serde(default)]
+    pub onednn_max_cpu_isa: Option<String>,
     /// libtorch's intra-op threads.
     pub threads: i32,
     /// The processor's model name.
@@ -220,8 +247,8 @@ mod tests {
     fn the_fast_identity_names_the_processor_and_the_reproducible_one_does_not() {
         let r = Mode::Reproducible.identity(Some("AVX2"));
         assert_eq!(
-            (r.mkl_cbwr.as_str(), r.aten_capability.as_str(), r.cpu.as_deref()),
-            ("COMPATIBLE", "default", None)
+            (r.mkl_cbwr.as_str(), r.aten_capability.as_str(), r.onednn_max_cpu_isa.as_str(), r.cpu.as_deref()),
+            ("COMPATIBLE", "default", "SSE41", None)
         );
         let f = Mode::Fast.identity(Some("AVX2"));
         assert_eq!(f.cpu, Some(cpu_model()));

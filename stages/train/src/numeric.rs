@@ -1,5 +1,6 @@
 //! The numeric environment libtorch computes in, read back from inside a process that has it
-//! (the worker): MKL's branch, its version, ATen's kernels, libtorch's threads. The modes and
+//! (the worker): MKL's branch, its version, ATen's kernels, oneDNN's cap (its variable),
+//! libtorch's threads. The modes and
 //! what a key carries are `mmots_kinds::numeric`, which needs no libtorch.
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -16,6 +17,7 @@ pub fn read_back(mode: Mode) -> Environment {
         mkl_cbwr: mkl_cbwr_get(1).map(branch_name),
         mkl_auto_branch: mkl_cbwr_auto().map(branch_name),
         aten_capability: aten_capability(),
+        onednn_max_cpu_isa: std::env::var(ONEDNN_ISA_ENV).ok(),
         threads: tch::get_num_threads(),
         cpu: cpu_model(),
         isa: isa().into(),
@@ -37,15 +39,25 @@ pub fn check(mode: Mode) -> Result<Environment, String> {
         (Mode::Reproducible, Some(b)) => b == "COMPATIBLE",
         _ => true,
     };
-    if !aten_ok || !mkl_ok || env.threads != THREADS {
+    let onednn_ok = match mode {
+        Mode::Reproducible => env.onednn_max_cpu_isa.as_deref() == Some(ONEDNN_REPRODUCIBLE_ISA),
+        Mode::Fast => env.onednn_max_cpu_isa.is_none(),
+    };
+    if !aten_ok || !mkl_ok || !onednn_ok || env.threads != THREADS {
         return Err(format!(
-            "numeric mode {mode} is not in force in this process: MKL branch {}, ATen capability {}, {} thread(s) \
-             (expected {}, {}, {THREADS}); start it through `mmots`, which sets them",
+            "numeric mode {mode} is not in force in this process: MKL branch {}, ATen capability {}, \
+             ${ONEDNN_ISA_ENV} {}, {} thread(s) (expected {}, {}, {}, {THREADS}); start it through `mmots`, \
+             which sets them",
             env.mkl_cbwr.as_deref().unwrap_or("unknown"),
             env.aten_capability.as_deref().unwrap_or("unknown"),
+            env.onednn_max_cpu_isa.as_deref().unwrap_or("unset"),
             env.threads,
             want.mkl_cbwr,
-            want.aten_capability
+            want.aten_capability,
+            match mode {
+                Mode::Reproducible => ONEDNN_REPRODUCIBLE_ISA,
+                Mode::Fast => "unset",
+            }
         ));
     }
     Ok(env)
