@@ -33,7 +33,7 @@ stages:
       shaping: {safety: 400, safety_range: 30, current: 1000}
       shield: {penalty: 10}
       suboptimal_at: 0.05
-      select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}

@@ -4,7 +4,8 @@
 #   stage-1 games where each pursuer chases its own slow scripted evader and 2 the stage-2
 #   game with both on one evader; one update of each pursuer per 16 game steps, 3200 episodes
 #   of 500 steps); the expert is the candidate checkpoint that scores best in stage-2 games,
-#   10 with each of 1 to 4 pursuers (`select`), the suboptimal one the checkpoint 5 % into
+#   25 with each of 1 to 4 pursuers (`select`; 10 before experiments/selection-size.yaml's rule
+#   chose 25), the suboptimal one the checkpoint 5 % into
 #   training (episode 159: at 20 % it already played as well as the scripted pursuers,
 #   docs/model.md "The suboptimal checkpoint"); each rolls out a data set of 40 games with 2 pursuers and 1 evader;
 #   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from the data sets;
@@ -66,7 +67,7 @@ stages:
       shaping: {safety: 400, safety_range: 30, current: 1000}
       shield: {penalty: 10}
       suboptimal_at: 0.05
-      select: {every: 160, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000}
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
