@@ -26,9 +26,10 @@
 # count experiments/maidt-steps.yaml chose on validation games); each MAIDT writes the
 # candidate of steps 1000, 2000, ..., 6000 that captures most often in the selection games, 10
 # with each of 1 to 4 pursuers (`select`, score: capture, the rule maidt-steps.yaml chose the
-# count by, now per training). CQL trains 3000 steps at hidden 64 in its Lagrangian form with
-# gap 5 and its critics at lr 1e-4 (the budget and rate experiments/cql-target.yaml's rule
-# chose: its loss is level over the last fifth there). The `report` stage draws Figs 8
+# count by, now per training). CQL trains 8000 steps at hidden 64 in its Lagrangian form with
+# gap 5 and its critics at lr 1e-4 (the rate experiments/cql-target.yaml's rule chose; the
+# budget experiments/cql-budget-25.yaml's rule chose on this expert's data: the first at which
+# its loss is level over the last fifth, 3000 before). The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
@@ -95,7 +96,7 @@ stages:
   cql-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, roles: [pursuer]}
+    params: {algo: cql, steps: 8000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
