@@ -6,7 +6,9 @@ variables and again with one more variable that moves a library's kernel choice,
     V="MKL_CBWR=COMPATIBLE ATEN_CPU_CAPABILITY=default ONEDNN_MAX_CPU_ISA=SSE41 OMP_NUM_THREADS=1"
     env $V $MMOTS_PYTHON scripts/numeric-probe.py > a
     env $V ONEDNN_MAX_CPU_ISA=AVX2 $MMOTS_PYTHON scripts/numeric-probe.py > b
-    diff a b        # nothing: the cap is in force; without the first cap: the exact GELU moves
+    diff a b        # the exact GELU and the gradient through it: oneDNN's kernels moved them
+
+(`env` takes the last value of a variable, so the second run has oneDNN's AVX2 kernels.)
 """
 import hashlib
 import struct

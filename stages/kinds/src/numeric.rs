@@ -13,8 +13,8 @@
 //!   kernels (`ONEDNN_MAX_CPU_ISA`: ATen hands some operators to oneDNN whatever its own
 //!   capability, the exact GELU among them, and oneDNN picks its own kernels for the processor
 //!   otherwise), one thread: the same bytes on every x86-64 machine with SSE4.1.
-//! - [`Mode::Fast`]: whatever the processor does best (MKL's and ATen's own choice), one
-//!   thread: the same bytes only on the same kind of processor, so its stage keys carry the
+//! - [`Mode::Fast`]: whatever the processor does best (MKL's, ATen's and oneDNN's own
+//!   choice), one thread: the same bytes only on the same kind of processor, so its stage keys carry the
 //!   processor and its kernel path.
 
 use std::fmt;

@@ -1,7 +1,7 @@
 //! The numeric environment libtorch computes in, read back from inside a process that has it
 //! (the worker): MKL's branch, its version, ATen's kernels, oneDNN's cap (its variable),
-//! libtorch's threads. The modes and
-//! what a key carries are `mmots_kinds::numeric`, which needs no libtorch.
+//! libtorch's threads. The modes and what a key carries are `mmots_kinds::numeric`, which
+//! needs no libtorch.
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 
