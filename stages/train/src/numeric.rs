@@ -39,10 +39,9 @@ pub fn check(mode: Mode) -> Result<Environment, String> {
         (Mode::Reproducible, Some(b)) => b == "COMPATIBLE",
         _ => true,
     };
-    let onednn_ok = match mode {
-        Mode::Reproducible => env.onednn_max_cpu_isa.as_deref() == Some(ONEDNN_REPRODUCIBLE_ISA),
-        Mode::Fast => env.onednn_max_cpu_isa.is_none(),
-    };
+    // What the mode's variables give oneDNN (`None`: the variable removed).
+    let want_onednn = mode.variables().into_iter().find(|(k, _)| *k == ONEDNN_ISA_ENV).and_then(|(_, v)| v);
+    let onednn_ok = env.onednn_max_cpu_isa.as_deref() == want_onednn;
     if !aten_ok || !mkl_ok || !onednn_ok || env.threads != THREADS {
         return Err(format!(
             "numeric mode {mode} is not in force in this process: MKL branch {}, ATen capability {}, \
@@ -54,10 +53,7 @@ pub fn check(mode: Mode) -> Result<Environment, String> {
             env.threads,
             want.mkl_cbwr,
             want.aten_capability,
-            match mode {
-                Mode::Reproducible => ONEDNN_REPRODUCIBLE_ISA,
-                Mode::Fast => "unset",
-            }
+            want_onednn.unwrap_or("unset")
         ));
     }
     Ok(env)
