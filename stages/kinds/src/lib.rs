@@ -49,6 +49,11 @@ mod tests {
         assert_eq!((e.path.as_str(), e.message.as_str()), ("cql_tau", "expected 0 < cql_tau <= 1, found 1.5"));
         let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "cql_tau": 0.01})).unwrap_err();
         assert_eq!(e.message, "not a setting of bc");
+        assert!(plain.get("bc_start").is_none(), "no warm start stays out of the key: {plain}");
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_start": 11})).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("bc_start", "expected 1..=10 (steps), found 11"));
+        let warm = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_start": 4})).unwrap();
+        assert_eq!(warm["bc_start"], 4);
         // Each learner's own defaults are filled in, under its tag; MAIDT's warm-up is a
         // tenth of its steps.
         assert_eq!((&plain["algo"], &plain["q_lr"], &plain["batch"]), (&json!("cql"), &json!(3e-4), &json!(256)));

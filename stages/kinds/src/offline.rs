@@ -209,6 +209,11 @@ pub struct CqlParams {
     /// 2020's; left out of the key then, so the keys of earlier specs stand).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cql_tau: Option<f64>,
+    /// The actor's warm start (Kumar et al. 2020's code, `policy_eval_start`): its first this
+    /// many steps learn the data's actions by likelihood, the critics learn throughout
+    /// (default: none, left out of the key).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bc_start: Option<u32>,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roles: Option<Vec<Role>>,
@@ -352,6 +357,7 @@ const SETTINGS: [(&str, &[&str]); 3] = [
             "reward_scale",
             "cql_gap",
             "cql_tau",
+            "bc_start",
             "roles",
         ],
     ),
@@ -427,6 +433,9 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             }
             if let Some(t) = c.cql_tau {
                 range("cql_tau", t > 0.0 && t <= 1.0, t.to_string(), "0 < cql_tau <= 1")?;
+            }
+            if let Some(n) = c.bc_start {
+                range("bc_start", (1..=c.steps).contains(&n), n.to_string(), &format!("1..={} (steps)", c.steps))?;
             }
         }
     }

@@ -4,17 +4,18 @@
 //! `weight * (logsumexp_a Q(s, a) - Q(s, a_data))`, with the log-sum-exp estimated from
 //! `samples` uniform actions and `samples` actions of the policy at s and at s' each, importance
 //! weighted by their densities. With `lagrange` the weight's multiplier is a dual variable that
-//! holds the weighted term near a target (the Lagrangian form).
+//! holds the weighted term near a target (the Lagrangian form). With `bc_start` the actor's
+//! first steps learn the data's actions by likelihood (the warm start of Kumar et al.'s code).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn;
+use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
 use crate::replay::Batch;
-use crate::sac::{squashed_sample, TwinCritic};
+use crate::sac::{squash, squashed_log_prob, squashed_sample, TwinCritic};
 use crate::sac_core::{CoreShape, SacCore};
 
 /// Settings of CQL.
@@ -46,6 +47,12 @@ pub struct CqlConfig {
     /// instead of being pushed down without bound (default: none, a fixed weight).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lagrange: Option<f64>,
+    /// A warm start of the actor (Kumar et al. 2020's code, `policy_eval_start`): for its first
+    /// this many steps the actor learns the data's actions by likelihood, `alpha log pi(a~|s) -
+    /// log pi(a_data|s)`, instead of following the critics; the critics and the temperature
+    /// learn throughout (default: none, the actor follows the critics from the first step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bc_start: Option<u32>,
 }
 
 impl Default for CqlConfig {
@@ -62,6 +69,7 @@ impl Default for CqlConfig {
             steps: 5000,
             reward_scale: 0.01,
             lagrange: None,
+            bc_start: None,
         }
     }
 }
@@ -75,6 +83,8 @@ pub struct Cql {
     dual: Option<Dual>,
     /// Observation normaliser.
     pub norm: Normaliser,
+    /// Updates done, for `bc_start`.
+    updates: u32,
 }
 
 /// The dual variable of the Lagrangian form.
@@ -126,7 +136,7 @@ impl Cql {
                 Some(Dual { _vs: vs, log_alpha, opt })
             }
         };
-        Ok(Self { cfg, core, dual, norm })
+        Ok(Self { cfg, core, dual, norm, updates: 0 })
     }
 
     /// Train on `data`; returns the learner and the curve of its critic loss (TD plus the
@@ -214,10 +224,20 @@ impl Cql {
         self.core.critic_opt.backward_step(&critic_loss);
         // Actor and temperature, as in SAC (eqs 30, 32).
         self.core.critic_vs.freeze();
-        let (a_new, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &b.obs);
-        let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
-        let actor_loss = (&alpha * &logp - q_new).mean(Kind::Float);
+        let warm = self.cfg.bc_start.is_some_and(|n| self.updates < n);
+        let (actor_loss, logp) = if warm {
+            // The warm start: the data's actions by likelihood, the entropy term as in SAC.
+            let out = self.core.actor.forward(&b.obs);
+            let (_, logp) = squash(&out, self.core.act_dim);
+            let logp_data = squashed_log_prob(&out, self.core.act_dim, &b.act);
+            ((&alpha * &logp - logp_data).mean(Kind::Float), logp)
+        } else {
+            let (a_new, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &b.obs);
+            let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
+            ((&alpha * &logp - q_new).mean(Kind::Float), logp)
+        };
         self.core.actor_opt.backward_step(&actor_loss);
+        self.updates += 1;
         self.core.critic_vs.unfreeze();
         let alpha_loss = -(&self.core.log_alpha * (logp.detach() - self.core.act_dim as f64)).mean(Kind::Float);
         self.core.alpha_opt.backward_step(&alpha_loss);
@@ -245,6 +265,15 @@ impl Cql {
                 .critic
                 .forward(&Tensor::cat(&[self.norm.tensor(obs), act.shallow_clone()], 1))
                 .amin([0i64].as_slice(), false)
+        })
+    }
+
+    /// The actor's mean action, tanh of the Gaussian's mean, at raw observations `obs` [N, d]:
+    /// the action an evaluation plays.
+    pub fn mean_action(&self, obs: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            let out = self.core.actor.forward(&self.norm.tensor(obs));
+            out.split(self.core.act_dim, -1)[0].tanh()
         })
     }
 

@@ -208,6 +208,29 @@ pub(crate) fn squash(out: &Tensor, act_dim: i64) -> (Tensor, Tensor) {
     (a, log_n - corr)
 }
 
+/// The log-probability [.., 1] of actions `act` in [-1, 1] under the tanh-squashed Gaussian of
+/// an actor's output (`squash`'s density, evaluated at given actions rather than drawn ones).
+/// Actions are first pulled `ACT_EDGE` inside the interval: at +-1 the pre-squash value is
+/// infinite, and an expert that saturates its commands gives many such actions.
+pub(crate) fn squashed_log_prob(out: &Tensor, act_dim: i64, act: &Tensor) -> Tensor {
+    let parts = out.split(act_dim, -1);
+    let (mean, log_std) = (&parts[0], parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX));
+    let a = act.clamp(-1.0 + ACT_EDGE, 1.0 - ACT_EDGE);
+    let u = a.atanh();
+    let z = (u - mean) / log_std.exp();
+    let log_n = (z.pow_tensor_scalar(2) * -0.5 - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
+        [-1i64].as_slice(),
+        true,
+        Kind::Float,
+    );
+    let corr =
+        (a.pow_tensor_scalar(2) * -1.0 + (1.0 + 1e-6)).log().sum_dim_intlist([-1i64].as_slice(), true, Kind::Float);
+    log_n - corr
+}
+
+/// How far inside [-1, 1] `squashed_log_prob` moves an action first (atanh(1 - 1e-4) = 4.95).
+const ACT_EDGE: f64 = 1e-4;
+
 pub(crate) fn sorted_vars(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
     let mut v: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
     v.sort_by(|a, b| a.0.cmp(&b.0));

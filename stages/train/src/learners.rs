@@ -99,6 +99,7 @@ impl Settings {
                 reward_scale: c.reward_scale,
                 lagrange: c.cql_gap,
                 tau: c.cql_tau.unwrap_or(CqlConfig::default().tau),
+                bc_start: c.bc_start,
                 ..CqlConfig::default()
             }),
         }
