@@ -71,6 +71,36 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.0001, bc_start: 6000, roles: [pursuer]}
+  # Added after the first run, by rule 2: the control is level first at N = 3000; the warm
+  # start at no N above 6000, so it is out. `cql-a1e4-bc6000-6000` is its actor at the end of
+  # the warm start (6000 steps, all of them by likelihood), played to see what the warm start
+  # gave before the critics took over; it decides nothing.
+  cql-a1e4-3000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.0001, roles: [pursuer]}
+  cql-a1e4-bc6000-6000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 6000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.0001, bc_start: 6000, roles: [pursuer]}
+  # And the same likelihood fit at BC's rate (1e-3, 2000 steps, all of them the warm start),
+  # to tell the rate from the fit; it decides nothing either.
+  cql-bc-a1e3-2000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 2000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, roles: [pursuer]}
+  val-cql-bc-a1e3-2000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-bc-a1e3-2000}
+    params: {episodes: 50, policy: cql, label: cql (actor 1e-3; 2000 steps; all the warm start; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-a1e4-3000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-a1e4-3000}
+    params: {episodes: 50, policy: cql, label: cql (actor 1e-4; 3000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-a1e4-bc6000-6000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-a1e4-bc6000-6000}
+    params: {episodes: 50, policy: cql, label: cql (actor 1e-4; the warm start's 6000 steps alone; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
   val-cql:
     kind: evaluate
     inputs: {scenario: scenario, model: cql}
@@ -86,8 +116,11 @@ stages:
   summary:
     kind: summary
     inputs:
-      evals: [val-cql, val-cql-a1e4, val-cql-a1e4-bc6000]
+      evals: [val-cql, val-cql-a1e4, val-cql-a1e4-bc6000, val-cql-a1e4-3000, val-cql-a1e4-bc6000-6000, val-cql-bc-a1e3-2000]
 sweeps:
   stages.val-cql.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e4.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e4-bc6000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-a1e4-3000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-a1e4-bc6000-6000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-bc-a1e3-2000.params.pursuers: [1, 2, 3, 4]
