@@ -197,15 +197,21 @@ pub(crate) fn squash(out: &Tensor, act_dim: i64) -> (Tensor, Tensor) {
     let eps = crate::draw(|| Tensor::randn_like(mean));
     let u = mean + &std * &eps;
     let a = u.tanh();
-    // log N(u; mean, std) - sum log(1 - tanh(u)^2): the change of variables of the squash.
-    let log_n = (eps.pow_tensor_scalar(2) * -0.5 - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
+    let logp = squashed_density(&eps, &log_std, &a);
+    (a, logp)
+}
+
+/// log N(u; mean, std) - sum log(1 - tanh(u)^2), the change of variables of the squash, from
+/// z = (u - mean) / std, the log standard deviation and a = tanh(u); summed over the last axis.
+fn squashed_density(z: &Tensor, log_std: &Tensor, a: &Tensor) -> Tensor {
+    let log_n = (z.pow_tensor_scalar(2) * -0.5 - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
         [-1i64].as_slice(),
         true,
         Kind::Float,
     );
     let corr =
         (a.pow_tensor_scalar(2) * -1.0 + (1.0 + 1e-6)).log().sum_dim_intlist([-1i64].as_slice(), true, Kind::Float);
-    (a, log_n - corr)
+    log_n - corr
 }
 
 /// The log-probability [.., 1] of actions `act` in [-1, 1] under the tanh-squashed Gaussian of
@@ -218,14 +224,7 @@ pub(crate) fn squashed_log_prob(out: &Tensor, act_dim: i64, act: &Tensor) -> Ten
     let a = act.clamp(-1.0 + ACT_EDGE, 1.0 - ACT_EDGE);
     let u = a.atanh();
     let z = (u - mean) / log_std.exp();
-    let log_n = (z.pow_tensor_scalar(2) * -0.5 - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
-        [-1i64].as_slice(),
-        true,
-        Kind::Float,
-    );
-    let corr =
-        (a.pow_tensor_scalar(2) * -1.0 + (1.0 + 1e-6)).log().sum_dim_intlist([-1i64].as_slice(), true, Kind::Float);
-    log_n - corr
+    squashed_density(&z, &log_std, &a)
 }
 
 /// How far inside [-1, 1] `squashed_log_prob` moves an action first (atanh(1 - 1e-4) = 4.95).
