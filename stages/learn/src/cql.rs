@@ -15,7 +15,7 @@ use tch::{Kind, Tensor};
 
 use crate::offline::{LossCurve, Normaliser, OfflineData};
 use crate::replay::Batch;
-use crate::sac::{squash, squashed_log_prob, squashed_sample, TwinCritic};
+use crate::sac::{mean_action, squash, squashed_log_prob, squashed_sample, TwinCritic};
 use crate::sac_core::{CoreShape, SacCore};
 
 /// Settings of CQL.
@@ -271,10 +271,7 @@ impl Cql {
     /// The actor's mean action, tanh of the Gaussian's mean, at raw observations `obs` [N, d]:
     /// the action an evaluation plays.
     pub fn mean_action(&self, obs: &Tensor) -> Tensor {
-        tch::no_grad(|| {
-            let out = self.core.actor.forward(&self.norm.tensor(obs));
-            out.split(self.core.act_dim, -1)[0].tanh()
-        })
+        tch::no_grad(|| mean_action(&self.core.actor.forward(&self.norm.tensor(obs)), self.core.act_dim))
     }
 
     /// Save the actor (safetensors): what acting needs.

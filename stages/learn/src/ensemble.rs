@@ -42,7 +42,8 @@ fn act_rows(actor: &Stack, vehicles: i64, act_dim: i64, flat: &[f32], rows: i64,
     tch::no_grad(|| {
         let o = Tensor::from_slice(flat).view([vehicles, rows, -1]);
         let out = actor.forward(&o);
-        let a = if deterministic { out.split(act_dim, -1)[0].tanh() } else { crate::sac::squash(&out, act_dim).0 };
+        let a =
+            if deterministic { crate::sac::mean_action(&out, act_dim) } else { crate::sac::squash(&out, act_dim).0 };
         Vec::<f32>::try_from(a.flatten(0, -1)).expect("float tensor")
     })
 }
