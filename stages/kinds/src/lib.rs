@@ -54,6 +54,13 @@ mod tests {
         assert_eq!((e.path.as_str(), e.message.as_str()), ("bc_start", "expected 1..=10 (steps), found 11"));
         let warm = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_start": 4})).unwrap();
         assert_eq!(warm["bc_start"], 4);
+        assert!(warm.get("bc_fit").is_none(), "the likelihood fit stays out of the key: {warm}");
+        let mse = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_start": 4, "bc_fit": "mse"})).unwrap();
+        assert_eq!(mse["bc_fit"], "mse");
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_fit": "mse"})).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("bc_fit", "a fit of the warm start needs bc_start"));
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_start": 4, "bc_fit": "l2"})).unwrap_err();
+        assert!(e.message.contains("unknown variant `l2`, expected `likelihood` or `mse`"), "{}", e.message);
         // Each learner's own defaults are filled in, under its tag; MAIDT's warm-up is a
         // tenth of its steps.
         assert_eq!((&plain["algo"], &plain["q_lr"], &plain["batch"]), (&json!("cql"), &json!(3e-4), &json!(256)));

@@ -147,6 +147,24 @@ pub enum Gelu {
     Exact,
 }
 
+/// How CQL's warm start fits the data's actions (`bc_fit`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BcFit {
+    /// -log pi(a_data|s), Kumar et al. 2020's code.
+    #[default]
+    Likelihood,
+    /// The squared error of the mean action, tanh of the Gaussian's mean (BC's loss).
+    Mse,
+}
+
+impl BcFit {
+    /// Whether it is the default (left out of the resolved params, so no key moves).
+    pub fn is_likelihood(&self) -> bool {
+        *self == BcFit::Likelihood
+    }
+}
+
 impl Gelu {
     /// Whether it is the default (left out of the resolved params, so no key moves).
     pub fn is_tanh(&self) -> bool {
@@ -214,6 +232,11 @@ pub struct CqlParams {
     /// (default: none, left out of the key).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bc_start: Option<u32>,
+    /// How the warm start fits the data's actions (needs `bc_start`): by likelihood (the
+    /// default, Kumar et al.'s code; left out of the key) or by the squared error of the mean
+    /// action, BC's loss.
+    #[serde(default, skip_serializing_if = "BcFit::is_likelihood")]
+    pub bc_fit: BcFit,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roles: Option<Vec<Role>>,
@@ -358,6 +381,7 @@ const SETTINGS: [(&str, &[&str]); 3] = [
             "cql_gap",
             "cql_tau",
             "bc_start",
+            "bc_fit",
             "roles",
         ],
     ),
@@ -436,6 +460,9 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             }
             if let Some(n) = c.bc_start {
                 range("bc_start", (1..=c.steps).contains(&n), n.to_string(), &format!("1..={} (steps)", c.steps))?;
+            }
+            if c.bc_start.is_none() && !c.bc_fit.is_likelihood() {
+                return Err(ParamError::new("bc_fit", "a fit of the warm start needs bc_start"));
             }
         }
     }

@@ -5,7 +5,8 @@
 //! `samples` uniform actions and `samples` actions of the policy at s and at s' each, importance
 //! weighted by their densities. With `lagrange` the weight's multiplier is a dual variable that
 //! holds the weighted term near a target (the Lagrangian form). With `bc_start` the actor's
-//! first steps learn the data's actions by likelihood (the warm start of Kumar et al.'s code).
+//! first steps learn the data's actions, by likelihood (the warm start of Kumar et al.'s code)
+//! or by BC's squared error (`bc_mse`).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -53,6 +54,11 @@ pub struct CqlConfig {
     /// learn throughout (default: none, the actor follows the critics from the first step).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bc_start: Option<u32>,
+    /// How the warm start fits the data's actions: by likelihood (false, the default, Kumar et
+    /// al.'s code) or by the squared error of the mean action (true, BC's loss); the entropy
+    /// term is the same in both.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub bc_mse: bool,
 }
 
 impl Default for CqlConfig {
@@ -70,6 +76,7 @@ impl Default for CqlConfig {
             reward_scale: 0.01,
             lagrange: None,
             bc_start: None,
+            bc_mse: false,
         }
     }
 }
@@ -226,11 +233,18 @@ impl Cql {
         self.core.critic_vs.freeze();
         let warm = self.cfg.bc_start.is_some_and(|n| self.updates < n);
         let (actor_loss, logp) = if warm {
-            // The warm start: the data's actions by likelihood, the entropy term as in SAC.
+            // The warm start: the data's actions by likelihood or by BC's squared error of the
+            // mean action, the entropy term as in SAC.
             let out = self.core.actor.forward(&b.obs);
             let (_, logp) = squash(&out, self.core.act_dim);
-            let logp_data = squashed_log_prob(&out, self.core.act_dim, &b.act);
-            ((&alpha * &logp - logp_data).mean(Kind::Float), logp)
+            let loss = if self.cfg.bc_mse {
+                let fit = (mean_action(&out, self.core.act_dim) - &b.act).pow_tensor_scalar(2).mean(Kind::Float);
+                (&alpha * &logp).mean(Kind::Float) + fit
+            } else {
+                let logp_data = squashed_log_prob(&out, self.core.act_dim, &b.act);
+                (&alpha * &logp - logp_data).mean(Kind::Float)
+            };
+            (loss, logp)
         } else {
             let (a_new, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &b.obs);
             let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);

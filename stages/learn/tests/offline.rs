@@ -221,31 +221,35 @@ fn cql_values_actions_outside_the_data_below_sac() {
 
 #[test]
 fn cqls_warm_start_brings_the_actor_to_the_data() {
-    // With `bc_start` covering the whole run the actor learns the data's actions by likelihood:
-    // its mean action ends far nearer them than where it started. (That the default keeps its
-    // bytes is what the committed lockfiles' CQL stages check.)
+    // With `bc_start` covering the whole run the actor learns the data's actions, by likelihood
+    // or by BC's squared error (`bc_mse`): its mean action ends far nearer them than where it
+    // started. (That the default keeps its bytes is what the committed lockfiles' CQL stages
+    // check.)
     let d = data(20, 50, 6, smooth);
     let tr = d.transitions();
     let n = 500i64;
     let obs = Tensor::from_slice(&tr.obs[..(n * 4) as usize]).view([n, 4]);
     let data_act = Tensor::from_slice(&tr.act[..(n * 2) as usize]).view([n, 2]);
     let steps = 800;
-    let cfg = CqlConfig {
-        hidden: 32,
-        batch: 64,
-        steps,
-        policy_lr: 1e-3,
-        reward_scale: 1.0,
-        bc_start: Some(steps),
-        ..CqlConfig::default()
-    };
     let err = |c: &Cql| (c.mean_action(&obs) - &data_act).pow_tensor_scalar(2).mean(Kind::Float).double_value(&[]);
-    for seed in [1, 2, 3] {
-        let start = mmots_learn::seeded(seed, || Cql::new(4, 2, cfg, d.normaliser()).unwrap());
-        let (cloned, _) = Cql::train(&d, &cfg, seed).unwrap();
-        let (e0, e) = (err(&start), err(&cloned));
-        eprintln!("seed {seed}: squared error of the mean action {e0:.4} at the start, {e:.4} after the warm start");
-        assert!(e < 0.25 * e0, "seed {seed}: {e} against {e0} at the start");
+    for bc_mse in [false, true] {
+        let cfg = CqlConfig {
+            hidden: 32,
+            batch: 64,
+            steps,
+            policy_lr: 1e-3,
+            reward_scale: 1.0,
+            bc_start: Some(steps),
+            bc_mse,
+            ..CqlConfig::default()
+        };
+        for seed in [1, 2, 3] {
+            let start = mmots_learn::seeded(seed, || Cql::new(4, 2, cfg, d.normaliser()).unwrap());
+            let (cloned, _) = Cql::train(&d, &cfg, seed).unwrap();
+            let (e0, e) = (err(&start), err(&cloned));
+            eprintln!("mse {bc_mse}, seed {seed}: squared error of the mean action {e0:.4} at the start, {e:.4} after");
+            assert!(e < 0.25 * e0, "mse {bc_mse}, seed {seed}: {e} against {e0} at the start");
+        }
     }
 }
 

@@ -100,6 +100,7 @@ impl Settings {
                 lagrange: c.cql_gap,
                 tau: c.cql_tau.unwrap_or(CqlConfig::default().tau),
                 bc_start: c.bc_start,
+                bc_mse: c.bc_fit == mmots_kinds::offline::BcFit::Mse,
                 ..CqlConfig::default()
             }),
         }
