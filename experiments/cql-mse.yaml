@@ -77,6 +77,13 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 2000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  # Added after the first run, by rule 2: `cql-a1e3-mse2000` is level first at N = 3000 (both
+  # pursuers, `loss-level.py`), and at 8000, and at no other N from 3000 to 12 000;
+  # `cql-a1e4-mse6000` at no N, so it is out.
+  cql-a1e3-mse2000-3000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
   val-cql:
     kind: evaluate
     inputs: {scenario: scenario, model: cql}
@@ -93,12 +100,17 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-a1e3-mse2000-2000}
     params: {episodes: 50, policy: cql, label: cql (actor 1e-3; the warm start by mse alone; 2000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-a1e3-mse2000-3000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-a1e3-mse2000-3000}
+    params: {episodes: 50, policy: cql, label: cql (actor 1e-3; warm start 2000 by mse; 3000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
   summary:
     kind: summary
     inputs:
-      evals: [val-cql, val-cql-a1e4-mse6000, val-cql-a1e3-mse2000, val-cql-a1e3-mse2000-2000]
+      evals: [val-cql, val-cql-a1e4-mse6000, val-cql-a1e3-mse2000, val-cql-a1e3-mse2000-2000, val-cql-a1e3-mse2000-3000]
 sweeps:
   stages.val-cql.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e4-mse6000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e3-mse2000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e3-mse2000-2000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-a1e3-mse2000-3000.params.pursuers: [1, 2, 3, 4]
