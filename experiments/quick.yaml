@@ -26,10 +26,12 @@
 # count experiments/maidt-steps.yaml chose on validation games); each MAIDT writes the
 # candidate of steps 1000, 2000, ..., 6000 that captures most often in the selection games, 10
 # with each of 1 to 4 pursuers (`select`, score: capture, the rule maidt-steps.yaml chose the
-# count by, now per training). CQL trains 8000 steps at hidden 64 in its Lagrangian form with
-# gap 5 and its critics at lr 1e-4 (the rate experiments/cql-target.yaml's rule chose; the
-# budget experiments/cql-budget-25.yaml's rule chose on this expert's data: the first at which
-# its loss is level over the last fifth, 3000 before). The `report` stage draws Figs 8
+# count by, now per training). CQL trains at hidden 64 in its Lagrangian form with gap 5 and
+# its critics at lr 1e-4 (the rate experiments/cql-target.yaml's rule chose); its actor at lr
+# 1e-3 starts with 2000 steps of BC's squared error on the data's actions (`bc_start`,
+# `bc_fit: mse`) and then follows the critics, 3000 steps in all (experiments/cql-mse.yaml's
+# rule chose the variant and the budget: the first at which its loss is level over the last
+# fifth; 8000 steps of an actor at 3e-5 with no warm start before). The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers.
@@ -96,7 +98,7 @@ stages:
   cql-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: cql, steps: 8000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, roles: [pursuer]}
+    params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
@@ -278,6 +280,9 @@ profiles:
     stages.maidt-suboptimal.params.gelu: tanh
     stages.cql-expert.params.cql_gap: null
     stages.cql-expert.params.q_lr: 0.0003
+    stages.cql-expert.params.policy_lr: 0.00003
+    stages.cql-expert.params.bc_start: null
+    stages.cql-expert.params.bc_fit: likelihood
     stages.bc-expert.params.steps: 5000
     stages.cql-expert.params.steps: 5000
     stages.cql-expert.params.hidden: 256
