@@ -84,6 +84,17 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  # Added after the adoption, to decide nothing: the likelihood fit (the default `bc_fit`) in
+  # the adopted variant's place (actor 1e-3, 2000 warm steps), at 12 000 and 3000 steps, to
+  # tell whether the fit matters once the actor follows the critics at this rate.
+  cql-a1e3-lik2000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, roles: [pursuer]}
+  cql-a1e3-lik2000-3000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, roles: [pursuer]}
   val-cql:
     kind: evaluate
     inputs: {scenario: scenario, model: cql}
@@ -104,13 +115,23 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-a1e3-mse2000-3000}
     params: {episodes: 50, policy: cql, label: cql (actor 1e-3; warm start 2000 by mse; 3000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-a1e3-lik2000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-a1e3-lik2000}
+    params: {episodes: 50, policy: cql, label: cql (actor 1e-3; warm start 2000 by likelihood; 12000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-a1e3-lik2000-3000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-a1e3-lik2000-3000}
+    params: {episodes: 50, policy: cql, label: cql (actor 1e-3; warm start 2000 by likelihood; 3000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
   summary:
     kind: summary
     inputs:
-      evals: [val-cql, val-cql-a1e4-mse6000, val-cql-a1e3-mse2000, val-cql-a1e3-mse2000-2000, val-cql-a1e3-mse2000-3000]
+      evals: [val-cql, val-cql-a1e4-mse6000, val-cql-a1e3-mse2000, val-cql-a1e3-mse2000-2000, val-cql-a1e3-mse2000-3000, val-cql-a1e3-lik2000, val-cql-a1e3-lik2000-3000]
 sweeps:
   stages.val-cql.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e4-mse6000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e3-mse2000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e3-mse2000-2000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-a1e3-mse2000-3000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-a1e3-lik2000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-a1e3-lik2000-3000.params.pursuers: [1, 2, 3, 4]

@@ -28,7 +28,10 @@ def main():
         table = list(csv.reader(f))
     head, rows = table[0], [[float(x) for x in r] for r in table[1:]]
     budgets = [int(b) for b in sys.argv[2].split(",")] if len(sys.argv) > 2 else [int(rows[-1][0])]
+    last = int(rows[-1][0])
     for n in budgets:
+        if n > last:
+            sys.exit(f"{sys.argv[1]}: budget {n} is beyond the last step it logs ({last})")
         parts, level = [], True
         for col in range(1, len(head)):
             a, b, ends, line = movement(rows, col, n)
