@@ -4,7 +4,8 @@
 # store: on any x86-64 machine every output digest should be the committed one (CI checks it).
 # tests/learning.rs runs it too. Its MAIDT uses the exact GELU, which ATen hands to oneDNN, so
 # that the check covers oneDNN's kernel choice too (docs/guide.md, "The same bytes on every
-# machine").
+# machine"). Its CQL starts with quick.yaml's warm start (3 steps by BC's squared error, then 2
+# following the critics), so that the check covers both of CQL's actor losses.
 name: tiny
 seed: 3
 stages:
@@ -28,7 +29,7 @@ stages:
   cql:
     kind: offline
     inputs: {data: data}
-    params: {algo: cql, steps: 5, hidden: 16, batch: 16}
+    params: {algo: cql, steps: 5, hidden: 16, batch: 16, bc_start: 3, bc_fit: mse}
   eval-maidt:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt}
