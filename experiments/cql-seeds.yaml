@@ -44,6 +44,13 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  # The same CQL for 12 000 steps, to read from its loss.csv at which budgets it is level on
+  # each seed's data (`loss-level.py LOSS.csv 3000,4000,...,12000`); it is not played. Seed 0's
+  # has the key of experiments/cql-mse.yaml's `cql-a1e3-mse2000`, so it comes from that cache.
+  cql-expert-12000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
   eval-cql-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
