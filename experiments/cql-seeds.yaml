@@ -51,6 +51,21 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  # And with its critics at a third of their rate (q_lr 3e-5), to see whether a slower critic
+  # settles on every seed's data (measured 2026-12-20 after the runs above; it decides nothing).
+  # Both 12 000-step CQLs are played on the validation games (the selection seeds).
+  cql-q3e5-12000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.00003, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  val-cql-expert-12000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert-12000}
+    params: {episodes: 50, policy: cql, label: cql (12000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-q3e5-12000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-q3e5-12000}
+    params: {episodes: 50, policy: cql, label: cql (critics 3e-5; 12000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
   eval-cql-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
@@ -62,8 +77,10 @@ stages:
   summary:
     kind: summary
     inputs:
-      evals: [eval-cql-expert, eval-cql-expert-filter]
+      evals: [eval-cql-expert, eval-cql-expert-filter, val-cql-expert-12000, val-cql-q3e5-12000]
 sweeps:
   seed: [0, 1, 2]
   stages.eval-cql-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-cql-expert-filter.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-expert-12000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-q3e5-12000.params.pursuers: [1, 2, 3, 4]
