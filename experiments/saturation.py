@@ -1,7 +1,7 @@
 """How many of a data set's pursuer commands lie at the edge of the action box: the share with
 |a| > 0.99 after the scaling CQL's actor sees (speed a = action_v / 1.5 - 1, turn a = action_w
-/ 2: `from_command` with the pursuer limits v 0..3 m/s, w_max 2 rad/s that `mmots scenario` prints). The figure the comment on `ACT_EDGE` in
-stages/learn/src/sac.rs and docs/model.md's CQL notes quote.
+/ 2: `from_command` with the pursuer limits v 0..3 m/s and w_max 2 rad/s that `mmots scenario`
+prints). The figure the comment on `ACT_EDGE` in stages/learn/src/sac.rs quotes.
 
     python3 experiments/saturation.py DATA.parquet   (needs pyarrow, e.g. scripts/env.sh's venv)
 """
