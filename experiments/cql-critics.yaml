@@ -13,6 +13,14 @@
 # 3. quick.yaml's CQL takes it if its capture rate summed over the four cells is higher than
 #    quick's CQL's on the same games (1.50, experiments/cql-mse.yaml); otherwise quick.yaml's CQL
 #    stays. The evaluation seeds decide nothing.
+# Result: 0.04 / 0.18 / 0.24 / 0.28 (0.74) against 1.50, so quick's CQL stayed.
+# A second rule for the same critics, written after that result and before this one's run (so
+# it is a second look at the same validation games, and says so):
+# 1. N is now the largest budget (in 1000s, up to 12 000) at which loss-level.py says "level"
+#    for `cql-q3e5-12000` on all three seeds' data: 6000 (7000 moves on seeds 1 and 2; read
+#    from the same loss.csv files before these stages were written).
+# 2. `cql-q3e5-6000` is trained N steps and played on the same validation games.
+# 3. quick.yaml's CQL takes it if its summed capture is higher than 1.50; otherwise it stays.
 # `mmots run experiments/cql-critics.yaml`; `mmots outputs experiments/cql-critics.yaml` names
 # the summary.
 name: cql-critics
@@ -57,6 +65,10 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.00003, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  cql-q3e5-6000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 6000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.00003, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
   val-cql:
     kind: evaluate
     inputs: {scenario: scenario, model: cql}
@@ -65,10 +77,15 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-q3e5-3000}
     params: {episodes: 50, policy: cql, label: cql (critics 3e-5; 3000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
+  val-cql-q3e5-6000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-q3e5-6000}
+    params: {episodes: 50, policy: cql, label: cql (critics 3e-5; 6000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 2000000}
   summary:
     kind: summary
     inputs:
-      evals: [val-cql, val-cql-q3e5-3000]
+      evals: [val-cql, val-cql-q3e5-3000, val-cql-q3e5-6000]
 sweeps:
   stages.val-cql.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-q3e5-3000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-q3e5-6000.params.pursuers: [1, 2, 3, 4]
