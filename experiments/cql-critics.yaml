@@ -21,6 +21,8 @@
 #    from the same loss.csv files before these stages were written).
 # 2. `cql-q3e5-6000` is trained N steps and played on the same validation games.
 # 3. quick.yaml's CQL takes it if its summed capture is higher than 1.50; otherwise it stays.
+# Result: 0.10 / 0.24 / 0.32 / 0.56 (1.22), with 0.80-2.64 contact ends a game, against 1.50:
+# not adopted either (6000 steps took 319 s here, beside a build).
 # `mmots run experiments/cql-critics.yaml`; `mmots outputs experiments/cql-critics.yaml` names
 # the summary.
 name: cql-critics
