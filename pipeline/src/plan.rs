@@ -250,6 +250,13 @@ fn check_sweeps(file: &SpecFile, spec: &Spec) -> Result<(), SpecError> {
             if !spec.stages.contains_key(stage) {
                 return Err(file.error(&format!("sweeps.{path}"), format!("no stage named '{stage}'")));
             }
+            // A stage `like` this one would keep one instance with the unswept params.
+            if let Some((copy, _)) = spec.stages.iter().find(|(_, s)| s.like.as_deref() == Some(stage)) {
+                return Err(file.error(
+                    &format!("sweeps.{path}"),
+                    format!("stage '{copy}' is like '{stage}' and would not follow this sweep; sweep 'seed', or write '{copy}' out"),
+                ));
+            }
         }
         if values.is_empty() || values.len() > 10_000 {
             return Err(

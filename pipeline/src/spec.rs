@@ -54,8 +54,17 @@ pub enum ExecutorChoice {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StageSpec {
-    /// Kind of stage (`scenario`, `rollout`, ...).
+    /// Kind of stage (`scenario`, `rollout`, ...); with `like`, the other stage's, and it may
+    /// be left out.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub kind: String,
+    /// Another stage this one copies: its kind, inputs and params, as a profile leaves them,
+    /// with this stage's `params` merged over them (mappings key by key, any other value
+    /// replaced) and its `inputs` replacing theirs by name. So that two stages that must train
+    /// the same way are written once (quick.yaml's `train-suboptimal: {like: train, params:
+    /// {stop: suboptimal}}`). The other stage may not itself be `like` a third, nor be swept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub like: Option<String>,
     /// Parameters, checked by the kind.
     #[serde(default = "empty_object")]
     pub params: Value,
@@ -161,8 +170,62 @@ impl SpecFile {
         }
     }
 
-    /// The spec with profile `name` applied.
+    /// The spec with profile `name` applied, and every stage `like` another resolved into a
+    /// stage of its own (kind, inputs, params).
     pub fn with_profile(&self, name: Option<&str>) -> Result<Spec, SpecError> {
+        let profiled = self.profiled(name)?;
+        self.resolve_likes(profiled, name)
+    }
+
+    /// Every `like` stage with its kind, inputs and params filled in from the stage it names.
+    fn resolve_likes(&self, mut spec: Spec, profile: Option<&str>) -> Result<Spec, SpecError> {
+        let with = |m: String| match profile {
+            Some(p) => format!("{m} (with profile {p})"),
+            None => m,
+        };
+        let known = || spec.stages.keys().map(String::as_str).collect::<Vec<_>>().join(", ");
+        let mut resolved = Vec::new();
+        for (name, st) in &spec.stages {
+            let Some(of) = &st.like else {
+                if st.kind.is_empty() {
+                    return Err(self.error(&format!("stages.{name}"), "expected `kind: <kind>` or `like: <stage>`"));
+                }
+                continue;
+            };
+            let at = format!("stages.{name}.like");
+            let Some(base) = spec.stages.get(of) else {
+                return Err(self.error(&at, format!("no stage named '{of}' (known: {})", known())));
+            };
+            if of == name {
+                return Err(self.error(&at, "a stage cannot be like itself"));
+            }
+            if let Some(third) = &base.like {
+                return Err(self.error(&at, format!("stage '{of}' is itself like '{third}': name '{third}'")));
+            }
+            if !st.kind.is_empty() && st.kind != base.kind {
+                return Err(self.error(
+                    &format!("stages.{name}.kind"),
+                    with(format!("expected '{}', the kind of '{of}' (or leave it out)", base.kind)),
+                ));
+            }
+            if !st.params.is_object() {
+                return Err(self.error(&format!("stages.{name}.params"), "expected a mapping"));
+            }
+            let mut params = base.params.clone();
+            merge(&mut params, &st.params);
+            let mut inputs = base.inputs.clone();
+            inputs.extend(st.inputs.clone());
+            resolved
+                .push((name.clone(), StageSpec { kind: base.kind.clone(), like: Some(of.clone()), params, inputs }));
+        }
+        for (name, st) in resolved {
+            spec.stages.insert(name, st);
+        }
+        Ok(spec)
+    }
+
+    /// The spec with profile `name`'s overrides set.
+    fn profiled(&self, name: Option<&str>) -> Result<Spec, SpecError> {
         let Some(name) = name else { return Ok(self.spec.clone()) };
         let Some(overrides) = self.spec.profiles.get(name) else {
             let known: Vec<&str> = self.spec.profiles.keys().map(String::as_str).collect();
@@ -194,6 +257,23 @@ impl SpecFile {
         }
         serde_json::from_value(doc)
             .map_err(|e| self.error(&format!("profiles.{name}"), format!("after applying the profile: {e}")))
+    }
+}
+
+/// `over` merged into `base`: mappings key by key, any other value replaced.
+fn merge(base: &mut Value, over: &Value) {
+    match (base, over) {
+        (Value::Object(b), Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v.clone(),
     }
 }
 

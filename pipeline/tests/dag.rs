@@ -315,6 +315,61 @@ fn semantic_errors_name_the_path_and_line() {
     }
 }
 
+#[test]
+fn a_stage_like_another_copies_it_as_the_profile_leaves_it() {
+    let k = kinds(1, 0);
+    let text = "name: t\nseed: 1\nstages:\n  src:\n    kind: text\n    params: {text: ab, n: 2, tag: {a: 1, b: 2}}\n  copy:\n    like: src\n    params: {n: 3, tag: {b: 5}}\n  len:\n    kind: len\n    inputs: {src: src}\n  len2:\n    like: len\n    inputs: {src: copy}\nprofiles:\n  big:\n    stages.src.params.text: xyz\n";
+    let file = SpecFile::parse("t.yaml", text).unwrap();
+    for (profile, want) in [(None, "ab"), (Some("big"), "xyz")] {
+        let p = plan(&file, profile, &k).unwrap();
+        let inst = |id: &str| p.instances.iter().find(|i| i.id == id).unwrap();
+        // The other stage's params as the profile leaves them, this one's merged over them.
+        assert_eq!(inst("copy").kind, "text");
+        assert_eq!(inst("copy").params, serde_json::json!({"text": want, "n": 3, "tag": {"a": 1, "b": 5}}));
+        assert_eq!(inst("src").params["n"], 2, "the original is left as it was");
+        // Inputs: the other stage's, replaced by name.
+        let at = |id: &str| p.instances.iter().position(|i| i.id == id).unwrap();
+        assert_eq!(inst("len2").inputs["src"], [at("copy")]);
+        assert_eq!(inst("len").inputs["src"], [at("src")]);
+    }
+    let bad = |from: &str, to: &str| {
+        let t = text.replace(from, to);
+        plan(&SpecFile::parse("t.yaml", &t).unwrap(), None, &k).unwrap_err().to_string()
+    };
+    let cases = [
+        (
+            "like: src\n    params: {n: 3",
+            "like: nope\n    params: {n: 3",
+            "t.yaml:8: stages.copy.like: no stage named 'nope'",
+        ),
+        (
+            "like: src\n    params: {n: 3",
+            "like: copy\n    params: {n: 3",
+            "stages.copy.like: a stage cannot be like itself",
+        ),
+        ("like: len\n", "like: copy\n", "stages.len2.like: stage 'copy' is itself like 'src': name 'src'"),
+        (
+            "like: src\n",
+            "like: src\n    kind: len\n",
+            "stages.copy.kind: expected 'text', the kind of 'src' (or leave it out)",
+        ),
+        (
+            "kind: len\n    inputs: {src: src}",
+            "inputs: {src: src}",
+            "t.yaml:10: stages.len: expected `kind: <kind>` or `like: <stage>`",
+        ),
+        (
+            "profiles:",
+            "sweeps:\n  stages.src.params.n: [1, 2]\nprofiles:",
+            "sweeps.stages.src.params.n: stage 'copy' is like 'src' and would not follow this sweep",
+        ),
+    ];
+    for (from, to, want) in cases {
+        let e = bad(from, to);
+        assert!(e.contains(want), "expected '{want}' in '{e}'");
+    }
+}
+
 fn verify(p: &Plan, k: &Kinds, store: &Store, lock: &mmots_pipeline::Lockfile, only: Option<&str>) -> Vec<VerifyLine> {
     let cancel = AtomicBool::new(false);
     let scratch_dir = tempfile::tempdir().unwrap();
