@@ -340,3 +340,70 @@ fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
         "the checkpoint is removed once the artifact is published"
     );
 }
+
+/// A training with the quick profile's kind of settings and a stage `like` it that stops at
+/// its suboptimal checkpoint (as quick.yaml's `train-suboptimal`), and a rollout of each.
+const STOPPED: &str = r#"
+name: stopped
+seed: 3
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
+  train:
+    kind: maisac
+    inputs: {scenario: scenario, selection: scenario}
+    params: {episodes: 14, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000, games: 3, utd: 0.5,
+      learn_evaders: false, stage2_games: 1, shaping: {safety: 400}, shield: {penalty: 10}, suboptimal_at: 0.5,
+      select: {episodes: 1, pursuers: [2], every: 4, max_steps: 60}}
+  early:
+    like: train
+    params: {stop: suboptimal}
+  data:
+    kind: rollout
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 60}
+  data-early:
+    kind: rollout
+    inputs: {scenario: scenario, model: early}
+    params: {episodes: 2, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 60}
+"#;
+
+#[test]
+fn a_training_stopped_at_its_suboptimal_checkpoint_gives_that_checkpoints_bytes() {
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::write(ws.path().join("stopped.yaml"), STOPPED).unwrap();
+    mmots(ws.path(), &["run", "stopped.yaml", "--quiet"]);
+    let read = |inst: &str, file: &str| std::fs::read(output(ws.path(), "stopped.yaml", inst, file)).unwrap();
+    // Episode floor(0.5 x 13) = 6 is in the third round of 3 games, so the stop is after 9.
+    let card: serde_json::Value = serde_json::from_slice(&read("early", "model.json")).unwrap();
+    assert_eq!(card["suboptimal"][0], 6, "{card}");
+    assert!(card.get("expert").is_none() && card.get("selection").is_none(), "no expert: {card}");
+    let whole: serde_json::Value = serde_json::from_slice(&read("train", "model.json")).unwrap();
+    assert_eq!(whole["suboptimal"], card["suboptimal"], "{whole}");
+    for p in ["pursuer_0", "pursuer_1"] {
+        let f = format!("suboptimal-{p}.safetensors");
+        assert!(read("early", &f) == read("train", &f), "{f} differs from the whole training's");
+    }
+    assert!(read("data-early", "data.parquet") == read("data", "data.parquet"));
+    // Its history is the whole training's first 9 episodes.
+    let (h, w) = (
+        String::from_utf8(read("early", "history.csv")).unwrap(),
+        String::from_utf8(read("train", "history.csv")).unwrap(),
+    );
+    assert_eq!(h.lines().count(), 1 + 9, "{h}");
+    assert!(w.starts_with(&h) && w.lines().count() == 1 + 14, "{h}\n{w}");
+    let listing = mmots(ws.path(), &["outputs", "stopped.yaml"]);
+    assert!(!listing.lines().any(|l| l.starts_with("early ") && l.contains("expert-")), "{listing}");
+    // Its expert is asked for by name, and refused.
+    let bad = STOPPED.replace(
+        "model: early}\n    params: {episodes: 2, policy: suboptimal",
+        "model: early}\n    params: {episodes: 2, policy: expert",
+    );
+    std::fs::write(ws.path().join("bad.yaml"), bad).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_mmots")).current_dir(ws.path()).args(["run", "bad.yaml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("stopped at its suboptimal checkpoint") && err.contains("data-early"),
+        "{err}"
+    );
+}

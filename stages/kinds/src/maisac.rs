@@ -26,8 +26,8 @@ pub const HISTORY: OutputSpec = OutputSpec::file("history.csv");
 /// The model card: the trained vehicles, their observation sizes, the expert's and the
 /// suboptimal checkpoint's episodes and rewards.
 pub const MODEL_CARD: OutputSpec = OutputSpec::file("model.json");
-/// The expert's actor, one file a trained vehicle.
-pub const EXPERT: OutputSpec = OutputSpec::file("expert-*.safetensors");
+/// The expert's actor, one file a trained vehicle (none with `stop: suboptimal`).
+pub const EXPERT: OutputSpec = OutputSpec::optional("expert-*.safetensors");
 /// The suboptimal checkpoint's actor, one file a trained vehicle.
 pub const SUBOPTIMAL: OutputSpec = OutputSpec::file("suboptimal-*.safetensors");
 /// The candidates played when the expert is picked by playing (`select`).
@@ -129,7 +129,42 @@ training_params! {
         /// training; docs/model.md, "A safety filter in training").
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub shield: Option<ShieldParams>,
+        /// Where the training stops early ([`Stop`]; default: it trains every episode).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub stop: Option<Stop>,
     }
+}
+
+impl MaisacParams {
+    /// The episode after which the suboptimal checkpoint is taken.
+    pub fn suboptimal_episode(&self) -> u32 {
+        (self.suboptimal_at * (self.episodes - 1) as f64).floor() as u32
+    }
+
+    /// Episodes this stage plays: all of them, or with `stop` up to the end of the round of
+    /// `games` that holds the suboptimal episode.
+    pub fn trained_episodes(&self) -> u32 {
+        match self.stop {
+            None => self.episodes,
+            Some(Stop::Suboptimal) => {
+                let g = self.games.max(1) as u32;
+                self.episodes.min((self.suboptimal_episode() / g + 1) * g)
+            }
+        }
+    }
+}
+
+/// The `stop` parameter: a training that ends early and writes only what it has by then.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stop {
+    /// Stop after the round of games that holds the suboptimal checkpoint's episode and write
+    /// that checkpoint alone (its actors, `model.json` with no expert, and `history.csv` up to
+    /// the stop); no candidate is played. Every weight up to there is the whole training's, so
+    /// a stage `like` the training with `stop: suboptimal` gives the suboptimal checkpoint's
+    /// bytes early, and what reads it can run while the training goes on (quick.yaml's
+    /// `train-suboptimal`).
+    Suboptimal,
 }
 
 /// The `shield` parameter: every learner's command passes through the CBF-QP filter
@@ -423,7 +458,10 @@ impl StageKind for MaisacKind {
         }
     }
     fn work_units(&self, params: &Value) -> u64 {
-        params["episodes"].as_u64().unwrap_or(1)
+        match parse(params) {
+            Ok(p) => p.trained_episodes() as u64,
+            Err(_) => params["episodes"].as_u64().unwrap_or(1),
+        }
     }
     fn isolated(&self, _: &Value) -> bool {
         self.run.is_none()

@@ -56,14 +56,17 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         stage2_evader_v_max: p.stage2_evader_v_max,
         stage2_pursuers: p.stage2_pursuers.unwrap_or(0),
         shield: p.shield.as_ref().map(|sh| ShieldConfig { penalty: sh.penalty, execute: sh.execute }),
+        stop_after: p.stop.map(|_| p.suboptimal_episode()),
     };
+    // `stop: suboptimal`: the suboptimal checkpoint alone; no expert, no candidate played.
+    let stopped = p.stop.is_some();
     let mut filter = p.shield.as_ref().map(|sh| CbfShield(mmots_safety::SafetyFilter::new(sh.filter)));
     let learners = if p.learn_evaders { env.n_agents() } else { np };
-    let sub_ep = (p.suboptimal_at * (p.episodes - 1) as f64).floor() as u32;
+    let sub_ep = p.suboptimal_episode();
     let out = ctx.out_dir;
     let mut picker = match &p.select {
-        Some(sel) => Some(Picker::new(ctx, sel)?),
-        None => None,
+        Some(sel) if !stopped => Some(Picker::new(ctx, sel)?),
+        _ => None,
     };
     let mut st = Kept { best: None, sub: None, csv: history_header(&names) };
     // Go on from a checkpoint of this key, if a killed run left one.
@@ -91,7 +94,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         // Interrupted (Ctrl-C, or the SIGTERM of a cluster's time limit): a checkpoint
         // first, so that the next run loses nothing.
         let cancelled = ctx.cancelled();
-        if snap.episodes_done() >= p.episodes || (!cancelled && last_checkpoint.elapsed() < every) {
+        if snap.episodes_done() >= p.trained_episodes() || (!cancelled && last_checkpoint.elapsed() < every) {
             return Ok(());
         }
         let pk = picker.borrow();
@@ -121,7 +124,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
                 st.best = Some((rec.episode, pr));
             }
             match picker.borrow_mut().as_mut() {
-                None if record => save("expert", agents)?,
+                None if record && !stopped => save("expert", agents)?,
                 None => {}
                 Some(pk) => {
                     let candidate = record || (rec.episode + 1) % pk.sel.every == 0;
@@ -147,10 +150,12 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
     let Kept { best, sub, csv } = st.into_inner();
     let picker = picker.into_inner();
     let (expert, selection) = match picker {
-        None => (best.expect("at least one episode"), None),
+        None if stopped => (None, None),
+        None => (Some(best.expect("at least one episode")), None),
         Some(pk) => {
             std::fs::write(out.join(maisac::SELECTION_CSV.name), pk.csv()).map_err(|e| e.to_string())?;
-            pk.finish()
+            let (expert, card) = pk.finish();
+            (Some(expert), card)
         }
     };
     let card = ModelCard {

@@ -43,6 +43,11 @@ impl TrainedModel for Model {
     ) -> Result<Box<dyn Policy + Send>, String> {
         let t = self.pick(role, k, obs_dim)?;
         match (&self.card, Algo::of(which)) {
+            (Card::Maisac(c), None) if which == PolicyChoice::Expert && c.expert.is_none() => Err(format!(
+                "policy 'expert' needs a whole training; model {} stopped at its suboptimal checkpoint \
+                 (`stop: suboptimal`) and has no expert",
+                self.instance
+            )),
             (Card::Maisac(c), None) => {
                 let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
                 let actor =
@@ -78,7 +83,7 @@ impl TrainedModel for Model {
     fn training(&self, which: PolicyChoice) -> Option<(u32, f64)> {
         let card = self.maisac()?;
         match which {
-            PolicyChoice::Expert => Some(card.expert),
+            PolicyChoice::Expert => card.expert,
             PolicyChoice::Suboptimal => Some(card.suboptimal),
             _ => None,
         }
@@ -94,8 +99,10 @@ pub struct ModelCard {
     pub obs_dims: Vec<usize>,
     /// Hidden width of the actors.
     pub hidden: i64,
-    /// Episode whose checkpoint is the expert, and its total pursuer reward.
-    pub expert: (u32, f64),
+    /// Episode whose checkpoint is the expert, and its total pursuer reward (none: a training
+    /// with `stop: suboptimal`, which has no expert).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert: Option<(u32, f64)>,
     /// Episode whose checkpoint is the suboptimal policy, and its total pursuer reward.
     pub suboptimal: (u32, f64),
     /// How the expert was picked, when it was picked by playing (`select`).
@@ -293,7 +300,7 @@ mod tests {
             agents: vec![("pursuer_0".into(), Role::Pursuer)],
             obs_dims: vec![3],
             hidden: 8,
-            expert: (4, 1.5),
+            expert: Some((4, 1.5)),
             suboptimal: (1, -2.0),
             selection: None,
         };

@@ -344,7 +344,9 @@ pub(super) fn train_seeded(
                 }
             });
         }
-        while round * (ng as u32) < cfg.episodes {
+        // `stop_after`: no round starts after the one that holds that episode.
+        let last = cfg.stop_after.map_or(cfg.episodes, |e| cfg.episodes.min(e.saturating_add(1)));
+        while round * (ng as u32) < last {
             let first = round * ng as u32;
             let here = (cfg.episodes - first).min(ng as u32) as usize;
             b.here = here;
