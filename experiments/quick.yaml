@@ -71,13 +71,19 @@ stages:
       shield: {penalty: 10}
       suboptimal_at: 0.05
       select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  # The same training, stopped after the round that holds the suboptimal checkpoint (the same
+  # weights, docs/pipeline.md "A stage like another"), so that the suboptimal data, its MAIDT
+  # and their evaluations run while `train` goes on.
+  train-suboptimal:
+    like: train
+    params: {stop: suboptimal}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
     params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
   suboptimal-data:
     kind: rollout
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: train-suboptimal}
     params: {episodes: 40, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
   maidt-expert:
     kind: offline
@@ -137,7 +143,7 @@ stages:
     params: {episodes: 50, policy: expert, evader_policy: scripted, max_steps: 1000}
   eval-suboptimal:
     kind: evaluate
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: train-suboptimal}
     params: {episodes: 50, policy: suboptimal, evader_policy: scripted, max_steps: 1000}
   eval-scripted:
     kind: evaluate
