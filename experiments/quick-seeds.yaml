@@ -34,13 +34,18 @@ stages:
       shield: {penalty: 10}
       suboptimal_at: 0.05
       select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  # As in quick.yaml: the same training stopped at its suboptimal checkpoint, so that what
+  # reads that checkpoint runs beside the training.
+  train-suboptimal:
+    like: train
+    params: {stop: suboptimal}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: train}
     params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
   suboptimal-data:
     kind: rollout
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: train-suboptimal}
     params: {episodes: 40, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-suboptimal}
   maidt-expert:
     kind: offline
@@ -76,7 +81,7 @@ stages:
     params: {episodes: 50, policy: expert, evader_policy: scripted, max_steps: 1000}
   eval-suboptimal:
     kind: evaluate
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: train-suboptimal}
     params: {episodes: 50, policy: suboptimal, evader_policy: scripted, max_steps: 1000}
   eval-random:
     kind: evaluate
