@@ -54,6 +54,20 @@ pub fn ranks(deps: &[Vec<usize>], weight: &[u64]) -> Vec<u64> {
     rank
 }
 
+/// `chain` (from [`ranks`]) with its ties broken by each task's own work (`own`, in its kind's
+/// units): of two ready tasks with chains of the same weight the one with more work of its own
+/// starts first (longest processing time first), so that of a MAIDT of 6000 steps, a CQL of
+/// 3000 and a BC of 1000 on the same data set, each of whose evaluations weighs the same, the
+/// MAIDT starts first. A longer chain still goes before any tie.
+pub fn tie_broken(chain: &[u64], own: &[u64]) -> Vec<u64> {
+    const OWN_BITS: u32 = 24;
+    chain
+        .iter()
+        .zip(own)
+        .map(|(&c, &o)| c.saturating_mul(1 << OWN_BITS).saturating_add(o.min((1 << OWN_BITS) - 1)))
+        .collect()
+}
+
 /// Threads on this machine.
 #[derive(Debug, Clone, Copy)]
 pub struct LocalExecutor {
@@ -218,5 +232,11 @@ mod tests {
         order.lock().unwrap().clear();
         LocalExecutor { jobs: 1 }.execute(&deps, &[0; 7], &work, &AtomicBool::new(false));
         assert_eq!(*order.lock().unwrap(), vec![0, 1, 2, 3, 4, 5, 6]);
+        // Ties of the chain go to the task with more work of its own; a longer chain still
+        // goes first whatever its own work.
+        let tied = tie_broken(&rank, &[1, 20, 120, 60, 5, 1, 1]);
+        order.lock().unwrap().clear();
+        LocalExecutor { jobs: 1 }.execute(&deps, &tied, &work, &AtomicBool::new(false));
+        assert_eq!(*order.lock().unwrap(), vec![0, 4, 5, 2, 3, 1, 6]);
     }
 }

@@ -20,7 +20,7 @@ pub mod store;
 pub mod worker;
 
 pub use error::{Error, Result, SpecError};
-pub use executor::{ranks, Executor, LocalExecutor, TaskState};
+pub use executor::{ranks, tie_broken, Executor, LocalExecutor, TaskState};
 pub use key::{KeyMaterial, KEY_FORMAT};
 pub use lockfile::Lockfile;
 pub use plan::{plan, Instance, Plan};

@@ -145,16 +145,20 @@ impl Runner<'_> {
 
     /// The order in which ready instances start ([`crate::executor::ranks`]): each one's
     /// longest chain of users, an instance that runs in the worker (a training or a learned
-    /// policy's games, minutes to hours) weighing 100 and any other 1. A run's bytes do not
+    /// policy's games, minutes to hours) weighing 100 and any other 1; ties go to the instance
+    /// with more work units of its own ([`crate::executor::tie_broken`]). A run's bytes do not
     /// depend on it, only its wall time.
     pub(crate) fn ranks(&self, deps: &[Vec<usize>]) -> Vec<u64> {
+        let kind = |inst: &Instance| self.kinds.get(&inst.kind);
         let weight: Vec<u64> = (self.plan.instances.iter())
-            .map(|inst| match self.kinds.get(&inst.kind) {
+            .map(|inst| match kind(inst) {
                 Some(k) if k.isolated(&inst.params) => 100,
                 _ => 1,
             })
             .collect();
-        crate::executor::ranks(deps, &weight)
+        let own: Vec<u64> =
+            (self.plan.instances.iter()).map(|inst| kind(inst).map_or(1, |k| k.work_units(&inst.params))).collect();
+        crate::executor::tie_broken(&crate::executor::ranks(deps, &weight), &own)
     }
 
     /// Run the plan with `exec`; writes the lockfile `lock` (if given) with every instance
