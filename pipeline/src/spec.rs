@@ -260,17 +260,13 @@ impl SpecFile {
     }
 }
 
-/// `over` merged into `base`: mappings key by key, any other value replaced.
-fn merge(base: &mut Value, over: &Value) {
+/// `over` merged into `base`: mappings key by key, any other value replaced (a `like`
+/// stage's params over the other's, a scenario's overrides over its preset).
+pub fn merge(base: &mut Value, over: &Value) {
     match (base, over) {
         (Value::Object(b), Value::Object(o)) => {
             for (k, v) in o {
-                match b.get_mut(k) {
-                    Some(slot) => merge(slot, v),
-                    None => {
-                        b.insert(k.clone(), v.clone());
-                    }
-                }
+                merge(b.entry(k.clone()).or_insert(Value::Null), v);
             }
         }
         (slot, v) => *slot = v.clone(),

@@ -2,6 +2,7 @@
 //! scenario, checked, and written as `scenario.json` for the stages below. A spec holds as
 //! many scenarios as it has `scenario` stages (`params: {base: complex}`).
 
+use mmots_pipeline::spec::merge;
 use mmots_pipeline::{OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_sim::{Error as SimError, ScenarioConfig};
 use serde::Deserialize;
@@ -19,17 +20,6 @@ struct Block {
     /// Values that replace the preset's, merged key by key.
     #[serde(default)]
     overrides: Value,
-}
-
-fn merge(into: &mut Value, over: &Value) {
-    match (into, over) {
-        (Value::Object(a), Value::Object(b)) => {
-            for (k, v) in b {
-                merge(a.entry(k.clone()).or_insert(Value::Null), v);
-            }
-        }
-        (slot, v) => *slot = v.clone(),
-    }
 }
 
 /// Resolve a `scenario` stage's params into a checked scenario; errors name the key path
