@@ -174,15 +174,11 @@ impl SpecFile {
     /// stage of its own (kind, inputs, params).
     pub fn with_profile(&self, name: Option<&str>) -> Result<Spec, SpecError> {
         let profiled = self.profiled(name)?;
-        self.resolve_likes(profiled, name)
+        self.resolve_likes(profiled)
     }
 
     /// Every `like` stage with its kind, inputs and params filled in from the stage it names.
-    fn resolve_likes(&self, mut spec: Spec, profile: Option<&str>) -> Result<Spec, SpecError> {
-        let with = |m: String| match profile {
-            Some(p) => format!("{m} (with profile {p})"),
-            None => m,
-        };
+    fn resolve_likes(&self, mut spec: Spec) -> Result<Spec, SpecError> {
         let known = || spec.stages.keys().map(String::as_str).collect::<Vec<_>>().join(", ");
         let mut resolved = Vec::new();
         for (name, st) in &spec.stages {
@@ -205,7 +201,7 @@ impl SpecFile {
             if !st.kind.is_empty() && st.kind != base.kind {
                 return Err(self.error(
                     &format!("stages.{name}.kind"),
-                    with(format!("expected '{}', the kind of '{of}' (or leave it out)", base.kind)),
+                    format!("expected '{}', the kind of '{of}' (or leave it out)", base.kind),
                 ));
             }
             if !st.params.is_object() {

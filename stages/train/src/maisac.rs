@@ -56,7 +56,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         stage2_evader_v_max: p.stage2_evader_v_max,
         stage2_pursuers: p.stage2_pursuers.unwrap_or(0),
         shield: p.shield.as_ref().map(|sh| ShieldConfig { penalty: sh.penalty, execute: sh.execute }),
-        stop_after: p.stop.map(|_| p.suboptimal_episode()),
+        stop_at: p.stop.map(|_| p.trained_episodes()),
     };
     // `stop: suboptimal`: the suboptimal checkpoint alone; no expert, no candidate played.
     let stopped = p.stop.is_some();

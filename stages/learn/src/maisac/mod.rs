@@ -63,10 +63,11 @@ pub struct MaisacConfig {
     /// A safety filter in training ([`ShieldConfig`]; `None`: the paper's training). The
     /// filter itself is the [`Shield`] given to [`train_resumable`].
     pub shield: Option<ShieldConfig>,
-    /// Stop after the round of games that holds this episode (`None`: train every one of
-    /// `episodes`). Nothing before the stop depends on it: the stopped training's weights,
-    /// buffers and records up to there are the whole training's (`maisac`'s `stop`).
-    pub stop_after: Option<u32>,
+    /// Start no round of games at or after this episode (`None`: train every one of
+    /// `episodes`; a multiple of `games` ends the training after a whole round). Nothing
+    /// before the stop depends on it: the stopped training's weights, buffers and records up
+    /// to there are the whole training's (`maisac`'s `stop`).
+    pub stop_at: Option<u32>,
 }
 
 /// What a safety filter does in training (a training lever; docs/model.md, "A safety filter
@@ -109,7 +110,7 @@ impl Default for MaisacConfig {
             stage2_evader_v_max: 2.0,
             stage2_pursuers: 0,
             shield: None,
-            stop_after: None,
+            stop_at: None,
         }
     }
 }

@@ -344,8 +344,7 @@ pub(super) fn train_seeded(
                 }
             });
         }
-        // `stop_after`: no round starts after the one that holds that episode.
-        let last = cfg.stop_after.map_or(cfg.episodes, |e| cfg.episodes.min(e.saturating_add(1)));
+        let last = cfg.stop_at.map_or(cfg.episodes, |e| cfg.episodes.min(e));
         while round * (ng as u32) < last {
             let first = round * ng as u32;
             let here = (cfg.episodes - first).min(ng as u32) as usize;
