@@ -1,9 +1,10 @@
-//! The training stages as the pipeline sees them, without libtorch: `maisac`, `ippo` and
-//! `offline` with their parameters (parsed and checked once, in [`maisac::parse`] and the
+//! The training stages as the pipeline sees them, without libtorch: `maisac`, `ippo`,
+//! `offline` and `distill` with their parameters (parsed and checked once, in [`maisac::parse`] and the
 //! like), inputs, versions and resources, and the numeric modes libtorch computes in. The
 //! command line plans, keys and shows every stage with these; the trainings themselves are
 //! `mmots_train`'s, in the worker process, which gives each contract its `run`.
 
+pub mod distill;
 pub mod maisac;
 pub mod numeric;
 pub mod offline;
@@ -18,6 +19,7 @@ pub const CODE: &str = concat!("mmots-train ", env!("CARGO_PKG_VERSION"));
 pub fn contracts() -> mmots_pipeline::Kinds {
     mmots_game::kinds()
         .with(maisac::MaisacKind::default())
+        .with(distill::DistillKind::default())
         .with(maisac::IppoKind::default())
         .with(offline::OfflineKind::default())
 }
@@ -29,8 +31,8 @@ mod tests {
     #[test]
     fn the_planning_side_has_every_kind_and_isolates_the_trainings() {
         let k = super::contracts();
-        assert_eq!(k.names(), ["evaluate", "ippo", "maisac", "offline", "rollout", "scenario", "summary"]);
-        for name in ["maisac", "ippo", "offline"] {
+        assert_eq!(k.names(), ["distill", "evaluate", "ippo", "maisac", "offline", "rollout", "scenario", "summary"]);
+        for name in ["maisac", "ippo", "offline", "distill"] {
             let kd = k.get(name).unwrap();
             assert!(kd.isolated(&Value::Null) && kd.numeric(&Value::Null), "{name}");
             assert!(!kd.outputs().is_empty(), "{name} declares its files");

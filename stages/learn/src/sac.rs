@@ -90,6 +90,67 @@ impl Actor {
     }
 }
 
+impl Actor {
+    /// Fit the mean action tanh(mean(s)) to `labels` (rows of the action size, one per row of
+    /// `obs`) by squared error: `steps` Adam steps at `lr` on minibatches of `batch` rows drawn
+    /// with `seed`, from the weights the actor has. The log standard deviation is left to
+    /// follow the shared layers (acting reads the mean only). Returns the mean loss over every
+    /// row before and after. For distilling a filtered policy into its actor
+    /// (`mmots_train::distill`).
+    pub fn fit_mean(
+        &mut self,
+        obs: &[f32],
+        labels: &[f32],
+        steps: u32,
+        batch: usize,
+        lr: f64,
+        seed: u64,
+    ) -> Result<(f64, f64), tch::TchError> {
+        use rand::{Rng, SeedableRng};
+        let a = self.act_dim as usize;
+        let n = labels.len() / a.max(1);
+        if n == 0 || labels.len() != n * a || !obs.len().is_multiple_of(n) {
+            return Err(tch::TchError::Shape(format!(
+                "fit_mean: {} observation values and {} labels of {a} are not rows of one set",
+                obs.len(),
+                labels.len()
+            )));
+        }
+        let d = obs.len() / n;
+        let all_x = Tensor::from_slice(obs).view([n as i64, d as i64]);
+        let all_y = Tensor::from_slice(labels).view([n as i64, a as i64]);
+        let whole = |net: &nn::Sequential| {
+            tch::no_grad(|| {
+                (mean_action(&net.forward(&all_x), self.act_dim) - &all_y).pow_tensor_scalar(2).mean(Kind::Float)
+            })
+            .double_value(&[])
+        };
+        let before = whole(&self.net);
+        self.vs.unfreeze();
+        let mut opt = crate::optim::Adam::new(&self.vs, lr)?;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (mut xb, mut yb) = (vec![0f32; batch * d], vec![0f32; batch * a]);
+        for _ in 0..steps {
+            for j in 0..batch {
+                let r = rng.random_range(0..n);
+                xb[j * d..(j + 1) * d].copy_from_slice(&obs[r * d..(r + 1) * d]);
+                yb[j * a..(j + 1) * a].copy_from_slice(&labels[r * a..(r + 1) * a]);
+            }
+            let x = Tensor::from_slice(&xb).view([batch as i64, d as i64]);
+            let y = Tensor::from_slice(&yb).view([batch as i64, a as i64]);
+            let loss = (mean_action(&self.net.forward(&x), self.act_dim) - y).pow_tensor_scalar(2).mean(Kind::Float);
+            opt.backward_step(&loss);
+        }
+        self.vs.freeze();
+        Ok((before, whole(&self.net)))
+    }
+
+    /// Write the weights as [`Sac::save_actor`] does (read back by [`Actor::load`]).
+    pub fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        Tensor::write_safetensors(&sorted_vars(&self.vs), path)
+    }
+}
+
 /// One vehicle's SAC.
 pub struct Sac {
     cfg: SacConfig,

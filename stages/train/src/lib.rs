@@ -1,8 +1,9 @@
 //! The training stages on libtorch: the `run` of each training contract of `mmots_kinds`
-//! (MAISAC and IPPO online, MAIDT, BC and CQL offline), trained policies for the game's
+//! (MAISAC and IPPO online, MAIDT, BC and CQL offline, the distillation of the safety filter into an expert), trained policies for the game's
 //! rollouts and evaluations ([`policy::Loader`]), and the numeric environment read back. The
 //! worker process runs stages with [`kinds`]; the command line never links this crate.
 
+pub mod distill;
 pub mod learners;
 pub mod maisac;
 pub mod numeric;
@@ -13,6 +14,7 @@ mod resume;
 
 use std::sync::Arc;
 
+use mmots_kinds::distill::DistillKind;
 use mmots_kinds::maisac::{IppoKind, MaisacKind};
 use mmots_kinds::offline::OfflineKind;
 
@@ -22,4 +24,5 @@ pub fn kinds() -> mmots_pipeline::Kinds {
         .with(MaisacKind { run: Some(maisac::run_maisac) })
         .with(IppoKind { run: Some(maisac::run_ippo) })
         .with(OfflineKind { run: Some(offline::run_offline) })
+        .with(DistillKind { run: Some(distill::run_distill) })
 }

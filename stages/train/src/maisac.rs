@@ -165,6 +165,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         expert,
         suboptimal: sub.expect("the suboptimal episode is within training"),
         selection,
+        distilled: None,
     };
     let _ = Role::Pursuer;
     std::fs::write(out.join(maisac::HISTORY.name), csv).map_err(|e| e.to_string())?;

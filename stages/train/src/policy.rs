@@ -108,6 +108,10 @@ pub struct ModelCard {
     /// How the expert was picked, when it was picked by playing (`select`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub selection: Option<crate::pick::SelectionCard>,
+    /// How the expert's actors were distilled from its filtered commands, when they were
+    /// (a `distill` stage's model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distilled: Option<Box<crate::distill::DistillCard>>,
 }
 
 /// What `model.json` holds: a MAISAC run's card or an offline stage's, told apart by its
@@ -303,6 +307,7 @@ mod tests {
             expert: Some((4, 1.5)),
             suboptimal: (1, -2.0),
             selection: None,
+            distilled: None,
         };
         let text = serde_json::to_string(&Card::Maisac(card.clone())).unwrap();
         assert!(text.contains(r#""type":"maisac""#), "{text}");

@@ -1,0 +1,190 @@
+//! The `distill` stage (not in the paper; a training lever of issue 13, docs/model.md,
+//! "Distilling the safety filter into the expert"): the safety filter taught to a MAISAC
+//! expert's actors by imitation, so that the actor's own mean action keeps the clearance the
+//! filter keeps, with no filter at play time.
+//!
+//! The teacher is the `model` input's expert with the CBF-QP filter on its commands; the
+//! student starts as the expert's actors and is fitted (squared error of its mean action) to
+//! what the teacher does in the states the games visit. DAgger (Ross, Gordon and Bagnell 2011):
+//! round 0 plays the teacher, every later round the student as it is (unfiltered), and every
+//! round adds the teacher's actions in the states visited to the set the student is fitted on.
+//! The games are the data-collection game of the `scenario` input against the scripted evader,
+//! with each number of pursuers of `pursuers`, on seeds of their own (game g of round r: the
+//! stage seed + [`DISTILL_SEED_OFFSET`] + 10 000 r + g). Writes the student as the expert of a
+//! MAISAC model (`model.json`, `expert-*.safetensors`, the input's `suboptimal-*.safetensors`
+//! as they were) and `distill.csv`, a row a round.
+//!
+//! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
+
+use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::maisac::{Run, EXPERT, MODEL_CARD};
+
+/// The suboptimal actors of the input, copied (so that the model is whole).
+pub const SUBOPTIMAL: OutputSpec = OutputSpec::file("suboptimal-*.safetensors");
+/// A row a round: its games, what the filter corrected, and the fit.
+pub const DISTILL_CSV: OutputSpec = OutputSpec::file("distill.csv");
+
+/// Game g of round r starts from the stage seed + this + 10 000 r + g: apart from the
+/// rollouts' (from 0), the evaluations' (1 000 000), the selections' (2 000 000) and the
+/// validation games of experiment specs (3 000 000).
+pub const DISTILL_SEED_OFFSET: u64 = 4_000_000;
+
+/// Parameters of a `distill` stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistillParams {
+    /// DAgger rounds (the first plays the teacher).
+    #[serde(default = "d_rounds")]
+    pub rounds: u32,
+    /// Games a round for each number of pursuers.
+    #[serde(default = "d_episodes")]
+    pub episodes: u32,
+    /// Numbers of pursuers of the games.
+    #[serde(default = "d_pursuers")]
+    pub pursuers: Vec<usize>,
+    /// Step limit of the games (default: the scenario's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<u32>,
+    /// Gradient steps of the fit after each round.
+    #[serde(default = "d_steps")]
+    pub steps: u32,
+    /// Minibatch of the fit.
+    #[serde(default = "d_batch")]
+    pub batch: usize,
+    /// Adam's learning rate of the fit.
+    #[serde(default = "d_lr")]
+    pub lr: f64,
+    /// The teacher's filter (default: the evaluations' `filter: true`).
+    #[serde(default)]
+    pub filter: mmots_safety::FilterConfig,
+}
+
+fn d_rounds() -> u32 {
+    5
+}
+fn d_episodes() -> u32 {
+    10
+}
+fn d_pursuers() -> Vec<usize> {
+    vec![1, 2, 3, 4]
+}
+fn d_steps() -> u32 {
+    3000
+}
+fn d_batch() -> usize {
+    256
+}
+fn d_lr() -> f64 {
+    3e-4
+}
+
+/// Parse and check a `distill` stage's params.
+pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
+    let p: DistillParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
+    let bad = |k: &str, m: String| Err(ParamError::new(k, m));
+    if !(1..=100).contains(&p.rounds) {
+        return bad("rounds", format!("expected 1..=100, found {}", p.rounds));
+    }
+    if !(1..=10_000).contains(&p.episodes) {
+        return bad("episodes", format!("expected 1..=10000, found {}", p.episodes));
+    }
+    if p.pursuers.is_empty() {
+        return bad("pursuers", "expected at least one number of pursuers".into());
+    }
+    if let Some((i, n)) = p.pursuers.iter().enumerate().find(|(_, n)| !(1..=16).contains(*n)) {
+        return bad(&format!("pursuers[{i}]"), format!("expected 1..=16, found {n}"));
+    }
+    if p.max_steps == Some(0) {
+        return bad("max_steps", "expected at least 1".into());
+    }
+    if !(1..=1_000_000).contains(&p.steps) {
+        return bad("steps", format!("expected 1..=1000000, found {}", p.steps));
+    }
+    if !(1..=65_536).contains(&p.batch) {
+        return bad("batch", format!("expected 1..=65536, found {}", p.batch));
+    }
+    if !(p.lr > 0.0 && p.lr <= 1.0) {
+        return bad("lr", format!("expected a number in (0, 1], found {}", p.lr));
+    }
+    p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
+    Ok(p)
+}
+
+/// The `distill` kind.
+#[derive(Clone, Copy, Default)]
+pub struct DistillKind {
+    /// The distillation (none: isolated, it runs in the worker).
+    pub run: Option<Run<DistillParams>>,
+}
+
+impl StageKind for DistillKind {
+    /// Minutes at the quick profile's size: games with the filter and small fits.
+    fn resources(&self) -> mmots_pipeline::resources::Resources {
+        mmots_pipeline::resources::Resources::sized(1, "4G", "4h")
+    }
+    fn name(&self) -> &'static str {
+        "distill"
+    }
+    fn outputs(&self) -> &'static [OutputSpec] {
+        &[MODEL_CARD, EXPERT, SUBOPTIMAL, DISTILL_CSV]
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn code(&self) -> &'static str {
+        crate::CODE
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &[
+            InputSpec { name: "model", all: false, optional: false },
+            InputSpec { name: "scenario", all: false, optional: false },
+        ]
+    }
+    fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
+        Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+    }
+    fn numeric(&self, _: &Value) -> bool {
+        true
+    }
+    fn work_units(&self, params: &Value) -> u64 {
+        match parse(params) {
+            Ok(p) => p.rounds as u64 * p.episodes as u64 * p.pursuers.len() as u64,
+            Err(_) => 1,
+        }
+    }
+    fn isolated(&self, _: &Value) -> bool {
+        self.run.is_none()
+    }
+    fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
+        let run = self.run.ok_or("distill runs in the worker process (this one has no libtorch)")?;
+        let p = parse(ctx.params)?;
+        run(&p, ctx)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    #[test]
+    fn bad_params_name_their_key() {
+        for (params, path) in [
+            (json!({"rounds": 0}), "rounds"),
+            (json!({"pursuers": [1, 0]}), "pursuers[1]"),
+            (json!({"pursuers": []}), "pursuers"),
+            (json!({"lr": 0.0}), "lr"),
+            (json!({"steps": 0}), "steps"),
+            (json!({"filter": {"gain": -1.0}}), "filter.gain"),
+        ] {
+            let e = super::parse(&params).unwrap_err();
+            assert_eq!(e.path, path, "{params}: {}", e.message);
+        }
+        let e = super::parse(&json!({"round": 3})).unwrap_err();
+        assert!(e.message.contains("round"), "{}", e.message);
+        let p = super::parse(&json!({})).unwrap();
+        assert_eq!((p.rounds, p.episodes, p.pursuers.len(), p.steps), (5, 10, 4, 3000));
+    }
+}

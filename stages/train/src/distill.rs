@@ -1,0 +1,223 @@
+//! The `distill` stage: the safety filter taught to a MAISAC expert's pursuer actors by DAgger
+//! (the contract and its reasons: `mmots_kinds::distill`; docs/model.md, "Distilling the
+//! safety filter into the expert").
+//!
+//! Teacher: the input's expert actor of each trained pursuer, its command through the CBF-QP
+//! filter. Student: a copy of that actor. Each round plays games (round 0 with the teacher's
+//! filtered commands, later rounds with the student's own mean action, unfiltered), records in
+//! every pursuer step the observation and the teacher's filtered action in the normalised
+//! action space, adds them to the trained pursuer's set, and fits the student's mean action
+//! to the whole set (`Actor::fit_mean`). Pursuer k of a game is driven by trained pursuer
+//! k mod P, as in the evaluations.
+
+use std::fmt::Write;
+
+use mmots_kinds::distill::{DistillParams, DISTILL_CSV, DISTILL_SEED_OFFSET};
+use mmots_kinds::maisac::MODEL_CARD;
+use mmots_learn::maisac::{from_command, to_command};
+use mmots_learn::sac::Actor;
+use mmots_pipeline::{StageContext, StageError, StageOutput};
+use mmots_sim::{Action, BuiltinPolicy, EndReason, Env, Role};
+use serde::{Deserialize, Serialize};
+
+use crate::policy::{Card, ModelCard};
+
+/// What a distilled model's card records of the distillation (`model.json`'s `distilled`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DistillCard {
+    /// The MAISAC stage instance whose expert was the teacher.
+    pub teacher: String,
+    /// DAgger rounds.
+    pub rounds: u32,
+    /// Games a round for each number of pursuers, and those numbers.
+    pub episodes: u32,
+    /// Numbers of pursuers of the games.
+    pub pursuers: Vec<usize>,
+    /// Game g of round r used the stage seed + this + 10 000 r + g.
+    pub seed_offset: u64,
+    /// Rows each distilled pursuer was fitted on at the end.
+    pub samples: Vec<usize>,
+}
+
+/// What one round's games came to, summed over its games.
+#[derive(Debug, Default)]
+struct RoundTally {
+    games: u32,
+    captured: u32,
+    reward: f64,
+    penalty_steps: u64,
+    contact_ends: u32,
+    pursuer_steps: u64,
+    corrected: u64,
+}
+
+/// Distil a `distill` instance.
+pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
+    let input = ctx.input("model")?;
+    let model = crate::policy::Model::open(input)?;
+    let Card::Maisac(card) = model.card().clone() else {
+        return Err(StageError::new(format!(
+            "input model {} is an offline model; distill needs a MAISAC training's expert",
+            input.instance
+        ))
+        .at_path("inputs.model"));
+    };
+    if card.expert.is_none() {
+        return Err(StageError::new(format!(
+            "input model {} stopped at its suboptimal checkpoint (`stop: suboptimal`) and has no expert to distil",
+            input.instance
+        ))
+        .at_path("inputs.model"));
+    }
+    let pursuers: Vec<usize> = (0..card.agents.len()).filter(|&i| card.agents[i].1 == Role::Pursuer).collect();
+    if pursuers.is_empty() {
+        return Err(
+            StageError::new(format!("input model {} has no trained pursuer", input.instance)).at_path("inputs.model")
+        );
+    }
+    let expert_file = |i: usize| format!("expert-{}.safetensors", card.agents[i].0);
+    let load = |i: usize| -> Result<Actor, String> {
+        let f = expert_file(i);
+        Actor::load(input.file(&f).map_err(|e| e.to_string())?, card.obs_dims[i] as i64, 2, card.hidden)
+            .map_err(|e| format!("{f} of {}: {e}", input.instance))
+    };
+    let teachers: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
+    let mut students: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
+    let base = mmots_game::scenario::read_scenario_from(ctx, "scenario")?;
+    let mut games = Vec::with_capacity(p.pursuers.len());
+    for &np in &p.pursuers {
+        let mut cfg = base.clone();
+        cfg.pursuers = np;
+        if let Some(m) = p.max_steps {
+            cfg.max_steps = m;
+        }
+        cfg.validate().map_err(|e| StageError::new(format!("{e}")).at_path("params.pursuers"))?;
+        let env = Env::new(cfg).map_err(|e| e.to_string())?;
+        if let Some(i) = (0..np).find(|&i| env.obs_size(Role::Pursuer) != card.obs_dims[pursuers[i % pursuers.len()]]) {
+            return Err(StageError::new(format!(
+                "pursuer {i}: the scenario gives observations of {} values, the model was trained on {}",
+                env.obs_size(Role::Pursuer),
+                card.obs_dims[pursuers[i % pursuers.len()]]
+            ))
+            .at_path("inputs.scenario"));
+        }
+        let evader: Vec<Box<dyn mmots_sim::Policy + Send>> =
+            (np..env.n_agents()).map(|i| BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
+        games.push((env, evader));
+    }
+    let mut filter = mmots_safety::SafetyFilter::new(p.filter);
+    let t_n = pursuers.len();
+    let mut obs_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
+    let mut label_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
+    let mut csv = String::from(
+        "round,games,capture_rate,mean_reward,penalty_steps_per_game,contact_ends_per_game,\
+         corrected_share,samples,loss_before,loss_after\n",
+    );
+    for round in 0..p.rounds {
+        let mut tally = RoundTally::default();
+        for (env, evader) in games.iter_mut() {
+            let np = env.config().pursuers;
+            let mut acts = vec![Action::default(); env.n_agents()];
+            for g in 0..p.episodes {
+                if ctx.cancelled() {
+                    return Err("cancelled".into());
+                }
+                let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + g as u64);
+                let fail =
+                    |e: mmots_sim::Error| format!("round {round}: game {g} with {np} pursuers (seed {seed}): {e}");
+                env.reset_in_place(seed).map_err(fail)?;
+                for e in evader.iter_mut() {
+                    e.reset(seed);
+                }
+                let mut caught = false;
+                while env.running() {
+                    for (i, act) in acts.iter_mut().enumerate() {
+                        if !env.active(i) {
+                            continue;
+                        }
+                        if i >= np {
+                            *act = evader[i - np].act(env, i);
+                            continue;
+                        }
+                        let t = i % t_n;
+                        let lim = env.limits(Role::Pursuer);
+                        let obs = env.obs(i);
+                        let a = teachers[t].act(obs);
+                        let (u, _) = filter.filter(env, i, to_command(&a, lim));
+                        let label = from_command(u, lim);
+                        tally.pursuer_steps += 1;
+                        tally.corrected += u64::from((label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6);
+                        obs_set[t].extend_from_slice(obs);
+                        label_set[t].extend_from_slice(&label);
+                        // DAgger: the teacher plays round 0, the student every later one.
+                        *act = if round == 0 { u } else { to_command(&students[t].act(obs), lim) };
+                    }
+                    env.step_in_place(&acts).map_err(fail)?;
+                    for info in &env.infos()[..np] {
+                        caught |= info.captures > 0;
+                        tally.penalty_steps += u64::from(info.terms.collision < 0.0);
+                        tally.contact_ends +=
+                            u32::from(info.end.is_some_and(|e| !e.is_truncation() && e != EndReason::Captured));
+                    }
+                    tally.reward += env.rewards()[..np].iter().sum::<f64>();
+                }
+                tally.games += 1;
+                tally.captured += u32::from(caught);
+            }
+        }
+        let (mut before, mut after) = (0.0, 0.0);
+        for t in 0..t_n {
+            let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(1000 * round as u64 + t as u64);
+            let (b, a) = students[t]
+                .fit_mean(&obs_set[t], &label_set[t], p.steps, p.batch, p.lr, seed)
+                .map_err(|e| format!("round {round}: fitting pursuer {t}: {e}"))?;
+            before += b / t_n as f64;
+            after += a / t_n as f64;
+        }
+        let n = tally.games.max(1) as f64;
+        let _ = writeln!(
+            csv,
+            "{round},{},{:.6},{:.6},{:.6},{:.6},{:.6},{},{before:.8},{after:.8}",
+            tally.games,
+            tally.captured as f64 / n,
+            tally.reward / n,
+            tally.penalty_steps as f64 / n,
+            tally.contact_ends as f64 / n,
+            tally.corrected as f64 / tally.pursuer_steps.max(1) as f64,
+            label_set.iter().map(|l| l.len() / 2).sum::<usize>(),
+        );
+        ctx.progress.inc(
+            (p.episodes as usize * p.pursuers.len()) as u64,
+            &format!(
+                "round {round}: capture rate {:.2}, reward {:.1}, fit {before:.5} -> {after:.5}",
+                tally.captured as f64 / n,
+                tally.reward / n
+            ),
+        );
+    }
+    let out = ctx.out_dir;
+    for (t, &i) in pursuers.iter().enumerate() {
+        let f = out.join(expert_file(i));
+        students[t].save(&f).map_err(|e| format!("{}: {e}", f.display()))?;
+    }
+    // The other trained vehicles (a training's evaders) and the suboptimal actors, as they were.
+    for (name, src) in &input.files {
+        let expert_other = name.starts_with("expert-") && !pursuers.iter().any(|&i| *name == expert_file(i));
+        if name.starts_with("suboptimal-") || expert_other {
+            std::fs::copy(src, out.join(name)).map_err(|e| format!("{}: {e}", src.display()))?;
+        }
+    }
+    let distilled = DistillCard {
+        teacher: input.instance.clone(),
+        rounds: p.rounds,
+        episodes: p.episodes,
+        pursuers: p.pursuers.clone(),
+        seed_offset: DISTILL_SEED_OFFSET,
+        samples: label_set.iter().map(|l| l.len() / 2).collect(),
+    };
+    let card = ModelCard { distilled: Some(Box::new(distilled)), ..card };
+    std::fs::write(out.join(DISTILL_CSV.name), csv).map_err(|e| e.to_string())?;
+    std::fs::write(out.join(MODEL_CARD.name), serde_json::to_vec_pretty(&Card::Maisac(card)).expect("serialisable"))
+        .map_err(|e| e.to_string())?;
+    Ok(StageOutput::default())
+}
