@@ -407,3 +407,67 @@ fn a_training_stopped_at_its_suboptimal_checkpoint_gives_that_checkpoints_bytes(
         "{err}"
     );
 }
+
+const DISTILL: &str = r#"
+name: distilled
+seed: 4
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
+  train:
+    kind: maisac
+    inputs: {scenario: scenario}
+    params: {episodes: 6, max_steps: 80, hidden: 16, batch: 16, warmup: 40, replay: 1000, games: 3, utd: 0.5,
+      learn_evaders: false, suboptimal_at: 0.5}
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params: {rounds: 2, episodes: 1, pursuers: [1, 3], max_steps: 60, steps: 40, batch: 16}
+  off:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params: {rounds: 0}
+  data:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 1, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 60}
+"#;
+
+/// `distill`: the student's actors are the expert's fitted to the filtered expert (other
+/// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
+/// model plays as an expert; with `rounds: 0` every file is the training's, byte for byte; a
+/// model with no expert is refused by name.
+#[test]
+fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::write(ws.path().join("distilled.yaml"), DISTILL).unwrap();
+    mmots(ws.path(), &["run", "distilled.yaml", "--quiet"]);
+    let read = |inst: &str, file: &str| std::fs::read(output(ws.path(), "distilled.yaml", inst, file)).unwrap();
+    for p in ["pursuer_0", "pursuer_1"] {
+        let (e, s) = (format!("expert-{p}.safetensors"), format!("suboptimal-{p}.safetensors"));
+        assert!(read("distill", &e) != read("train", &e), "{e}: the student is the teacher");
+        assert!(read("distill", &s) == read("train", &s), "{s} changed");
+        assert!(read("off", &e) == read("train", &e) && read("off", &s) == read("train", &s), "rounds 0 changed {p}");
+    }
+    assert!(read("off", "model.json") == read("train", "model.json"));
+    let card: serde_json::Value = serde_json::from_slice(&read("distill", "model.json")).unwrap();
+    let trained: serde_json::Value = serde_json::from_slice(&read("train", "model.json")).unwrap();
+    let d = &card["distilled"];
+    assert_eq!((d["teacher"].as_str(), d["rounds"].as_u64()), (Some("train"), Some(2)), "{card}");
+    assert!(d["samples"].as_array().unwrap().iter().all(|n| n.as_u64().unwrap() > 0), "{card}");
+    assert_eq!(card["expert"], trained["expert"], "the teacher's episode stays the expert's");
+    let csv = String::from_utf8(read("distill", "distill.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2, "{csv}");
+    assert_eq!(String::from_utf8(read("off", "distill.csv")).unwrap().lines().count(), 1);
+    assert!(!read("data", "data.parquet").is_empty());
+    // A training stopped at its suboptimal checkpoint has no expert to distil.
+    let bad = DISTILL.replace(
+        "  distill:\n    kind: distill\n    inputs: {model: train,",
+        "  early:\n    like: train\n    params: {stop: suboptimal}\n  distill:\n    kind: distill\n    inputs: {model: early,",
+    );
+    assert!(bad.contains("model: early"));
+    std::fs::write(ws.path().join("bad.yaml"), bad).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_mmots")).current_dir(ws.path()).args(["run", "bad.yaml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("has no expert to distil") && err.contains("inputs.model"), "{err}");
+}

@@ -12,7 +12,8 @@
 //! with each number of pursuers of `pursuers`, on seeds of their own (game g of round r: the
 //! stage seed + [`DISTILL_SEED_OFFSET`] + 10 000 r + g). Writes the student as the expert of a
 //! MAISAC model (`model.json`, `expert-*.safetensors`, the input's `suboptimal-*.safetensors`
-//! as they were) and `distill.csv`, a row a round.
+//! as they were) and `distill.csv`, a row a round. With `rounds: 0` the model passes through
+//! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
 
@@ -36,7 +37,8 @@ pub const DISTILL_SEED_OFFSET: u64 = 4_000_000;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DistillParams {
-    /// DAgger rounds (the first plays the teacher).
+    /// DAgger rounds (the first plays the teacher); 0: no distillation, the model passes
+    /// through as it is (its files byte for byte), which is how a profile turns it off.
     #[serde(default = "d_rounds")]
     pub rounds: u32,
     /// Games a round for each number of pursuers.
@@ -85,8 +87,8 @@ fn d_lr() -> f64 {
 pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
     let p: DistillParams = serde_json::from_value(params.clone()).map_err(ParamError::from_serde)?;
     let bad = |k: &str, m: String| Err(ParamError::new(k, m));
-    if !(1..=100).contains(&p.rounds) {
-        return bad("rounds", format!("expected 1..=100, found {}", p.rounds));
+    if p.rounds > 100 {
+        return bad("rounds", format!("expected 0..=100, found {}", p.rounds));
     }
     if !(1..=10_000).contains(&p.episodes) {
         return bad("episodes", format!("expected 1..=10000, found {}", p.episodes));
@@ -151,7 +153,7 @@ impl StageKind for DistillKind {
     }
     fn work_units(&self, params: &Value) -> u64 {
         match parse(params) {
-            Ok(p) => p.rounds as u64 * p.episodes as u64 * p.pursuers.len() as u64,
+            Ok(p) => (p.rounds as u64 * p.episodes as u64 * p.pursuers.len() as u64).max(1),
             Err(_) => 1,
         }
     }
@@ -172,7 +174,7 @@ mod tests {
     #[test]
     fn bad_params_name_their_key() {
         for (params, path) in [
-            (json!({"rounds": 0}), "rounds"),
+            (json!({"rounds": 101}), "rounds"),
             (json!({"pursuers": [1, 0]}), "pursuers[1]"),
             (json!({"pursuers": []}), "pursuers"),
             (json!({"lr": 0.0}), "lr"),

@@ -196,3 +196,36 @@ fn an_ensemble_gives_the_same_weights_for_the_same_seed() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     assert_ne!(a, c);
 }
+
+/// `Actor::fit_mean` (the `distill` stage's fit) moves a trained actor's mean action onto new
+/// labels from its own weights, writes what `Actor::load` reads back, and refuses rows that do
+/// not pair up.
+#[test]
+fn an_actor_fitted_to_labels_acts_as_they_say_and_reads_back() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let (d, hidden) = (6usize, 32i64);
+    let sac = mmots_learn::seeded(3, || Sac::new(d as i64, 2, SacConfig { hidden, ..SacConfig::default() })).unwrap();
+    let path = dir.path().join("actor.safetensors");
+    sac.save_actor(&path).unwrap();
+    let mut actor = mmots_learn::sac::Actor::load(&path, d as i64, 2, hidden).unwrap();
+    // The label: a smooth function of the observation the fresh actor knows nothing of.
+    let target = |o: &[f32]| [(o[0] - o[1]).tanh() * 0.7, -0.4 + 0.3 * o[2]];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let (mut obs, mut labels) = (Vec::new(), Vec::new());
+    for _ in 0..2000 {
+        let o: Vec<f32> = (0..d).map(|_| rng.random_range(-1.0..1.0f32)).collect();
+        labels.extend(target(&o));
+        obs.extend(o);
+    }
+    let (before, after) = actor.fit_mean(&obs, &labels, 1500, 64, 3e-3, 1).unwrap();
+    assert!(after < 0.1 * before && after < 0.01, "loss {before} -> {after}");
+    let o: Vec<f32> = (0..d).map(|j| (j as f32 * 0.37).sin() * 0.8).collect();
+    let (a, want) = (actor.act(&o), target(&o));
+    assert!(a.iter().zip(want).all(|(x, y)| (x - y).abs() < 0.15), "{a:?} against {want:?}");
+    let saved = dir.path().join("fitted.safetensors");
+    actor.save(&saved).unwrap();
+    let back = mmots_learn::sac::Actor::load(&saved, d as i64, 2, hidden).unwrap();
+    assert_eq!(back.act(&o), a, "read back, it acts the same");
+    assert!(actor.fit_mean(&obs[..d * 10], &labels[..2 * 11], 1, 4, 1e-3, 0).is_err(), "10 rows against 11 labels");
+}

@@ -39,6 +39,13 @@ pub struct DistillCard {
     pub samples: Vec<usize>,
 }
 
+/// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
+/// reward (eq 22), collision penalty steps and contact ends a game, the share of pursuer steps
+/// whose teacher command the filter changed, the rows fitted on so far, and the fit's loss
+/// before and after (mean over the distilled pursuers).
+const CSV_HEADER: &str = "round,games,capture_rate,mean_reward,penalty_steps_per_game,contact_ends_per_game,\
+                          corrected_share,samples,loss_before,loss_after\n";
+
 /// What one round's games came to, summed over its games.
 #[derive(Debug, Default)]
 struct RoundTally {
@@ -75,6 +82,18 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             StageError::new(format!("input model {} has no trained pursuer", input.instance)).at_path("inputs.model")
         );
     }
+    let out = ctx.out_dir;
+    if p.rounds == 0 {
+        // Off: the model as it is, its card and actors byte for byte.
+        for (name, src) in &input.files {
+            if !(name == MODEL_CARD.name || name.starts_with("expert-") || name.starts_with("suboptimal-")) {
+                continue;
+            }
+            std::fs::copy(src, out.join(name)).map_err(|e| format!("{}: {e}", src.display()))?;
+        }
+        std::fs::write(out.join(DISTILL_CSV.name), CSV_HEADER).map_err(|e| e.to_string())?;
+        return Ok(StageOutput::default());
+    }
     let expert_file = |i: usize| format!("expert-{}.safetensors", card.agents[i].0);
     let load = |i: usize| -> Result<Actor, String> {
         let f = expert_file(i);
@@ -109,10 +128,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let t_n = pursuers.len();
     let mut obs_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut label_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
-    let mut csv = String::from(
-        "round,games,capture_rate,mean_reward,penalty_steps_per_game,contact_ends_per_game,\
-         corrected_share,samples,loss_before,loss_after\n",
-    );
+    let mut csv = String::from(CSV_HEADER);
     for round in 0..p.rounds {
         let mut tally = RoundTally::default();
         for (env, evader) in games.iter_mut() {
@@ -195,7 +211,6 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             ),
         );
     }
-    let out = ctx.out_dir;
     for (t, &i) in pursuers.iter().enumerate() {
         let f = out.join(expert_file(i));
         students[t].save(&f).map_err(|e| format!("{}: {e}", f.display()))?;
