@@ -20,7 +20,11 @@
 # 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
 # potential-based shaping on clearance and current (`shaping`, current 1000), and pays 10 times
 # the squared correction the CBF-QP safety filter would make to its command (`shield`,
-# experiments/shield-weight.yaml; the game plays its own command). Evaluations, data sets and
+# experiments/shield-weight.yaml; the game plays its own command). After the training, the
+# expert's pursuer actors are taught the safety filter by DAgger (`distill`,
+# experiments/distill.yaml's rule chose it): the expert of the data sets, the evaluations and
+# the report is that student, played by its own mean action with no filter, and
+# `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
 # blocks, the exact GELU rather than GPT-2's tanh one, for time; 6000 steps at lr 1e-3, the
 # count experiments/maidt-steps.yaml chose on validation games); each MAIDT writes the
@@ -34,7 +38,8 @@
 # fifth; 8000 steps of an actor at 3e-5 with no warm start before). The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
-# reports/quick/. The `paper` profile has Table I's scale and none of the levers.
+# reports/quick/. The `paper` profile has Table I's scale and none of the levers (`distill`
+# passes the model through).
 name: quick
 seed: 0
 stages:
@@ -77,9 +82,16 @@ stages:
   train-suboptimal:
     like: train
     params: {stop: suboptimal}
+  # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
+  # the safety filter into the expert"; experiments/distill.yaml's rule chose it): the expert
+  # that the data sets, the evaluations and the report call `expert` is this one.
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003}
   expert-data:
     kind: rollout
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: distill}
     params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
   suboptimal-data:
     kind: rollout
@@ -139,8 +151,12 @@ stages:
     params: {episodes: 50, policy: cql, evader_policy: scripted, max_steps: 1000, filter: true}
   eval-expert:
     kind: evaluate
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: distill}
     params: {episodes: 50, policy: expert, evader_policy: scripted, max_steps: 1000}
+  eval-expert-undistilled:
+    kind: evaluate
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 50, policy: expert, label: expert (not distilled), evader_policy: scripted, max_steps: 1000}
   eval-suboptimal:
     kind: evaluate
     inputs: {scenario: scenario, model: train-suboptimal}
@@ -155,7 +171,7 @@ stages:
     params: {episodes: 50, policy: random, evader_policy: scripted, max_steps: 1000}
   eval-expert-training:
     kind: evaluate
-    inputs: {scenario: training-scenario, model: train}
+    inputs: {scenario: training-scenario, model: distill}
     params:
       {episodes: 20, policy: expert, label: expert (training game), evader_policy: scripted, stage: 1, pursuers: 2,
        evader_v_max: 1.0, max_steps: 500}
@@ -183,7 +199,7 @@ stages:
     params: {episodes: 10, policy: cql, evader_policy: scripted, max_steps: 2000}
   eval-expert-long:
     kind: evaluate
-    inputs: {scenario: long, model: train}
+    inputs: {scenario: long, model: distill}
     params: {episodes: 10, policy: expert, evader_policy: scripted, max_steps: 2000}
   eval-scripted-long:
     kind: evaluate
@@ -211,7 +227,7 @@ stages:
       histories: [train]
       losses: [maidt-expert, maidt-suboptimal, bc-expert, cql-expert]
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
-              eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
+              eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-expert-undistilled, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
               eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long, eval-expert-long, eval-scripted-long]
       tracks: [tracks-expert, tracks-suboptimal, tracks-expert-complex, tracks-suboptimal-complex]
     params:
@@ -224,7 +240,7 @@ stages:
     kind: summary
     inputs:
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
-              eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
+              eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-expert-undistilled, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
               eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long, eval-expert-long, eval-scripted-long]
 sweeps:
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
@@ -236,6 +252,7 @@ sweeps:
   stages.eval-bc-expert-filter.params.pursuers: [1, 2, 3, 4]
   stages.eval-cql-expert-filter.params.pursuers: [1, 2, 3, 4]
   stages.eval-expert.params.pursuers: [1, 2, 3, 4]
+  stages.eval-expert-undistilled.params.pursuers: [1, 2, 3, 4]
   stages.eval-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-scripted.params.pursuers: [1, 2, 3, 4]
   stages.eval-random.params.pursuers: [1, 2, 3, 4]
@@ -270,6 +287,7 @@ profiles:
     stages.train.params.learn_evaders: true
     stages.train.params.select: null
     stages.train.params.suboptimal_at: 0.2
+    stages.distill.params.rounds: 0
     stages.expert-data.params.episodes: 140
     stages.expert-data.params.max_steps: 6000
     stages.suboptimal-data.params.episodes: 140
