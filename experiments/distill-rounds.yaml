@@ -11,6 +11,9 @@
 # mean reward summed over the four cells and the three seeds is highest, if it is higher than
 # quick's distill with each of the three seeds and no cell's capture rate falls by more than
 # 0.10; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of seeds 0 / 1 / 2): distill -510 / -478 / +528, distill-r10 -1 141 /
+# +295 / +1 284 (sum +438, the highest), distill-e20 +634 / -1 714 / +1 118 (sum +38). The
+# highest is below quick's distill with seed 0, so neither is adopted: quick's distill stays.
 # `mmots run experiments/distill-rounds.yaml`, then `mmots outputs experiments/distill-rounds.yaml`.
 name: distill-rounds
 seed: 0
