@@ -1,5 +1,6 @@
 # The quick profile's MAISAC, MAIDT and BC (experiments/quick.yaml: the same scenarios, settings,
-# selection and data sets) from three seeds: each seed's MAISAC expert, suboptimal checkpoint
+# selection, distillation and data sets) from three seeds: each seed's MAISAC expert (the
+# distilled one, and the one before it as `expert (not distilled)`), suboptimal checkpoint
 # and random pursuers, and MAIDT and BC trained on each seed's data sets, are evaluated in 50
 # stage-2 games with each of 1 to 4 pursuers against the scripted evader. Seed 0's instances
 # have the keys of quick.yaml's, so they come from the cache after a run of it. One summary
@@ -39,9 +40,16 @@ stages:
   train-suboptimal:
     like: train
     params: {stop: suboptimal}
+  # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
+  # the safety filter into the expert"; experiments/distill.yaml's rule chose it): the expert
+  # that the data sets, the evaluations and the report call `expert` is this one.
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003}
   expert-data:
     kind: rollout
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: distill}
     params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
   suboptimal-data:
     kind: rollout
@@ -77,8 +85,12 @@ stages:
     params: {episodes: 50, policy: bc, evader_policy: scripted, max_steps: 1000}
   eval-expert:
     kind: evaluate
-    inputs: {scenario: scenario, model: train}
+    inputs: {scenario: scenario, model: distill}
     params: {episodes: 50, policy: expert, evader_policy: scripted, max_steps: 1000}
+  eval-expert-undistilled:
+    kind: evaluate
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 50, policy: expert, label: expert (not distilled), evader_policy: scripted, max_steps: 1000}
   eval-suboptimal:
     kind: evaluate
     inputs: {scenario: scenario, model: train-suboptimal}
@@ -90,12 +102,13 @@ stages:
   summary:
     kind: summary
     inputs:
-      evals: [eval-expert, eval-suboptimal, eval-random, eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert]
+      evals: [eval-expert, eval-expert-undistilled, eval-suboptimal, eval-random, eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert]
 sweeps:
   seed: [0, 1, 2]
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-bc-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-expert.params.pursuers: [1, 2, 3, 4]
+  stages.eval-expert-undistilled.params.pursuers: [1, 2, 3, 4]
   stages.eval-suboptimal.params.pursuers: [1, 2, 3, 4]
   stages.eval-random.params.pursuers: [1, 2, 3, 4]
