@@ -17,7 +17,7 @@ use mmots_kinds::maisac::MODEL_CARD;
 use mmots_learn::maisac::{from_command, to_command};
 use mmots_learn::sac::Actor;
 use mmots_pipeline::{StageContext, StageError, StageOutput};
-use mmots_sim::{Action, BuiltinPolicy, EndReason, Env, Role};
+use mmots_sim::{BuiltinPolicy, EndReason, Env, Role};
 use serde::{Deserialize, Serialize};
 
 use crate::policy::{Card, ModelCard};
@@ -133,50 +133,42 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         let mut tally = RoundTally::default();
         for (env, evader) in games.iter_mut() {
             let np = env.config().pursuers;
-            let mut acts = vec![Action::default(); env.n_agents()];
             for g in 0..p.episodes {
                 if ctx.cancelled() {
                     return Err("cancelled".into());
                 }
                 let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + g as u64);
-                let fail =
-                    |e: mmots_sim::Error| format!("round {round}: game {g} with {np} pursuers (seed {seed}): {e}");
-                env.reset_in_place(seed).map_err(fail)?;
-                for e in evader.iter_mut() {
-                    e.reset(seed);
-                }
-                let mut caught = false;
-                while env.running() {
-                    for (i, act) in acts.iter_mut().enumerate() {
-                        if !env.active(i) {
-                            continue;
-                        }
-                        if i >= np {
-                            *act = evader[i - np].act(env, i);
-                            continue;
-                        }
-                        let t = i % t_n;
-                        let lim = env.limits(Role::Pursuer);
-                        let obs = env.obs(i);
-                        let a = teachers[t].act(obs);
-                        let (u, _) = filter.filter(env, i, to_command(&a, lim));
-                        let label = from_command(u, lim);
-                        tally.pursuer_steps += 1;
-                        tally.corrected += u64::from((label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6);
-                        obs_set[t].extend_from_slice(obs);
-                        label_set[t].extend_from_slice(&label);
-                        // DAgger: the teacher plays round 0, the student every later one.
-                        *act = if round == 0 { u } else { to_command(&students[t].act(obs), lim) };
+                let (steps, corrected) = (&mut tally.pursuer_steps, &mut tally.corrected);
+                let act = |env: &Env, i: usize| {
+                    let t = i % t_n;
+                    let lim = env.limits(Role::Pursuer);
+                    let obs = env.obs(i);
+                    let a = teachers[t].act(obs);
+                    let (u, _) = filter.filter(env, i, to_command(&a, lim));
+                    let label = from_command(u, lim);
+                    *steps += 1;
+                    *corrected += u64::from((label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6);
+                    obs_set[t].extend_from_slice(obs);
+                    label_set[t].extend_from_slice(&label);
+                    // DAgger: the teacher plays round 0, the student every later one.
+                    if round == 0 {
+                        u
+                    } else {
+                        to_command(&students[t].act(obs), lim)
                     }
-                    env.step_in_place(&acts).map_err(fail)?;
+                };
+                let (penalty_steps, contact_ends, reward) =
+                    (&mut tally.penalty_steps, &mut tally.contact_ends, &mut tally.reward);
+                let stepped = |env: &Env| {
                     for info in &env.infos()[..np] {
-                        caught |= info.captures > 0;
-                        tally.penalty_steps += u64::from(info.terms.collision < 0.0);
-                        tally.contact_ends +=
+                        *penalty_steps += u64::from(info.terms.collision < 0.0);
+                        *contact_ends +=
                             u32::from(info.end.is_some_and(|e| !e.is_truncation() && e != EndReason::Captured));
                     }
-                    tally.reward += env.rewards()[..np].iter().sum::<f64>();
-                }
+                    *reward += env.rewards()[..np].iter().sum::<f64>();
+                };
+                let caught = crate::pick::play_game(env, evader, seed, act, stepped)
+                    .map_err(|e| format!("round {round}: game {g} with {np} pursuers (seed {seed}): {e}"))?;
                 tally.games += 1;
                 tally.captured += u32::from(caught);
             }

@@ -118,6 +118,37 @@ impl SelectionGames {
     }
 }
 
+/// One game of `env` from `seed` against its scripted `evader` (a policy per vehicle after
+/// the pursuers): `pursuer(env, i)` commands pursuer i at every step it is active, and
+/// `stepped(env)` sees the game after every step. Whether a pursuer captured. The games of
+/// MAISAC's selection and of `distill`.
+pub(crate) fn play_game(
+    env: &mut Env,
+    evader: &mut [Box<dyn mmots_sim::Policy + Send>],
+    seed: u64,
+    mut pursuer: impl FnMut(&Env, usize) -> mmots_sim::Action,
+    mut stepped: impl FnMut(&Env),
+) -> Result<bool, mmots_sim::Error> {
+    let np = env.config().pursuers;
+    let mut acts = vec![mmots_sim::Action::default(); env.n_agents()];
+    env.reset_in_place(seed)?;
+    for e in evader.iter_mut() {
+        e.reset(seed);
+    }
+    let mut caught = false;
+    while env.running() {
+        for (i, act) in acts.iter_mut().enumerate() {
+            if env.active(i) {
+                *act = if i < np { pursuer(env, i) } else { evader[i - np].act(env, i) };
+            }
+        }
+        env.step_in_place(&acts)?;
+        caught |= env.infos()[..np].iter().any(|f| f.captures > 0);
+        stepped(env);
+    }
+    Ok(caught)
+}
+
 /// Plays candidate checkpoints in the data-collection game and keeps the best (`select`).
 pub(crate) struct Picker<'s> {
     pub(crate) sel: &'s Selection,
@@ -163,32 +194,15 @@ impl<'s> Picker<'s> {
         let mut captured = 0u32;
         for (env, evader) in self.games.iter_mut() {
             let np = env.config().pursuers;
-            let mut acts = vec![mmots_sim::Action::default(); env.n_agents()];
             for g in 0..self.sel.episodes {
                 let seed = self.seed.wrapping_add(g as u64);
-                let fail = |e: mmots_sim::Error| format!("select: game {g} with {np} pursuers (seed {seed}): {e}");
-                env.reset_in_place(seed).map_err(fail)?;
-                for e in evader.iter_mut() {
-                    e.reset(seed);
-                }
-                let mut caught = false;
-                while env.running() {
-                    for (i, act) in acts.iter_mut().enumerate() {
-                        if !env.active(i) {
-                            continue;
-                        }
-                        *act = if i < np {
-                            // The stand-alone actor, as the rollouts and evaluations load it.
-                            let a = actors[i % trained_pursuers].act(env.obs(i));
-                            mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
-                        } else {
-                            evader[i - np].act(env, i)
-                        };
-                    }
-                    env.step_in_place(&acts).map_err(fail)?;
-                    total += env.rewards()[..np].iter().sum::<f64>();
-                    caught |= env.infos()[..np].iter().any(|f| f.captures > 0);
-                }
+                // The stand-alone actor, as the rollouts and evaluations load it.
+                let act = |env: &Env, i: usize| {
+                    let a = actors[i % trained_pursuers].act(env.obs(i));
+                    mmots_learn::maisac::to_command(&a, env.limits(env.role(i)))
+                };
+                let caught = play_game(env, evader, seed, act, |env| total += env.rewards()[..np].iter().sum::<f64>())
+                    .map_err(|e| format!("select: game {g} with {np} pursuers (seed {seed}): {e}"))?;
                 captured += u32::from(caught);
             }
         }
