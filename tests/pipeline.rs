@@ -272,7 +272,7 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
         ("not yaml", "name: [unclosed\n".to_string(), "bad.yaml:"),
         ("no stages", "name: bad\n".to_string(), "missing field `stages`"),
         ("bad name", base.replace("name: bad", "name: 'a b'"), "bad.yaml:1: name: expected letters"),
-        ("unknown kind", base.replace("kind: rollout", "kind: rollover"), "bad.yaml:7: stages.data.kind: unknown kind 'rollover' (known: evaluate, ippo, maisac, offline, report, rollout, scenario, summary)"),
+        ("unknown kind", base.replace("kind: rollout", "kind: rollover"), "bad.yaml:7: stages.data.kind: unknown kind 'rollover' (known: distill, evaluate, ippo, maisac, offline, report, rollout, scenario, summary)"),
         ("unknown input stage", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenery}"), "bad.yaml:8: stages.data.inputs.scenario: no stage named 'scenery' (known: data, scenario)"),
         ("unknown input name", base.replace("inputs: {scenario: scenario}", "inputs: {scenario: scenario, extra: scenario}"), "stages.data.inputs.extra: kind 'rollout' has no input 'extra' (its inputs: scenario, model)"),
         ("missing input", base.replace("    inputs: {scenario: scenario}\n", ""), "stages.data.inputs: kind 'rollout' needs input 'scenario'"),
