@@ -452,7 +452,8 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     let card: serde_json::Value = serde_json::from_slice(&read("distill", "model.json")).unwrap();
     let trained: serde_json::Value = serde_json::from_slice(&read("train", "model.json")).unwrap();
     let d = &card["distilled"];
-    assert_eq!((d["teacher"].as_str(), d["rounds"].as_u64()), (Some("train"), Some(2)), "{card}");
+    assert_eq!(d["rounds"].as_u64(), Some(2), "{card}");
+    assert!(!card.to_string().contains("\"train\""), "an output names no input instance: {card}");
     assert!(d["samples"].as_array().unwrap().iter().all(|n| n.as_u64().unwrap() > 0), "{card}");
     assert_eq!(card["expert"], trained["expert"], "the teacher's episode stays the expert's");
     let csv = String::from_utf8(read("distill", "distill.csv")).unwrap();

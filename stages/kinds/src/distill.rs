@@ -134,7 +134,9 @@ impl StageKind for DistillKind {
         &[MODEL_CARD, EXPERT, SUBOPTIMAL, DISTILL_CSV]
     }
     fn version(&self) -> u32 {
-        1
+        // 2: `model.json`'s `distilled` no longer names the teacher's instance (a cached
+        //    output named the id of the spec that first computed it).
+        2
     }
     fn code(&self) -> &'static str {
         crate::CODE

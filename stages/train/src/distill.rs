@@ -22,11 +22,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::policy::{Card, ModelCard};
 
-/// What a distilled model's card records of the distillation (`model.json`'s `distilled`).
+/// What a distilled model's card records of the distillation (`model.json`'s `distilled`). It
+/// names no input instance: an output is a function of the stage's key alone, and the key has
+/// the inputs' contents, not their ids.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DistillCard {
-    /// The MAISAC stage instance whose expert was the teacher.
-    pub teacher: String,
     /// DAgger rounds.
     pub rounds: u32,
     /// Games a round for each number of pursuers, and those numbers.
@@ -215,7 +215,6 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         }
     }
     let distilled = DistillCard {
-        teacher: input.instance.clone(),
         rounds: p.rounds,
         episodes: p.episodes,
         pursuers: p.pursuers.clone(),
