@@ -17,7 +17,7 @@ use mmots_kinds::maisac::MODEL_CARD;
 use mmots_learn::maisac::{from_command, to_command};
 use mmots_learn::sac::Actor;
 use mmots_pipeline::{StageContext, StageError, StageOutput};
-use mmots_sim::{BuiltinPolicy, EndReason, Env, Role};
+use mmots_sim::{EndReason, Env, Role};
 use serde::{Deserialize, Serialize};
 
 use crate::policy::{Card, ModelCard};
@@ -103,15 +103,12 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let teachers: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
     let mut students: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
     let base = mmots_game::scenario::read_scenario_from(ctx, "scenario")?;
-    let mut games = Vec::with_capacity(p.pursuers.len());
-    for &np in &p.pursuers {
-        let mut cfg = base.clone();
-        cfg.pursuers = np;
-        if let Some(m) = p.max_steps {
-            cfg.max_steps = m;
-        }
-        cfg.validate().map_err(|e| StageError::new(format!("{e}")).at_path("params.pursuers"))?;
-        let env = Env::new(cfg).map_err(|e| e.to_string())?;
+    let configs = crate::pick::with_pursuers(&base, &p.pursuers, p.max_steps)
+        .map_err(|e| StageError::new(e).at_path("params.pursuers"))?;
+    let mut games = Vec::with_capacity(configs.len());
+    for cfg in configs {
+        let (env, evader) = crate::pick::scripted_game(cfg)?;
+        let np = env.config().pursuers;
         if let Some(i) = (0..np).find(|&i| env.obs_size(Role::Pursuer) != card.obs_dims[pursuers[i % pursuers.len()]]) {
             return Err(StageError::new(format!(
                 "pursuer {i}: the scenario gives observations of {} values, the model was trained on {}",
@@ -120,8 +117,6 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             ))
             .at_path("inputs.scenario"));
         }
-        let evader: Vec<Box<dyn mmots_sim::Policy + Send>> =
-            (np..env.n_agents()).map(|i| BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
         games.push((env, evader));
     }
     let mut filter = mmots_safety::SafetyFilter::new(p.filter);

@@ -67,19 +67,7 @@ impl SelectionGames {
     /// The games of `sel` in the scenario of input `input`.
     pub fn new(ctx: &StageContext<'_>, input: &str, sel: &Selection) -> Result<Self, StageError> {
         let base = mmots_game::scenario::read_scenario_from(ctx, input)?;
-        let configs = sel
-            .pursuers
-            .iter()
-            .map(|&np| {
-                let mut cfg = base.clone();
-                cfg.pursuers = np;
-                if let Some(m) = sel.max_steps {
-                    cfg.max_steps = m;
-                }
-                cfg.validate().map_err(|e| format!("select: {e}"))?;
-                Ok(cfg)
-            })
-            .collect::<Result<_, String>>()?;
+        let configs = with_pursuers(&base, &sel.pursuers, sel.max_steps).map_err(|e| format!("select: {e}"))?;
         Ok(Self { configs, episodes: sel.episodes, seed: ctx.seed.wrapping_add(SELECTION_SEED_OFFSET) })
     }
 
@@ -118,6 +106,39 @@ impl SelectionGames {
     }
 }
 
+/// `base` with each number of pursuers of `pursuers` (and the step limit `max_steps`, when
+/// given), each validated: the games of a selection and of `distill`.
+pub(crate) fn with_pursuers(
+    base: &ScenarioConfig,
+    pursuers: &[usize],
+    max_steps: Option<u32>,
+) -> Result<Vec<ScenarioConfig>, String> {
+    pursuers
+        .iter()
+        .map(|&np| {
+            let mut cfg = base.clone();
+            cfg.pursuers = np;
+            if let Some(m) = max_steps {
+                cfg.max_steps = m;
+            }
+            cfg.validate().map_err(|e| e.to_string())?;
+            Ok(cfg)
+        })
+        .collect()
+}
+
+/// A game of `cfg` and the scripted policy of every vehicle after its pursuers (for
+/// [`play_game`]).
+pub(crate) type ScriptedGame = (Env, Vec<Box<dyn mmots_sim::Policy + Send>>);
+
+/// The game of `cfg` with scripted evaders.
+pub(crate) fn scripted_game(cfg: ScenarioConfig) -> Result<ScriptedGame, String> {
+    let np = cfg.pursuers;
+    let env = Env::new(cfg).map_err(|e| e.to_string())?;
+    let evader = (np..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
+    Ok((env, evader))
+}
+
 /// One game of `env` from `seed` against its scripted `evader` (a policy per vehicle after
 /// the pursuers): `pursuer(env, i)` commands pursuer i at every step it is active, and
 /// `stepped(env)` sees the game after every step. Whether a pursuer captured. The games of
@@ -153,7 +174,7 @@ pub(crate) fn play_game(
 pub(crate) struct Picker<'s> {
     pub(crate) sel: &'s Selection,
     /// One game per number of pursuers, with its scripted evaders.
-    pub(crate) games: Vec<(Env, Vec<Box<dyn mmots_sim::Policy + Send>>)>,
+    pub(crate) games: Vec<ScriptedGame>,
     pub(crate) seed: u64,
     /// (episode, training reward, mean selection reward, selection capture rate) per
     /// candidate, in training order.
@@ -164,17 +185,7 @@ pub(crate) struct Picker<'s> {
 impl<'s> Picker<'s> {
     pub(crate) fn new(ctx: &StageContext<'_>, sel: &'s Selection) -> Result<Self, StageError> {
         let sg = SelectionGames::new(ctx, "selection", sel)?;
-        let games = sg
-            .configs
-            .into_iter()
-            .map(|cfg| {
-                let np = cfg.pursuers;
-                let env = Env::new(cfg).map_err(|e| e.to_string())?;
-                let evader =
-                    (np..env.n_agents()).map(|i| mmots_sim::BuiltinPolicy::Scripted.build(env.role(i), 0)).collect();
-                Ok((env, evader))
-            })
-            .collect::<Result<_, String>>()?;
+        let games = sg.configs.into_iter().map(scripted_game).collect::<Result<_, String>>()?;
         Ok(Self { sel, games, seed: sg.seed, tried: vec![], best: None })
     }
 
