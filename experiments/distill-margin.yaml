@@ -15,6 +15,11 @@
 # mean reward summed over the four cells and the three seeds is highest, if it is higher than
 # quick's distill with each of the three seeds and no cell's capture rate falls by more than
 # 0.10; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of seeds 0 / 1 / 2): distill +242 / -600 / -876 (sum -1 233),
+# distill-m2 +605 / +205 / -1 694 (sum -884, the highest), distill-m3 -32 / +11 / -1 353 (sum
+# -1 374); captures within 0.06 of distill's everywhere. The highest is below quick's distill
+# with seed 2, so neither is adopted: quick's distill stays. As with distill-rounds.yaml, the
+# variants move single cells by up to 2 000 either way, a few games' worth in 50.
 # `mmots run experiments/distill-margin.yaml`, then `mmots outputs experiments/distill-margin.yaml`.
 name: distill-margin
 seed: 0
