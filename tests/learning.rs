@@ -422,6 +422,9 @@ stages:
     kind: distill
     inputs: {model: train, scenario: scenario}
     params: {rounds: 2, episodes: 1, pursuers: [1, 3], max_steps: 60, steps: 40, batch: 16}
+  weighted:
+    like: distill
+    params: {corrected_weight: 4}
   off:
     kind: distill
     inputs: {model: train, scenario: scenario}
@@ -434,7 +437,7 @@ stages:
 
 /// `distill`: the student's actors are the expert's fitted to the filtered expert (other
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
-/// model plays as an expert; with `rounds: 0` every file is the training's, byte for byte; a
+/// model plays as an expert; `corrected_weight` repeats the corrected rows; with `rounds: 0` every file is the training's, byte for byte; a
 /// model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
@@ -460,6 +463,23 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     assert_eq!(csv.lines().count(), 1 + 2, "{csv}");
     assert_eq!(String::from_utf8(read("off", "distill.csv")).unwrap().lines().count(), 1);
     assert!(!read("data", "data.parquet").is_empty());
+    // `corrected_weight: 4`: round 0 plays the teacher in the same games, so its set is the
+    // plain one with each corrected row three times more.
+    let round0 = |inst: &str| -> (f64, f64) {
+        let csv = String::from_utf8(read(inst, "distill.csv")).unwrap();
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let row: Vec<f64> = csv.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+        let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+        (col("samples"), col("corrected_share"))
+    };
+    let ((plain, share), (weighted, share_w)) = (round0("distill"), round0("weighted"));
+    assert_eq!(share, share_w, "round 0 plays the same games");
+    assert!(share > 0.0, "the filter corrected nothing in round 0: the test's game says nothing");
+    assert_eq!(weighted - plain, 3.0 * (plain * share).round(), "plain {plain}, weighted {weighted}, share {share}");
+    let wcard: serde_json::Value = serde_json::from_slice(&read("weighted", "model.json")).unwrap();
+    assert_eq!(wcard["distilled"]["corrected_weight"], 4, "{wcard}");
+    assert!(d.get("corrected_weight").is_none(), "the default weight is not recorded: {card}");
+    assert!(read("weighted", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
     // A training stopped at its suboptimal checkpoint has no expert to distil.
     let bad = DISTILL.replace(
         "  distill:\n    kind: distill\n    inputs: {model: train,",

@@ -12,7 +12,9 @@
 //! with each number of pursuers of `pursuers`, on seeds of their own (game g of round r: the
 //! stage seed + [`DISTILL_SEED_OFFSET`] + 10 000 r + g). Writes the student as the expert of a
 //! MAISAC model (`model.json`, `expert-*.safetensors`, the input's `suboptimal-*.safetensors`
-//! as they were) and `distill.csv`, a row a round. With `rounds: 0` the model passes through
+//! as they were) and `distill.csv`, a row a round. `corrected_weight` k puts a row whose
+//! teacher command the filter changed k times into the set (an importance weight on the
+//! states near hazards). With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -62,6 +64,11 @@ pub struct DistillParams {
     /// The teacher's filter (default: the evaluations' `filter: true`).
     #[serde(default)]
     pub filter: mmots_safety::FilterConfig,
+    /// Times a row enters the fitted set when the filter changed the teacher's command there
+    /// (the states near a hazard, where the student's error costs eq 18's penalty); the other
+    /// rows enter once. 1 (the default, left out of the key): every row once.
+    #[serde(default = "d_corrected_weight", skip_serializing_if = "is_one")]
+    pub corrected_weight: u32,
 }
 
 fn d_rounds() -> u32 {
@@ -81,6 +88,12 @@ fn d_batch() -> usize {
 }
 fn d_lr() -> f64 {
     3e-4
+}
+fn d_corrected_weight() -> u32 {
+    1
+}
+fn is_one(w: &u32) -> bool {
+    *w == 1
 }
 
 /// Parse and check a `distill` stage's params.
@@ -110,6 +123,9 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
     }
     if !(p.lr > 0.0 && p.lr <= 1.0) {
         return bad("lr", format!("expected a number in (0, 1], found {}", p.lr));
+    }
+    if !(1..=1000).contains(&p.corrected_weight) {
+        return bad("corrected_weight", format!("expected 1..=1000, found {}", p.corrected_weight));
     }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
@@ -182,6 +198,7 @@ mod tests {
             (json!({"lr": 0.0}), "lr"),
             (json!({"steps": 0}), "steps"),
             (json!({"filter": {"gain": -1.0}}), "filter.gain"),
+            (json!({"corrected_weight": 0}), "corrected_weight"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -190,5 +207,10 @@ mod tests {
         assert!(e.message.contains("round"), "{}", e.message);
         let p = super::parse(&json!({})).unwrap();
         assert_eq!((p.rounds, p.episodes, p.pursuers.len(), p.steps), (5, 10, 4, 3000));
+        // The default weight is left out of the resolved params, so keys from before it stay.
+        let resolved = serde_json::to_value(&p).unwrap();
+        assert!(resolved.get("corrected_weight").is_none(), "{resolved}");
+        let w = serde_json::to_value(super::parse(&json!({"corrected_weight": 4})).unwrap()).unwrap();
+        assert_eq!(w["corrected_weight"], 4, "{w}");
     }
 }

@@ -35,13 +35,18 @@ pub struct DistillCard {
     pub pursuers: Vec<usize>,
     /// Game g of round r used the stage seed + this + 10 000 r + g.
     pub seed_offset: u64,
-    /// Rows each distilled pursuer was fitted on at the end.
+    /// Rows each distilled pursuer was fitted on at the end (a corrected row counted as often
+    /// as it entered).
     pub samples: Vec<usize>,
+    /// Times a row the filter corrected entered the set (absent: once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corrected_weight: Option<u32>,
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
 /// reward (eq 22), collision penalty steps and contact ends a game, the share of pursuer steps
-/// whose teacher command the filter changed, the rows fitted on so far, and the fit's loss
+/// whose teacher command the filter changed, the rows fitted on so far (a corrected row as
+/// often as `corrected_weight` puts it in), and the fit's loss
 /// before and after (mean over the distilled pursuers).
 const CSV_HEADER: &str = "round,games,capture_rate,mean_reward,penalty_steps_per_game,contact_ends_per_game,\
                           corrected_share,samples,loss_before,loss_after\n";
@@ -141,10 +146,13 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                     let a = teachers[t].act(obs);
                     let (u, _) = filter.filter(env, i, to_command(&a, lim));
                     let label = from_command(u, lim);
+                    let changed = (label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6;
                     *steps += 1;
-                    *corrected += u64::from((label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6);
-                    obs_set[t].extend_from_slice(obs);
-                    label_set[t].extend_from_slice(&label);
+                    *corrected += u64::from(changed);
+                    for _ in 0..if changed { p.corrected_weight } else { 1 } {
+                        obs_set[t].extend_from_slice(obs);
+                        label_set[t].extend_from_slice(&label);
+                    }
                     // DAgger: the teacher plays round 0, the student every later one.
                     if round == 0 {
                         u
@@ -215,6 +223,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         pursuers: p.pursuers.clone(),
         seed_offset: DISTILL_SEED_OFFSET,
         samples: label_set.iter().map(|l| l.len() / 2).collect(),
+        corrected_weight: (p.corrected_weight != 1).then_some(p.corrected_weight),
     };
     let card = ModelCard { distilled: Some(Box::new(distilled)), ..card };
     std::fs::write(out.join(DISTILL_CSV.name), csv).map_err(|e| e.to_string())?;
