@@ -14,6 +14,13 @@
 # mean reward summed over the four cells and the three seeds is highest, if it is higher than
 # quick's distill with each of the three seeds and no cell's capture rate falls by more than
 # 0.10; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of seeds 0 / 1 / 2): distill -2 151 / -2 153 / +1 928 (sum -2 375),
+# distill-w4 -1 273 / -1 214 / +1 616 (sum -871), distill-w10 -338 / -1 748 / +2 253 (sum +167,
+# the highest); distill-w10's capture rates are within 0.06 of distill's in every cell (seed 2
+# with 3 pursuers 0.92 against 0.98). distill-w10 is higher than quick's distill with all three
+# seeds, so it is adopted: quick.yaml's and quick-seeds.yaml's distill take `corrected_weight:
+# 10`. Its collision penalty steps a game, summed over the cells: 7.6 / 10.3 / 1.7 against
+# distill's 9.2 / 10.3 / 3.3.
 # `mmots run experiments/distill-weight.yaml`, then `mmots outputs experiments/distill-weight.yaml`.
 name: distill-weight
 seed: 0
