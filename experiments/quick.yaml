@@ -22,7 +22,8 @@
 # the squared correction the CBF-QP safety filter would make to its command (`shield`,
 # experiments/shield-weight.yaml; the game plays its own command). After the training, the
 # expert's pursuer actors are taught the safety filter by DAgger (`distill`,
-# experiments/distill.yaml's rule chose it): the expert of the data sets, the evaluations and
+# experiments/distill.yaml's rule chose it; the rows the filter corrected enter its fit 10
+# times, experiments/distill-weight.yaml's rule): the expert of the data sets, the evaluations and
 # the report is that student, played by its own mean action with no filter, and
 # `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
@@ -88,7 +89,7 @@ stages:
   distill:
     kind: distill
     inputs: {model: train, scenario: scenario}
-    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003}
+    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: distill}
