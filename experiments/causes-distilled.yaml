@@ -1,0 +1,48 @@
+# Where the distilled expert's collision penalty steps come from (issue 13, criterion 2's
+# mean; causes-25.yaml did the same for the expert before distillation): 40 games of
+# quick.yaml's distilled expert (`distill`, with the corrected rows 10 times) with 2, 3 and 4
+# pursuers on the rollout seeds (not the evaluation's), whose penalty steps
+# `python experiments/penalty-causes.py DATA.parquet` sorts by what they were near. The
+# training and the distillation are quick.yaml's (the same keys: from its cache). `mmots run
+# experiments/causes-distilled.yaml`, then `mmots outputs experiments/causes-distilled.yaml`
+# for the rollouts' files.
+name: causes-distilled
+seed: 0
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
+  training-scenario:
+    kind: scenario
+    params:
+      base: simple
+      overrides:
+        observation: extended-vortex
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
+  train:
+    kind: maisac
+    inputs: {scenario: training-scenario, selection: scenario}
+    params:
+      episodes: 3200
+      max_steps: 500
+      hidden: 64
+      batch: 64
+      warmup: 2000
+      replay: 100000
+      learn_evaders: false
+      games: 8
+      utd: 0.0625
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
+      suboptimal_at: 0.05
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10}
+  causes:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 40, policy: expert, evader_policy: scripted, max_steps: 1000}
+sweeps:
+  stages.causes.params.pursuers: [2, 3, 4]
