@@ -13,6 +13,11 @@
 # mean reward summed over the four cells and the three seeds is highest, if it is higher than
 # quick's distill with each of the three seeds and no cell's capture rate falls by more than
 # 0.10; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of seeds 0 / 1 / 2): distill -1 805 / +2 246 / +133 (sum +573),
+# distill-p234 -637 / +601 / +2 820 (sum +2 785, the highest), distill-p34 -3 178 / -298 /
+# +2 481 (sum -995); captures within 0.06 of distill's everywhere. The highest is below
+# quick's distill with seed 1, so neither is adopted: quick's distill stays. Again single
+# cells move by up to 2 000 either way, a few games' worth in 50.
 # `mmots run experiments/distill-teammates.yaml`, then `mmots outputs experiments/distill-teammates.yaml`.
 name: distill-teammates
 seed: 0
