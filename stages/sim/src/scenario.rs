@@ -78,6 +78,23 @@ pub struct SpawnConfig {
     pub min_separation: f64,
     /// Candidates drawn before giving up.
     pub max_tries: u32,
+    /// Pursuers that start near each other (none: every vehicle at least twice the safe
+    /// distance from the others, the default and the paper's reading). Not in the paper: the
+    /// `distill` stage's games where teammates meet (docs/model.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pursuer_spread: Option<PursuerSpread>,
+}
+
+/// Pursuer i > 0 starts between `min` and `max` m from pursuer i - 1 and at least `min` m
+/// from every pursuer placed before it (the walls', obstacles' and vortices' margins as for
+/// any start); the evader is placed as always, at least `min_separation` from every pursuer.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PursuerSpread {
+    /// Smallest distance to the pursuers placed before (m).
+    pub min: f64,
+    /// Largest distance to the pursuer placed just before (m).
+    pub max: f64,
 }
 
 impl Default for SpawnConfig {
@@ -88,6 +105,7 @@ impl Default for SpawnConfig {
             vortex_margin: 10.0,
             min_separation: 100.0,
             max_tries: 100_000,
+            pursuer_spread: None,
         }
     }
 }
@@ -382,6 +400,20 @@ impl ScenarioConfig {
         }
         if s.max_tries == 0 {
             return Err(config_err("spawn.max_tries", "expected at least 1"));
+        }
+        if let Some(PursuerSpread { min, max }) = s.pursuer_spread {
+            if !(min.is_finite() && min > 2.0 * self.vehicle_radius) {
+                return Err(config_err(
+                    "spawn.pursuer_spread.min",
+                    format!("expected a distance > 2 vehicle radii ({} m), found {min}", 2.0 * self.vehicle_radius),
+                ));
+            }
+            if !(max.is_finite() && max >= min && max < w.min(h)) {
+                return Err(config_err(
+                    "spawn.pursuer_spread.max",
+                    format!("expected a distance in [min, {}) m, found {max}", w.min(h)),
+                ));
+            }
         }
         Ok(())
     }

@@ -347,3 +347,40 @@ fn extended_vortex_observation_points_at_the_nearest_danger_region() {
     cfg.observation = Observation::Extended;
     assert_eq!(env.obs_size(Role::Pursuer), Env::new(cfg).unwrap().obs_size(Role::Pursuer) + 3);
 }
+
+#[test]
+fn pursuers_start_near_each_other_only_when_asked() {
+    use mmots_sim::PursuerSpread;
+    let far = |env: &Env, i: usize, j: usize| (env.state(i).position() - env.state(j).position()).norm();
+    let mut plain = Env::new(scenario(2, 4, DynamicsMode::Fossen)).unwrap();
+    let mut cfg = scenario(2, 4, DynamicsMode::Fossen);
+    cfg.spawn.pursuer_spread = Some(PursuerSpread { min: 8.0, max: 25.0 });
+    let mut near = Env::new(cfg.clone()).unwrap();
+    let mut nearest_plain = f64::INFINITY;
+    for seed in 0..200 {
+        plain.reset(seed).unwrap();
+        near.reset(seed).unwrap();
+        for i in 0..4 {
+            for j in 0..i {
+                nearest_plain = nearest_plain.min(far(&plain, i, j));
+                assert!(far(&near, i, j) >= 8.0, "seed {seed}: pursuers {j} and {i}");
+            }
+            if i > 0 {
+                assert!(far(&near, i, i - 1) <= 25.0 + 1e-9, "seed {seed}: pursuer {i}");
+            }
+            assert!(near.clearance(i) > 1.0 && near.config().spawn.min_separation <= far(&near, 4, i));
+        }
+    }
+    // The default keeps every pair twice the safe distance apart.
+    assert!(nearest_plain >= 30.0, "{nearest_plain}");
+    // The option is out of the scenario's bytes unless set, and checked by key.
+    let plain_json = serde_json::to_value(plain.config()).unwrap();
+    assert!(plain_json["spawn"].get("pursuer_spread").is_none(), "{plain_json}");
+    for (spread, key) in [((2.0, 25.0), "spawn.pursuer_spread.min"), ((8.0, 7.0), "spawn.pursuer_spread.max")] {
+        cfg.spawn.pursuer_spread = Some(PursuerSpread { min: spread.0, max: spread.1 });
+        match cfg.validate() {
+            Err(Error::Config { path, .. }) => assert_eq!(path, key),
+            other => panic!("{spread:?}: {other:?}"),
+        }
+    }
+}

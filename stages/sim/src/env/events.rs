@@ -109,22 +109,47 @@ impl Env {
                 self.rng.random_range(s.wall_margin..w - s.wall_margin),
                 self.rng.random_range(s.wall_margin..h - s.wall_margin),
             );
-            let clear_obstacles =
-                self.cfg.obstacles.iter().all(|o| (p - Vector2::new(o.x, o.y)).norm() - o.radius >= s.obstacle_margin);
-            let clear_vortices = self
+            let clear_near = near.iter().all(|q| (p - q).norm() >= keep);
+            let clear_far = far_from.iter().all(|q| (p - q).norm() >= s.min_separation);
+            if clear_near && clear_far && self.clear_of_hazards(p) {
+                return Ok(p);
+            }
+        }
+        Err(Error::Spawn { what: what.into(), tries: s.max_tries })
+    }
+
+    /// A pursuer's start under `spawn.pursuer_spread`: between `min` and `max` m from the last
+    /// of `placed` (uniform over that ring's area), at least `min` from all of them, and clear
+    /// of walls, obstacles and vortices by the spawn margins.
+    pub(super) fn point_near(&mut self, placed: &[Vector2<f64>], spread: PursuerSpread) -> Result<Vector2<f64>> {
+        let s = self.cfg.spawn;
+        let [w, h] = self.cfg.area;
+        let centre = *placed.last().expect("pursuer 0 is placed first");
+        for _ in 0..s.max_tries {
+            let r = self.rng.random_range(spread.min * spread.min..=spread.max * spread.max).sqrt();
+            let a = self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let p = centre + Vector2::new(r * a.cos(), r * a.sin());
+            let inside = (s.wall_margin..=w - s.wall_margin).contains(&p.x)
+                && (s.wall_margin..=h - s.wall_margin).contains(&p.y);
+            if inside && self.clear_of_hazards(p) && placed.iter().all(|q| (p - q).norm() >= spread.min) {
+                return Ok(p);
+            }
+        }
+        Err(Error::Spawn { what: "a pursuer near its teammate (spawn.pursuer_spread)".into(), tries: s.max_tries })
+    }
+
+    /// Whether `p` keeps the spawn margins from obstacles and vortices, and is outside the
+    /// dangerous current.
+    fn clear_of_hazards(&self, p: Vector2<f64>) -> bool {
+        let s = self.cfg.spawn;
+        self.cfg.obstacles.iter().all(|o| (p - Vector2::new(o.x, o.y)).norm() - o.radius >= s.obstacle_margin)
+            && self
                 .cfg
                 .vortices
                 .iter()
                 .zip(&self.danger_radius)
                 .all(|(v, r)| *r == 0.0 || (p - Vector2::new(v.x, v.y)).norm() >= r + s.vortex_margin)
-                && self.field.speed(p) < self.cfg.reward.safe_current;
-            let clear_near = near.iter().all(|q| (p - q).norm() >= keep);
-            let clear_far = far_from.iter().all(|q| (p - q).norm() >= s.min_separation);
-            if clear_obstacles && clear_vortices && clear_near && clear_far {
-                return Ok(p);
-            }
-        }
-        Err(Error::Spawn { what: what.into(), tries: s.max_tries })
+            && self.field.speed(p) < self.cfg.reward.safe_current
     }
 
     /// Agent `i`'s clearance now (m): what eq 18 tests, the smallest distance to an obstacle

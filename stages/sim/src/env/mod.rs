@@ -18,7 +18,7 @@ use crate::current::CurrentField;
 use crate::dynamics::{wrap_angle, Dynamics, VehicleState};
 use crate::error::{Error, Result};
 use crate::reward::{RewardInputs, RewardTerms};
-use crate::scenario::{Observation, OnCapture, RoleLimits, ScenarioConfig};
+use crate::scenario::{Observation, OnCapture, PursuerSpread, RoleLimits, ScenarioConfig};
 use crate::sonar::{circle_distance, wall_distance, Circle};
 
 /// The side a vehicle plays.
@@ -391,7 +391,10 @@ impl Env {
         let mut placed: Vec<Vector2<f64>> = Vec::with_capacity(self.n_agents());
         for i in 0..self.n_agents() {
             let far_from: Vec<Vector2<f64>> = if i < np { Vec::new() } else { placed[..np].to_vec() };
-            let p = self.free_point(&placed, &far_from, "a vehicle")?;
+            let p = match self.cfg.spawn.pursuer_spread {
+                Some(spread) if i > 0 && i < np => self.point_near(&placed, spread)?,
+                _ => self.free_point(&placed, &far_from, "a vehicle")?,
+            };
             placed.push(p);
             let psi = self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
             let a = &mut self.agents[i];
