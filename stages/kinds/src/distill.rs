@@ -14,7 +14,8 @@
 //! MAISAC model (`model.json`, `expert-*.safetensors`, the input's `suboptimal-*.safetensors`
 //! as they were) and `distill.csv`, a row a round. `corrected_weight` k puts a row whose
 //! teacher command the filter changed k times into the set (an importance weight on the
-//! states near hazards). With `rounds: 0` the model passes through
+//! states near hazards); `near_teammates` adds games that start with the pursuers near each
+//! other. With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -69,6 +70,40 @@ pub struct DistillParams {
     /// rows enter once. 1 (the default, left out of the key): every row once.
     #[serde(default = "d_corrected_weight", skip_serializing_if = "is_one")]
     pub corrected_weight: u32,
+    /// More games a round, for each number of pursuers of `pursuers` above 1, that start with
+    /// the pursuers near each other (`spawn.pursuer_spread` of the scenario), so that the set
+    /// holds the states where teammates meet. None (the default, left out of the key): none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub near_teammates: Option<NearTeammates>,
+}
+
+/// `near_teammates`: how many such games, and how near the pursuers start.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NearTeammates {
+    /// Games a round for each number of pursuers above 1; game g of round r starts from the
+    /// stage seed + [`DISTILL_SEED_OFFSET`] + 10 000 r + `episodes` + g.
+    pub episodes: u32,
+    /// Pursuer i > 0 starts at least this far from the pursuers before it (m).
+    pub min: f64,
+    /// and at most this far from pursuer i - 1 (m).
+    pub max: f64,
+}
+
+impl DistillParams {
+    /// The numbers of pursuers of the near-teammate games (those of `pursuers` above 1).
+    pub fn near_pursuers(&self) -> Vec<usize> {
+        match self.near_teammates {
+            Some(_) => self.pursuers.iter().copied().filter(|&n| n > 1).collect(),
+            None => Vec::new(),
+        }
+    }
+
+    /// Games a round, all kinds together.
+    pub fn games_a_round(&self) -> u64 {
+        let near = self.near_teammates.map_or(0, |t| t.episodes as u64 * self.near_pursuers().len() as u64);
+        self.episodes as u64 * self.pursuers.len() as u64 + near
+    }
 }
 
 fn d_rounds() -> u32 {
@@ -127,6 +162,27 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
     if !(1..=1000).contains(&p.corrected_weight) {
         return bad("corrected_weight", format!("expected 1..=1000, found {}", p.corrected_weight));
     }
+    if let Some(t) = p.near_teammates {
+        if !(1..=10_000 - p.episodes).contains(&t.episodes) {
+            return bad(
+                "near_teammates.episodes",
+                format!(
+                    "expected 1..={} (10 000 games a round with `episodes`), found {}",
+                    10_000 - p.episodes,
+                    t.episodes
+                ),
+            );
+        }
+        if !(t.min.is_finite() && t.min > 0.0) {
+            return bad("near_teammates.min", format!("expected a distance > 0 m, found {}", t.min));
+        }
+        if !(t.max.is_finite() && t.max >= t.min) {
+            return bad("near_teammates.max", format!("expected a distance >= min ({} m), found {}", t.min, t.max));
+        }
+        if p.near_pursuers().is_empty() {
+            return bad("near_teammates", "`pursuers` has no number above 1: no game has teammates".into());
+        }
+    }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
 }
@@ -171,7 +227,7 @@ impl StageKind for DistillKind {
     }
     fn work_units(&self, params: &Value) -> u64 {
         match parse(params) {
-            Ok(p) => (p.rounds as u64 * p.episodes as u64 * p.pursuers.len() as u64).max(1),
+            Ok(p) => (p.rounds as u64 * p.games_a_round()).max(1),
             Err(_) => 1,
         }
     }
@@ -199,6 +255,11 @@ mod tests {
             (json!({"steps": 0}), "steps"),
             (json!({"filter": {"gain": -1.0}}), "filter.gain"),
             (json!({"corrected_weight": 0}), "corrected_weight"),
+            (json!({"near_teammates": {"episodes": 0, "min": 8, "max": 25}}), "near_teammates.episodes"),
+            (json!({"near_teammates": {"episodes": 9991, "min": 8, "max": 25}}), "near_teammates.episodes"),
+            (json!({"near_teammates": {"episodes": 5, "min": -1, "max": 25}}), "near_teammates.min"),
+            (json!({"near_teammates": {"episodes": 5, "min": 8, "max": 7}}), "near_teammates.max"),
+            (json!({"near_teammates": {"episodes": 5, "min": 8, "max": 25}, "pursuers": [1]}), "near_teammates"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -210,6 +271,11 @@ mod tests {
         // The default weight is left out of the resolved params, so keys from before it stay.
         let resolved = serde_json::to_value(&p).unwrap();
         assert!(resolved.get("corrected_weight").is_none(), "{resolved}");
+        assert!(resolved.get("near_teammates").is_none(), "{resolved}");
+        let e = super::parse(&json!({"near_teammates": {"episodes": 5, "min": 8}})).unwrap_err();
+        assert!(e.message.contains("max"), "{}", e.message);
+        let t = super::parse(&json!({"near_teammates": {"episodes": 5, "min": 8, "max": 25}})).unwrap();
+        assert_eq!((t.near_pursuers(), t.games_a_round()), (vec![2, 3, 4], 40 + 15));
         let w = serde_json::to_value(super::parse(&json!({"corrected_weight": 4})).unwrap()).unwrap();
         assert_eq!(w["corrected_weight"], 4, "{w}");
     }

@@ -41,6 +41,9 @@ pub struct DistillCard {
     /// Times a row the filter corrected entered the set (absent: once).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub corrected_weight: Option<u32>,
+    /// The games that started with the pursuers near each other (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub near_teammates: Option<mmots_kinds::distill::NearTeammates>,
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
@@ -110,8 +113,22 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let base = mmots_game::scenario::read_scenario_from(ctx, "scenario")?;
     let configs = crate::pick::with_pursuers(&base, &p.pursuers, p.max_steps)
         .map_err(|e| StageError::new(e).at_path("params.pursuers"))?;
+    // The games of a round: `episodes` of each number of pursuers from the scenario's starts
+    // (seeds from 0 in the round's block), then `near_teammates.episodes` of each number above
+    // 1 with the pursuers started near each other (seeds after those).
+    let mut configs: Vec<(mmots_sim::ScenarioConfig, u32, u64)> =
+        configs.into_iter().map(|c| (c, p.episodes, 0)).collect();
+    if let Some(t) = p.near_teammates {
+        let near = crate::pick::with_pursuers(&base, &p.near_pursuers(), p.max_steps)
+            .map_err(|e| StageError::new(e).at_path("params.pursuers"))?;
+        for mut cfg in near {
+            cfg.spawn.pursuer_spread = Some(mmots_sim::PursuerSpread { min: t.min, max: t.max });
+            cfg.validate().map_err(|e| StageError::new(e.to_string()).at_path("params.near_teammates"))?;
+            configs.push((cfg, t.episodes, p.episodes as u64));
+        }
+    }
     let mut games = Vec::with_capacity(configs.len());
-    for cfg in configs {
+    for (cfg, episodes, first_seed) in configs {
         let (env, evader) = crate::pick::scripted_game(cfg)?;
         let np = env.config().pursuers;
         if let Some(i) = (0..np).find(|&i| env.obs_size(Role::Pursuer) != card.obs_dims[pursuers[i % pursuers.len()]]) {
@@ -122,7 +139,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             ))
             .at_path("inputs.scenario"));
         }
-        games.push((env, evader));
+        games.push((env, evader, episodes, first_seed));
     }
     let mut filter = mmots_safety::SafetyFilter::new(p.filter);
     let t_n = pursuers.len();
@@ -131,13 +148,13 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let mut csv = String::from(CSV_HEADER);
     for round in 0..p.rounds {
         let mut tally = RoundTally::default();
-        for (env, evader) in games.iter_mut() {
+        for (env, evader, episodes, first_seed) in games.iter_mut() {
             let np = env.config().pursuers;
-            for g in 0..p.episodes {
+            for g in 0..*episodes {
                 if ctx.cancelled() {
                     return Err("cancelled".into());
                 }
-                let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + g as u64);
+                let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
                 let (steps, corrected) = (&mut tally.pursuer_steps, &mut tally.corrected);
                 let act = |env: &Env, i: usize| {
                     let t = i % t_n;
@@ -198,7 +215,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             label_set.iter().map(|l| l.len() / 2).sum::<usize>(),
         );
         ctx.progress.inc(
-            (p.episodes as usize * p.pursuers.len()) as u64,
+            p.games_a_round(),
             &format!(
                 "round {round}: capture rate {:.2}, reward {:.1}, fit {before:.5} -> {after:.5}",
                 tally.captured as f64 / n,
@@ -224,6 +241,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         seed_offset: DISTILL_SEED_OFFSET,
         samples: label_set.iter().map(|l| l.len() / 2).collect(),
         corrected_weight: (p.corrected_weight != 1).then_some(p.corrected_weight),
+        near_teammates: p.near_teammates,
     };
     let card = ModelCard { distilled: Some(Box::new(distilled)), ..card };
     std::fs::write(out.join(DISTILL_CSV.name), csv).map_err(|e| e.to_string())?;
