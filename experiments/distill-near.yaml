@@ -19,6 +19,17 @@
 # experiments/distill-near.yaml val7-distilled val7-near...`) the difference of the sums is at
 # least 2 standard errors, and (c) no cell's capture rate falls by more than 0.05 against
 # quick's; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's -2 499 / -1 484 / -906
+# (sum -4 889); near10 -547 / +1 187 / +718 (+1 359); near20 +6 / +87 / +1 824 (+1 917, the
+# highest). near20 is higher than quick's with each seed; paired, +6 806 with a standard error
+# of 2 104 (z 3.2; near10 +6 248, z 3.0); its capture rates are within 0.01 below quick's at
+# worst (0.83-1.00 against 0.84-1.00). So **near20 is adopted**: quick.yaml and
+# quick-seeds.yaml take `near_teammates: {episodes: 20, min: 8, max: 25}`. Collision penalty
+# steps a game, summed over the four cells: quick's 11.7 / 11.4 / 9.0, near10 9.6 / 5.3 / 4.3,
+# near20 8.4 / 8.1 / 3.6 (vortex steps 3.3 / 1.2 / 1.9 against 0.2 / 0.6 / 0.5). IQM 909-923
+# and no contact end a game above 0.005 with any.
+# The fit is harder: its loss after the last round is 0.072-0.074 against 0.015 (`distill.csv`),
+# and a distillation takes 102-106 s here against 43-44 s (two at once). 7 min 36 s in all.
 # `mmots run experiments/distill-near.yaml`, then `mmots outputs experiments/distill-near.yaml`.
 name: distill-near
 seed: 0
