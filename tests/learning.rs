@@ -425,6 +425,9 @@ stages:
   weighted:
     like: distill
     params: {corrected_weight: 4}
+  near:
+    like: distill
+    params: {near_teammates: {episodes: 1, min: 8, max: 25}}
   off:
     kind: distill
     inputs: {model: train, scenario: scenario}
@@ -437,7 +440,8 @@ stages:
 
 /// `distill`: the student's actors are the expert's fitted to the filtered expert (other
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
-/// model plays as an expert; `corrected_weight` repeats the corrected rows; with `rounds: 0`
+/// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
+/// adds games; with `rounds: 0`
 /// every file is the training's, byte for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
@@ -465,12 +469,15 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     assert!(!read("data", "data.parquet").is_empty());
     // `corrected_weight: 4`: round 0 plays the teacher in the same games, so its set is the
     // plain one with each corrected row three times more.
-    let round0 = |inst: &str| -> (f64, f64) {
+    let round0_cols = |inst: &str, names: &[&str]| -> Vec<f64> {
         let csv = String::from_utf8(read(inst, "distill.csv")).unwrap();
         let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         let row: Vec<f64> = csv.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
-        let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
-        (col("samples"), col("corrected_share"))
+        names.iter().map(|name| row[head.iter().position(|h| h == name).unwrap()]).collect()
+    };
+    let round0 = |inst: &str| -> (f64, f64) {
+        let c = round0_cols(inst, &["samples", "corrected_share"]);
+        (c[0], c[1])
     };
     let ((plain, share), (weighted, share_w)) = (round0("distill"), round0("weighted"));
     assert_eq!(share, share_w, "round 0 plays the same games");
@@ -480,6 +487,14 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     assert_eq!(wcard["distilled"]["corrected_weight"], 4, "{wcard}");
     assert!(d.get("corrected_weight").is_none(), "the default weight is not recorded: {card}");
     assert!(read("weighted", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
+    // `near_teammates`: one more game a round (3 pursuers; none with 1), so more rows, and the
+    // card says so.
+    let (games, near_games) = (round0_cols("distill", &["games"])[0], round0_cols("near", &["games"])[0]);
+    assert_eq!((games, near_games), (2.0, 3.0));
+    assert!(round0_cols("near", &["samples"])[0] > plain);
+    let ncard: serde_json::Value = serde_json::from_slice(&read("near", "model.json")).unwrap();
+    assert_eq!(ncard["distilled"]["near_teammates"]["max"], 25.0, "{ncard}");
+    assert!(d.get("near_teammates").is_none(), "{card}");
     // A training stopped at its suboptimal checkpoint has no expert to distil.
     let bad = DISTILL.replace(
         "  distill:\n    kind: distill\n    inputs: {model: train,",
