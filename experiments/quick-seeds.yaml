@@ -46,7 +46,9 @@ stages:
   distill:
     kind: distill
     inputs: {model: train, scenario: scenario}
-    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10}
+    params:
+      {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+       near_teammates: {episodes: 20, min: 8, max: 25}}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: distill}

@@ -23,7 +23,8 @@
 # experiments/shield-weight.yaml; the game plays its own command). After the training, the
 # expert's pursuer actors are taught the safety filter by DAgger (`distill`,
 # experiments/distill.yaml's rule chose it; the rows the filter corrected enter its fit 10
-# times, experiments/distill-weight.yaml's rule): the expert of the data sets, the evaluations and
+# times, experiments/distill-weight.yaml's rule; each round adds 20 games with each of 2-4
+# pursuers that start 8-25 m apart, experiments/distill-near.yaml's rule): the expert of the data sets, the evaluations and
 # the report is that student, played by its own mean action with no filter, and
 # `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
@@ -89,7 +90,9 @@ stages:
   distill:
     kind: distill
     inputs: {model: train, scenario: scenario}
-    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10}
+    params:
+      {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+       near_teammates: {episodes: 20, min: 8, max: 25}}
   expert-data:
     kind: rollout
     inputs: {scenario: scenario, model: distill}
