@@ -3,7 +3,14 @@
 # quick.yaml's distilled expert (`distill`, with the corrected rows 10 times) with 2, 3 and 4
 # pursuers on the rollout seeds (not the evaluation's), whose penalty steps
 # `python experiments/penalty-causes.py DATA.parquet` sorts by what they were near. The
-# training and the distillation are quick.yaml's (the same keys: from its cache). `mmots run
+# training and the distillation were quick.yaml's when it was written (the same keys); `causes`
+# is the distillation before the near-teammate games, `causes-near` the one after
+# (experiments/distill-near.yaml; quick.yaml's since). Results (penalty steps; near an
+# obstacle / a wall / a teammate / unattributed; games with any):
+#   causes, 2 / 3 / 4 pursuers: 0; 112 (9 / 0 / 98 / 5; 3 games); 251 (30 / 0 / 214 / 7; 4).
+#   causes-near: 106 (0 / 0 / 102 / 4; 1 game); 53 (50 / 0 / 0 / 3; 2); 156 (130 / 22 / 0 / 4;
+#   4). Teammate steps 312 -> 102 over the three, obstacles and walls 39 -> 202: on 40 games
+#   a cell the total moves little (363 -> 315), and between causes. `mmots run
 # experiments/causes-distilled.yaml`, then `mmots outputs experiments/causes-distilled.yaml`
 # for the rollouts' files.
 name: causes-distilled
@@ -44,5 +51,15 @@ stages:
     kind: rollout
     inputs: {scenario: scenario, model: distill}
     params: {episodes: 40, policy: expert, evader_policy: scripted, max_steps: 1000}
+  # The distillation with the near-teammate games (experiments/distill-near.yaml's rule
+  # adopted it; quick.yaml's `distill` since), on the same games.
+  distill-near:
+    like: distill
+    params: {near_teammates: {episodes: 20, min: 8, max: 25}}
+  causes-near:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill-near}
+    params: {episodes: 40, policy: expert, evader_policy: scripted, max_steps: 1000}
 sweeps:
   stages.causes.params.pursuers: [2, 3, 4]
+  stages.causes-near.params.pursuers: [2, 3, 4]
