@@ -15,6 +15,14 @@
 # val8-distilled val8-fit...`) the difference of the sums is at least 2 standard errors, and
 # (c) no cell's capture rate falls by more than 0.05 against quick's; otherwise quick's
 # distill stays. The evaluation seeds decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +154 / +1 232 / +2 542
+# (sum +3 928); fit6k +1 045 / +1 915 / +1 601 (+4 560, the highest); fit12k +59 / -347 /
+# +1 755 (+1 466). fit6k is below quick's with seed 2, and paired it is +633 with a standard
+# error of 1 235 (z 0.5; fit12k -2 461, z -1.8): **neither is adopted**, quick's distill
+# stays. The longer fits do lower the loss after the last round (0.064-0.072 with 6000 steps,
+# 0.056-0.060 with 12 000, against 0.072-0.074), so the student's fit is not what holds the
+# games back. Captures within 0.02 of quick's everywhere. A distillation took 264-348 s
+# (6000) and 499-622 s (12 000) here, beside CI. 27 min 12 s in all.
 # `mmots run experiments/distill-fit.yaml`, then `mmots outputs experiments/distill-fit.yaml`.
 name: distill-fit
 seed: 0
