@@ -10,7 +10,9 @@
 #   causes, 2 / 3 / 4 pursuers: 0; 112 (9 / 0 / 98 / 5; 3 games); 251 (30 / 0 / 214 / 7; 4).
 #   causes-near: 106 (0 / 0 / 102 / 4; 1 game); 53 (50 / 0 / 0 / 3; 2); 156 (130 / 22 / 0 / 4;
 #   4). Teammate steps 312 -> 102 over the three, obstacles and walls 39 -> 202: on 40 games
-#   a cell the total moves little (363 -> 315), and between causes. `mmots run
+#   a cell the total moves little (363 -> 315), and between causes.
+#   causes-near-4 (200 games with 4 pursuers): 317 steps in 9 games, 242 near an obstacle, 66
+#   near a wall, 9 unattributed, **none near a teammate**; the worst 63, 55, 45, 41. `mmots run
 # experiments/causes-distilled.yaml`, then `mmots outputs experiments/causes-distilled.yaml`
 # for the rollouts' files.
 name: causes-distilled
@@ -60,6 +62,11 @@ stages:
     kind: rollout
     inputs: {scenario: scenario, model: distill-near}
     params: {episodes: 40, policy: expert, evader_policy: scripted, max_steps: 1000}
+  # 200 games with 4 pursuers, where the negative cells of the main job and its seeds are.
+  causes-near-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill-near}
+    params: {episodes: 200, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
 sweeps:
   stages.causes.params.pursuers: [2, 3, 4]
   stages.causes-near.params.pursuers: [2, 3, 4]
