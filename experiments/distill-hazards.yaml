@@ -17,6 +17,13 @@
 # val9-hazards`) the difference of the sums is at least 2 standard errors, and (c) no cell's
 # capture rate falls by more than 0.05 against quick's; otherwise quick's distill stays. The
 # evaluation seeds decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +390 / +1 723 / +2 283
+# (sum +4 396); distill-hazards +1 388 / +721 / +2 311 (+4 420). Lower than quick's with seed
+# 1, and paired +23 with a standard error of 1 056 (z 0.02): **not adopted**, quick's distill
+# stays. Captures within 0.02 of quick's. Collision penalty steps a game, summed over the
+# four cells: quick's 7.0 / 4.1 / 2.8, distill-hazards 4.5 / 6.2 / 2.6. A distillation took
+# 115-122 s (two at once); 5 min 10 s in all. On this set quick's distilled expert has a mean
+# >= 0 in 10 of the 12 cells.
 # `mmots run experiments/distill-hazards.yaml`, then `mmots outputs experiments/distill-hazards.yaml`.
 name: distill-hazards
 seed: 0
