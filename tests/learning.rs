@@ -441,8 +441,8 @@ stages:
 /// `distill`: the student's actors are the expert's fitted to the filtered expert (other
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
-/// adds games; with `rounds: 0`
-/// every file is the training's, byte for byte; a model with no expert is refused by name.
+/// adds games; with `rounds: 0` every file is the training's, byte for byte; a model with no
+/// expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
     let ws = tempfile::tempdir().unwrap();

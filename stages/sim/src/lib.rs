@@ -21,5 +21,5 @@ pub use env::{obs_names, obs_size, Action, AgentInfo, EndReason, Env, Role, Step
 pub use error::{Error, Result};
 pub use policy::{BuiltinPolicy, Policy, RandomPolicy, ScriptedEvader, ScriptedPursuer};
 pub use reward::{RewardConfig, RewardTerms};
-pub use scenario::{Observation, Obstacle, OnCapture, PursuerSpread, RoleLimits, ScenarioConfig, SpawnConfig, PRESETS};
+pub use scenario::{Observation, Obstacle, OnCapture, PursuerSpread, RoleLimits, ScenarioConfig, PRESETS};
 pub use sonar::SonarConfig;

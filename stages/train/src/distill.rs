@@ -119,13 +119,11 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let mut configs: Vec<(mmots_sim::ScenarioConfig, u32, u64)> =
         configs.into_iter().map(|c| (c, p.episodes, 0)).collect();
     if let Some(t) = p.near_teammates {
-        let near = crate::pick::with_pursuers(&base, &p.near_pursuers(), p.max_steps)
-            .map_err(|e| StageError::new(e).at_path("params.pursuers"))?;
-        for mut cfg in near {
-            cfg.spawn.pursuer_spread = Some(mmots_sim::PursuerSpread { min: t.min, max: t.max });
-            cfg.validate().map_err(|e| StageError::new(e.to_string()).at_path("params.near_teammates"))?;
-            configs.push((cfg, t.episodes, p.episodes as u64));
-        }
+        let mut near_base = base.clone();
+        near_base.spawn.pursuer_spread = Some(mmots_sim::PursuerSpread { min: t.min, max: t.max });
+        let near = crate::pick::with_pursuers(&near_base, &p.near_pursuers(), p.max_steps)
+            .map_err(|e| StageError::new(e).at_path("params.near_teammates"))?;
+        configs.extend(near.into_iter().map(|c| (c, t.episodes, p.episodes as u64)));
     }
     let mut games = Vec::with_capacity(configs.len());
     for (cfg, episodes, first_seed) in configs {
