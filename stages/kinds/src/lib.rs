@@ -104,9 +104,17 @@ mod tests {
             p.as_object_mut().unwrap().extend(bad.as_object().unwrap().clone());
             assert_eq!(maisac.resolve(&p).unwrap_err().path, "stage2_pursuers", "{p}");
         }
+        // The stage-2 games' start separation, likewise.
+        let far = json!({"episodes": 2, "games": 4, "stage2_games": 1, "learn_evaders": false, "stage2_separation": 150});
+        assert_eq!(maisac.resolve(&far).unwrap()["stage2_separation"].as_f64(), Some(150.0));
+        for bad in [json!({"stage2_separation": 0}), json!({"stage2_games": 0}), json!({"stage2_separation": 401})] {
+            let mut p = far.clone();
+            p.as_object_mut().unwrap().extend(bad.as_object().unwrap().clone());
+            assert_eq!(maisac.resolve(&p).unwrap_err().path, "stage2_separation", "{p}");
+        }
         let ok = k.get("maisac").unwrap().resolve(&json!({"episodes": 2})).unwrap();
         assert_eq!((ok["batch"].as_u64(), ok["hidden"].as_i64()), (Some(256), Some(256)), "defaults filled in: {ok}");
-        assert!(ok.get("stage2_pursuers").is_none(), "{ok}");
+        assert!(ok.get("stage2_pursuers").is_none() && ok.get("stage2_separation").is_none(), "{ok}");
     }
 
     #[test]

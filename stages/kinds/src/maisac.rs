@@ -121,6 +121,12 @@ training_params! {
         /// pursuer's buffer, the map the evaluations use (docs/model.md, "Training levers").
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub stage2_pursuers: Option<usize>,
+        /// Least distance (m) between the evader and every pursuer at the start of a stage-2
+        /// game (default: the training scenario's `spawn.min_separation`). The evaluations and
+        /// the data sets start at least 100 m apart (`simple`), so the stage-2 games can start
+        /// farther than the training's 40 m (docs/model.md, "Stage-2 games that start far").
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub stage2_separation: Option<f64>,
         /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
         /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
         #[serde(default, skip_serializing_if = "Shaping::is_default")]
@@ -386,6 +392,15 @@ pub fn parse(params: &Value) -> Result<MaisacParams, ParamError> {
                  stage2_games {}",
                 p.pursuers,
                 p.stage2_pursuers.unwrap_or(0),
+                p.stage2_games
+            ),
+        ),
+        (
+            "stage2_separation",
+            p.stage2_separation.is_none_or(|s| s.is_finite() && s > 0.0 && s <= 400.0 && p.stage2_games > 0),
+            format!(
+                "expected 0 < m <= 400, with stage2_games above 0; found {} with stage2_games {}",
+                p.stage2_separation.unwrap_or(0.0),
                 p.stage2_games
             ),
         ),

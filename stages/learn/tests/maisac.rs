@@ -284,6 +284,25 @@ fn stage2_games_may_hold_more_pursuers_than_learners() {
     }
 }
 
+/// With `stage2_separation` the stage-2 games start with the evader farther from the pursuers:
+/// the same bytes for the same seed, other stage-2 games than without it, and the first
+/// round's stage-1 game (played before any update) unchanged.
+#[test]
+fn stage2_games_may_start_farther_apart() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let base = MaisacConfig { games: 2, stage2_games: 1, learn_evaders: false, episodes: 4, warmup: 1000, ..cfg() };
+    let run = |c: &MaisacConfig| {
+        let mut e = env();
+        train(&mut e, c, 3, |_, _| Ok(())).unwrap().1
+    };
+    let far = MaisacConfig { stage2_separation: Some(250.0), ..base };
+    let (a, b, plain) = (run(&far), run(&far), run(&base));
+    assert_eq!(a, b);
+    assert_eq!((a[0].stage, a[1].stage), (1, 2));
+    assert_eq!(a[0], plain[0], "the stage-1 game is the training scenario's");
+    assert_ne!(a[1], plain[1], "the stage-2 game starts elsewhere");
+}
+
 /// Bad shaping settings are refused with the field's name; the default is the paper's reward.
 #[test]
 fn shaping_settings_are_checked() {

@@ -55,6 +55,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         stage2_games: p.stage2_games,
         stage2_evader_v_max: p.stage2_evader_v_max,
         stage2_pursuers: p.stage2_pursuers.unwrap_or(0),
+        stage2_separation: p.stage2_separation,
         shield: p.shield.as_ref().map(|sh| ShieldConfig { penalty: sh.penalty, execute: sh.execute }),
         stop_at: p.stop.map(|_| p.trained_episodes()),
     };

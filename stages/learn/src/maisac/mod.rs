@@ -60,6 +60,9 @@ pub struct MaisacConfig {
     /// learner's buffer, as the evaluations play more pursuers than were trained, so that
     /// the pursuers that share an actor meet each other while they learn.
     pub stage2_pursuers: usize,
+    /// Least distance between the evader and every pursuer at the start of a stage-2 game
+    /// (`None`: the scenario's `spawn.min_separation`).
+    pub stage2_separation: Option<f64>,
     /// A safety filter in training ([`ShieldConfig`]; `None`: the paper's training). The
     /// filter itself is the [`Shield`] given to [`train_resumable`].
     pub shield: Option<ShieldConfig>,
@@ -109,6 +112,7 @@ impl Default for MaisacConfig {
             stage2_games: 0,
             stage2_evader_v_max: 2.0,
             stage2_pursuers: 0,
+            stage2_separation: None,
             shield: None,
             stop_at: None,
         }

@@ -271,6 +271,9 @@ pub(super) fn train_seeded(
             if cfg.stage2_pursuers != 0 {
                 c.pursuers = cfg.stage2_pursuers;
             }
+            if let Some(s) = cfg.stage2_separation {
+                c.spawn.min_separation = s;
+            }
             envs.push(Env::new(c).map_err(|e| format!("stage2_games: {e}"))?);
         }
     }
