@@ -105,7 +105,8 @@ mod tests {
             assert_eq!(maisac.resolve(&p).unwrap_err().path, "stage2_pursuers", "{p}");
         }
         // The stage-2 games' start separation, likewise.
-        let far = json!({"episodes": 2, "games": 4, "stage2_games": 1, "learn_evaders": false, "stage2_separation": 150});
+        let far =
+            json!({"episodes": 2, "games": 4, "stage2_games": 1, "learn_evaders": false, "stage2_separation": 150});
         assert_eq!(maisac.resolve(&far).unwrap()["stage2_separation"].as_f64(), Some(150.0));
         for bad in [json!({"stage2_separation": 0}), json!({"stage2_games": 0}), json!({"stage2_separation": 401})] {
             let mut p = far.clone();
