@@ -18,6 +18,15 @@
 # experiments/stage2-far.yaml val10-quick val10-far`) the difference of the sums is at least 2
 # standard errors, and (c) no cell's capture rate falls by more than 0.05 against quick's;
 # otherwise quick's training stays. The evaluation seeds decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +732 / +1 262 / +1 476
+# (sum +3 470); far starts +800 / +553 / -2 559 (-1 206). Lower with seeds 1 and 2; paired,
+# -4 676 with a standard error of 1 893 (z -2.5); seed 1's capture rate with 1 pursuer fell
+# from 0.91 to 0.58, seed 2's with 1 and 2 pursuers by 0.06 and 0.07. So **not adopted**: quick's
+# training stays. The far pursuers' speed (`far-quick-4`, `far-far-4`: 100 games with 4
+# pursuers a seed, rollout seeds) moved with the seed, as the training levers of docs/model.md
+# did: share of rows below 1.2 m/s 300-350 m from the evader 0.124 -> 0.070 with seed 0, 0.167
+# -> 0.479 with seed 1, 0.118 -> 0.257 with seed 2. 31 min 48 s in all (the three trainings
+# 880-888 s, two at once, and the third beside the evaluations).
 # `mmots run experiments/stage2-far.yaml`, then `mmots outputs experiments/stage2-far.yaml`.
 name: stage2-far
 seed: 0
@@ -69,6 +78,16 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill-far}
     params: {episodes: 200, policy: expert, label: expert trained with far stage-2 starts then distilled (validation 10), evader_policy: scripted, max_steps: 1000, seed_offset: 13000000}
+  # What the far starts did to the far pursuers' speed (a description, not the rule):
+  # `python experiments/far-pursuers.py DATA.parquet` on each rollout's data.
+  far-quick-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
+  far-far-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill-far}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
   summary:
     kind: summary
     inputs:
