@@ -84,6 +84,10 @@ stages:
     kind: rollout
     inputs: {scenario: scenario, model: distill}
     params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
+  far-undistilled-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: train}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
   far-far-4:
     kind: rollout
     inputs: {scenario: scenario, model: distill-far}
