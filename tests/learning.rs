@@ -428,6 +428,12 @@ stages:
   near:
     like: distill
     params: {near_teammates: {episodes: 1, min: 8, max: 25}}
+  far:
+    like: distill
+    params: {far_teacher: {distance: 1}}
+  far-none:
+    like: distill
+    params: {far_teacher: {distance: 10000}}
   off:
     kind: distill
     inputs: {model: train, scenario: scenario}
@@ -441,7 +447,8 @@ stages:
 /// `distill`: the student's actors are the expert's fitted to the filtered expert (other
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
-/// adds games; with `rounds: 0` every file is the training's, byte for byte; a model with no
+/// adds games; `far_teacher` hands the far pursuers to the scripted teacher, and one beyond
+/// every game is the plain distillation; with `rounds: 0` every file is the training's, byte for byte; a model with no
 /// expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
@@ -495,6 +502,22 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     let ncard: serde_json::Value = serde_json::from_slice(&read("near", "model.json")).unwrap();
     assert_eq!(ncard["distilled"]["near_teammates"]["max"], 25.0, "{ncard}");
     assert!(d.get("near_teammates").is_none(), "{card}");
+    // `far_teacher`: from 1 m the scripted pursuer teaches (nearly) every step, so round 0
+    // plays other games and the student is another; from 10 km it teaches none, and the
+    // student is the plain one byte for byte.
+    let fcard: serde_json::Value = serde_json::from_slice(&read("far", "model.json")).unwrap();
+    assert_eq!(fcard["distilled"]["far_teacher"]["distance"], 1.0, "{fcard}");
+    assert!(fcard["distilled"]["far_share"].as_f64().unwrap() > 0.9, "{fcard}");
+    assert!(read("far", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
+    assert_ne!(round0_cols("far", &["mean_reward"]), round0_cols("distill", &["mean_reward"]));
+    let none: serde_json::Value = serde_json::from_slice(&read("far-none", "model.json")).unwrap();
+    assert_eq!(none["distilled"]["far_share"], 0.0, "{none}");
+    for p in ["pursuer_0", "pursuer_1"] {
+        let e = format!("expert-{p}.safetensors");
+        assert!(read("far-none", &e) == read("distill", &e), "{e}: no far row, yet another student");
+    }
+    assert!(read("far-none", "distill.csv") == read("distill", "distill.csv"));
+    assert!(d.get("far_teacher").is_none() && d.get("far_share").is_none(), "{card}");
     // A training stopped at its suboptimal checkpoint has no expert to distil.
     let bad = DISTILL.replace(
         "  distill:\n    kind: distill\n    inputs: {model: train,",

@@ -15,7 +15,8 @@
 //! as they were) and `distill.csv`, a row a round. `corrected_weight` k puts a row whose
 //! teacher command the filter changed k times into the set (an importance weight on the
 //! states near hazards); `near_teammates` adds games that start with the pursuers near each
-//! other. With `rounds: 0` the model passes through
+//! other; `far_teacher` makes the scripted pursuer the teacher of a pursuer far from the
+//! evader. With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -75,6 +76,22 @@ pub struct DistillParams {
     /// holds the states where teammates meet. None (the default, left out of the key): none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub near_teammates: Option<NearTeammates>,
+    /// The teacher of a pursuer farther than this from the evader (m) is the scripted
+    /// pursuer (its potential field goes round the vortices' and the obstacles' keep-out
+    /// rings), filtered as the expert is; within it, the expert. The expert slows, without
+    /// turning, when the evader is far and a vortex's danger region lies ahead
+    /// (docs/model.md, "A scripted teacher for far pursuers"). None (the default, left out
+    /// of the key): the expert everywhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub far_teacher: Option<FarTeacher>,
+}
+
+/// `far_teacher`: from how far the scripted pursuer teaches.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FarTeacher {
+    /// Distance from the evader (m) beyond which the scripted pursuer is the teacher.
+    pub distance: f64,
 }
 
 /// `near_teammates`: how many such games, and how near the pursuers start.
@@ -183,6 +200,11 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
             return bad("near_teammates", "`pursuers` has no number above 1: no game has teammates".into());
         }
     }
+    if let Some(f) = p.far_teacher {
+        if !(f.distance.is_finite() && f.distance > 0.0 && f.distance <= 10_000.0) {
+            return bad("far_teacher.distance", format!("expected a distance in (0, 10000] m, found {}", f.distance));
+        }
+    }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
 }
@@ -260,6 +282,8 @@ mod tests {
             (json!({"near_teammates": {"episodes": 5, "min": -1, "max": 25}}), "near_teammates.min"),
             (json!({"near_teammates": {"episodes": 5, "min": 8, "max": 7}}), "near_teammates.max"),
             (json!({"near_teammates": {"episodes": 5, "min": 8, "max": 25}, "pursuers": [1]}), "near_teammates"),
+            (json!({"far_teacher": {"distance": 0}}), "far_teacher.distance"),
+            (json!({"far_teacher": {"distance": -5}}), "far_teacher.distance"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -272,6 +296,9 @@ mod tests {
         let resolved = serde_json::to_value(&p).unwrap();
         assert!(resolved.get("corrected_weight").is_none(), "{resolved}");
         assert!(resolved.get("near_teammates").is_none(), "{resolved}");
+        assert!(resolved.get("far_teacher").is_none(), "{resolved}");
+        let e = super::parse(&json!({"far_teacher": {"distance": 200, "policy": "scripted"}})).unwrap_err();
+        assert!(e.message.contains("policy"), "{}", e.message);
         let e = super::parse(&json!({"near_teammates": {"episodes": 5, "min": 8}})).unwrap_err();
         assert!(e.message.contains("max"), "{}", e.message);
         let t = super::parse(&json!({"near_teammates": {"episodes": 5, "min": 8, "max": 25}})).unwrap();

@@ -44,6 +44,14 @@ pub struct DistillCard {
     /// The games that started with the pursuers near each other (absent: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub near_teammates: Option<mmots_kinds::distill::NearTeammates>,
+    /// The distance beyond which the scripted pursuer taught (absent: the expert taught
+    /// everywhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub far_teacher: Option<mmots_kinds::distill::FarTeacher>,
+    /// With `far_teacher`: the share of the pursuer steps of all rounds that the scripted
+    /// pursuer taught.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub far_share: Option<f64>,
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
@@ -64,6 +72,7 @@ struct RoundTally {
     contact_ends: u32,
     pursuer_steps: u64,
     corrected: u64,
+    far_rows: u64,
 }
 
 /// Distil a `distill` instance.
@@ -140,10 +149,12 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         games.push((env, evader, episodes, first_seed));
     }
     let mut filter = mmots_safety::SafetyFilter::new(p.filter);
+    let mut scripted = mmots_sim::BuiltinPolicy::Scripted.build(Role::Pursuer, 0);
     let t_n = pursuers.len();
     let mut obs_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut label_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut csv = String::from(CSV_HEADER);
+    let (mut far_rows, mut all_rows) = (0u64, 0u64);
     for round in 0..p.rounds {
         let mut tally = RoundTally::default();
         for (env, evader, episodes, first_seed) in games.iter_mut() {
@@ -154,11 +165,21 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                 }
                 let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
                 let (steps, corrected) = (&mut tally.pursuer_steps, &mut tally.corrected);
+                let far_rows = &mut tally.far_rows;
                 let act = |env: &Env, i: usize| {
                     let t = i % t_n;
                     let lim = env.limits(Role::Pursuer);
                     let obs = env.obs(i);
-                    let a = teachers[t].act(obs);
+                    // `far_teacher`: the scripted pursuer teaches beyond its distance.
+                    let far = p
+                        .far_teacher
+                        .is_some_and(|f| (env.goal_position(i) - env.state(i).position()).norm() > f.distance);
+                    let a = if far {
+                        *far_rows += 1;
+                        from_command(scripted.act(env, i).clamped(lim), lim).to_vec()
+                    } else {
+                        teachers[t].act(obs)
+                    };
                     let (u, _) = filter.filter(env, i, to_command(&a, lim));
                     let label = from_command(u, lim);
                     let changed = (label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6;
@@ -191,6 +212,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                 tally.captured += u32::from(caught);
             }
         }
+        far_rows += tally.far_rows;
+        all_rows += tally.pursuer_steps;
         let (mut before, mut after) = (0.0, 0.0);
         for t in 0..t_n {
             let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(1000 * round as u64 + t as u64);
@@ -240,6 +263,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         samples: label_set.iter().map(|l| l.len() / 2).collect(),
         corrected_weight: (p.corrected_weight != 1).then_some(p.corrected_weight),
         near_teammates: p.near_teammates,
+        far_teacher: p.far_teacher,
+        far_share: p.far_teacher.map(|_| far_rows as f64 / all_rows.max(1) as f64),
     };
     let card = ModelCard { distilled: Some(Box::new(distilled)), ..card };
     std::fs::write(out.join(DISTILL_CSV.name), csv).map_err(|e| e.to_string())?;
