@@ -20,6 +20,15 @@
 # difference of the sums is at least 2 standard errors, and (c) no cell's capture rate falls
 # by more than 0.05 against quick's; otherwise quick's distill stays. The evaluation seeds
 # decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +790 / +1 886 / +2 296
+# (sum +4 973); far150 -5 798 / -344 / +518 (-5 624); far250 +498 / +1 211 / +1 991 (+3 699,
+# the higher). Paired against quick's: far150 -10 597 (SE 1 895, z -5.6), far250 -1 273 (SE
+# 1 185, z -1.1). far150's capture rates fell by 0.06-0.14 in 6 of 12 cells and its collision
+# steps a game rose (sum of cells 22.5 / 8.9 / 7.0 against 6.4 / 4.1 / 3.0); far250 is within
+# 0.02 of quick's captures, with 5.9 / 4.5 / 3.7 collision steps. So **neither is adopted**:
+# quick's distill stays. The scripted teacher taught 59-61 % of the pursuer steps beyond 150 m
+# and 14-16 % beyond 250 m (`far_share` of each `model.json`). On this set quick's distilled
+# expert has a mean >= 0 in 11 of the 12 cells (seed 0 with 4 pursuers: -594). 9 min 01 s.
 # `mmots run experiments/distill-far.yaml`, then `mmots outputs experiments/distill-far.yaml`.
 name: distill-far
 seed: 0
