@@ -80,8 +80,9 @@ pub struct DistillParams {
     /// pursuer (its potential field goes round the vortices' and the obstacles' keep-out
     /// rings), filtered as the expert is; within it, the expert. The expert slows, without
     /// turning, when the evader is far and a vortex's danger region lies ahead
-    /// (docs/model.md, "A scripted teacher for far pursuers"). None (the default, left out
-    /// of the key): the expert everywhere.
+    /// (docs/model.md, "Stage-2 training games that start far, why a far pursuer slows, and a
+    /// scripted teacher for it"; not adopted). None (the default, left out of the key): the
+    /// expert everywhere.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub far_teacher: Option<FarTeacher>,
 }

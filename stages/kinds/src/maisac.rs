@@ -124,7 +124,8 @@ training_params! {
         /// Least distance (m) between the evader and every pursuer at the start of a stage-2
         /// game (default: the training scenario's `spawn.min_separation`). The evaluations and
         /// the data sets start at least 100 m apart (`simple`), so the stage-2 games can start
-        /// farther than the training's 40 m (docs/model.md, "Stage-2 games that start far").
+        /// farther than the training's 40 m (docs/model.md, "Stage-2 training games that start
+        /// far, why a far pursuer slows, and a scripted teacher for it"; not adopted).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub stage2_separation: Option<f64>,
         /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
