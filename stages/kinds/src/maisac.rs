@@ -549,7 +549,10 @@ impl StageKind for IppoKind {
     fn version(&self) -> u32 {
         // 2: torch's draws seeded per draw (`mmots_learn::draw`).
         // 3: history.csv has captures, penalty steps, contact ends and the reward by term.
-        3
+        // 4: the fused Adam (`mmots_learn::optim`), as MAISAC's and the offline learners'
+        //    (libtorch's Adam: experiments/paper/fig3.lock's IPPO gave other bytes on an AMD
+        //    EPYC than on the Intel Xeon that made it).
+        4
     }
     fn code(&self) -> &'static str {
         crate::CODE

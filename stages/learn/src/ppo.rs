@@ -10,7 +10,7 @@ use mmots_sim::{Action, Env};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use tch::nn::{self, Module, OptimizerConfig};
+use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
 use crate::maisac::{to_command, EpisodeRecord, Tally};
@@ -70,7 +70,7 @@ pub struct Ppo {
     actor: nn::Sequential,
     critic: nn::Sequential,
     log_std: Tensor,
-    opt: nn::Optimizer,
+    opt: crate::optim::Adam,
     buf: Rollout,
 }
 
@@ -98,7 +98,9 @@ impl Ppo {
         let actor = crate::mlp(&(vs.root() / "actor"), &[obs_dim, cfg.hidden, cfg.hidden, act_dim]);
         let critic = crate::mlp(&(vs.root() / "critic"), &[obs_dim, cfg.hidden, cfg.hidden, 1]);
         let log_std = vs.root().var("log_std", &[act_dim], nn::Init::Const(-0.5));
-        let opt = nn::Adam::default().build(&vs, cfg.lr)?;
+        // The crate's fused Adam (PyTorch's formula and defaults), as MAISAC's and the offline
+        // learners': libtorch's `nn::Adam` gave other bytes on another processor.
+        let opt = crate::optim::Adam::new(&vs, cfg.lr)?;
         Ok(Self { cfg, vs, actor, critic, log_std, opt, buf: Rollout::default() })
     }
 
