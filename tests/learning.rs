@@ -448,8 +448,8 @@ stages:
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
 /// adds games; `far_teacher` hands the far pursuers to the scripted teacher, and one beyond
-/// every game is the plain distillation; with `rounds: 0` every file is the training's, byte for byte; a model with no
-/// expert is refused by name.
+/// every game is the plain distillation; with `rounds: 0` every file is the training's, byte
+/// for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
     let ws = tempfile::tempdir().unwrap();
