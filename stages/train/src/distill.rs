@@ -72,7 +72,6 @@ struct RoundTally {
     contact_ends: u32,
     pursuer_steps: u64,
     corrected: u64,
-    far_rows: u64,
 }
 
 /// Distil a `distill` instance.
@@ -154,7 +153,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let mut obs_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut label_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut csv = String::from(CSV_HEADER);
-    let (mut far_rows, mut all_rows) = (0u64, 0u64);
+    // `far_teacher`: the pursuer steps of all rounds, and those the scripted pursuer taught.
+    let (mut all_rows, mut far_rows) = (0u64, 0u64);
     for round in 0..p.rounds {
         let mut tally = RoundTally::default();
         for (env, evader, episodes, first_seed) in games.iter_mut() {
@@ -164,8 +164,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                     return Err("cancelled".into());
                 }
                 let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
-                let (steps, corrected) = (&mut tally.pursuer_steps, &mut tally.corrected);
-                let far_rows = &mut tally.far_rows;
+                let (steps, corrected, far_rows) = (&mut tally.pursuer_steps, &mut tally.corrected, &mut far_rows);
                 let act = |env: &Env, i: usize| {
                     let t = i % t_n;
                     let lim = env.limits(Role::Pursuer);
@@ -212,7 +211,6 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                 tally.captured += u32::from(caught);
             }
         }
-        far_rows += tally.far_rows;
         all_rows += tally.pursuer_steps;
         let (mut before, mut after) = (0.0, 0.0);
         for t in 0..t_n {
