@@ -434,6 +434,12 @@ stages:
   far-none:
     like: distill
     params: {far_teacher: {distance: 10000}}
+  floor:
+    like: distill
+    params: {far_speed: {distance: 1, min: 3.0}}
+  floor-none:
+    like: distill
+    params: {far_speed: {distance: 10000, min: 3.0}}
   off:
     kind: distill
     inputs: {model: train, scenario: scenario}
@@ -448,7 +454,8 @@ stages:
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
 /// adds games; `far_teacher` hands the far pursuers to the scripted teacher, and one beyond
-/// every game is the plain distillation; with `rounds: 0` every file is the training's, byte
+/// every game is the plain distillation; `far_speed` raises the far teacher's speed, and one
+/// beyond every game is the plain distillation; a floor above the top speed is refused; with `rounds: 0` every file is the training's, byte
 /// for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
@@ -518,6 +525,29 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     }
     assert!(read("far-none", "distill.csv") == read("distill", "distill.csv"));
     assert!(d.get("far_teacher").is_none() && d.get("far_share").is_none(), "{card}");
+    // `far_speed`: from 1 m at the top speed the floor raises every speed command below it,
+    // so round 0 plays other games and the student is another; from 10 km it raises none.
+    let scard: serde_json::Value = serde_json::from_slice(&read("floor", "model.json")).unwrap();
+    assert_eq!(scard["distilled"]["far_speed"]["min"], 3.0, "{scard}");
+    let floored = scard["distilled"]["floored_share"].as_f64().unwrap();
+    assert!(floored > 0.05 && floored <= 1.0, "{scard}");
+    assert!(read("floor", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
+    assert_ne!(round0_cols("floor", &["mean_reward"]), round0_cols("distill", &["mean_reward"]));
+    let none: serde_json::Value = serde_json::from_slice(&read("floor-none", "model.json")).unwrap();
+    assert_eq!(none["distilled"]["floored_share"], 0.0, "{none}");
+    for p in ["pursuer_0", "pursuer_1"] {
+        let e = format!("expert-{p}.safetensors");
+        assert!(read("floor-none", &e) == read("distill", &e), "{e}: no floored row, yet another student");
+    }
+    assert!(read("floor-none", "distill.csv") == read("distill", "distill.csv"));
+    assert!(d.get("far_speed").is_none() && d.get("floored_share").is_none(), "{card}");
+    let fast = DISTILL.replace("{far_speed: {distance: 1, min: 3.0}}", "{far_speed: {distance: 1, min: 3.5}}");
+    assert!(fast.contains("min: 3.5"));
+    std::fs::write(ws.path().join("fast.yaml"), fast).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_mmots")).current_dir(ws.path()).args(["run", "fast.yaml"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("far_speed.min") && err.contains("top speed"), "{err}");
     // A training stopped at its suboptimal checkpoint has no expert to distil.
     let bad = DISTILL.replace(
         "  distill:\n    kind: distill\n    inputs: {model: train,",

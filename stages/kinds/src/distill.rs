@@ -16,7 +16,8 @@
 //! teacher command the filter changed k times into the set (an importance weight on the
 //! states near hazards); `near_teammates` adds games that start with the pursuers near each
 //! other; `far_teacher` makes the scripted pursuer the teacher of a pursuer far from the
-//! evader. With `rounds: 0` the model passes through
+//! evader; `far_speed` raises the expert's speed command of a pursuer far from the evader to
+//! a floor before the filter. With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -85,6 +86,25 @@ pub struct DistillParams {
     /// expert everywhere.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub far_teacher: Option<FarTeacher>,
+    /// The teacher's speed command of a pursuer farther than `distance` from the evader (m) is
+    /// raised to at least `min` (m/s) before the filter; its turn command stays the expert's.
+    /// The far pursuers slow before a vortex's danger region instead of going round it, and
+    /// drift into an obstacle's 15 m; with the floor the filter's rows (which keep clear of the
+    /// danger region too) do the going round. None (the default, left out of the key): the
+    /// expert's command as it is. Not with `far_teacher`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub far_speed: Option<FarSpeed>,
+}
+
+/// `far_speed`: from how far, and to what speed, the teacher's speed command is raised.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FarSpeed {
+    /// Distance from the evader (m) beyond which the floor applies.
+    pub distance: f64,
+    /// The floor of the speed command (m/s); at most the pursuers' top speed (checked when the
+    /// stage runs, against the scenario's limits).
+    pub min: f64,
 }
 
 /// `far_teacher`: from how far the scripted pursuer teaches.
@@ -206,6 +226,17 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
             return bad("far_teacher.distance", format!("expected a distance in (0, 10000] m, found {}", f.distance));
         }
     }
+    if let Some(f) = p.far_speed {
+        if p.far_teacher.is_some() {
+            return bad("far_speed", "cannot be used with `far_teacher` (which replaces the far teacher)".into());
+        }
+        if !(f.distance.is_finite() && f.distance > 0.0 && f.distance <= 10_000.0) {
+            return bad("far_speed.distance", format!("expected a distance in (0, 10000] m, found {}", f.distance));
+        }
+        if !(f.min.is_finite() && f.min > 0.0) {
+            return bad("far_speed.min", format!("expected a speed > 0 m/s, found {}", f.min));
+        }
+    }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
 }
@@ -285,6 +316,9 @@ mod tests {
             (json!({"near_teammates": {"episodes": 5, "min": 8, "max": 25}, "pursuers": [1]}), "near_teammates"),
             (json!({"far_teacher": {"distance": 0}}), "far_teacher.distance"),
             (json!({"far_teacher": {"distance": -5}}), "far_teacher.distance"),
+            (json!({"far_speed": {"distance": 0, "min": 2}}), "far_speed.distance"),
+            (json!({"far_speed": {"distance": 200, "min": 0}}), "far_speed.min"),
+            (json!({"far_speed": {"distance": 200, "min": 2}, "far_teacher": {"distance": 200}}), "far_speed"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -298,6 +332,9 @@ mod tests {
         assert!(resolved.get("corrected_weight").is_none(), "{resolved}");
         assert!(resolved.get("near_teammates").is_none(), "{resolved}");
         assert!(resolved.get("far_teacher").is_none(), "{resolved}");
+        assert!(resolved.get("far_speed").is_none(), "{resolved}");
+        let e = super::parse(&json!({"far_speed": {"distance": 200}})).unwrap_err();
+        assert!(e.message.contains("min"), "{}", e.message);
         let e = super::parse(&json!({"far_teacher": {"distance": 200, "policy": "scripted"}})).unwrap_err();
         assert!(e.message.contains("policy"), "{}", e.message);
         let e = super::parse(&json!({"near_teammates": {"episodes": 5, "min": 8}})).unwrap_err();

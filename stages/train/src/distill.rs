@@ -52,6 +52,13 @@ pub struct DistillCard {
     /// pursuer taught.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub far_share: Option<f64>,
+    /// The floor of the far pursuers' speed command and from how far (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub far_speed: Option<mmots_kinds::distill::FarSpeed>,
+    /// With `far_speed`: the share of the pursuer steps of all rounds whose teacher speed
+    /// command the floor raised.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floored_share: Option<f64>,
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
@@ -145,6 +152,14 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             ))
             .at_path("inputs.scenario"));
         }
+        if let Some(f) = p.far_speed.filter(|f| f.min > env.limits(Role::Pursuer).v_max) {
+            return Err(StageError::new(format!(
+                "expected a speed at most the pursuers' top speed ({} m/s), found {}",
+                env.limits(Role::Pursuer).v_max,
+                f.min
+            ))
+            .at_path("params.far_speed.min"));
+        }
         games.push((env, evader, episodes, first_seed));
     }
     let mut filter = mmots_safety::SafetyFilter::new(p.filter);
@@ -153,8 +168,9 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let mut obs_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut label_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut csv = String::from(CSV_HEADER);
-    // `far_teacher`: the pursuer steps of all rounds, and those the scripted pursuer taught.
-    let (mut all_rows, mut far_rows) = (0u64, 0u64);
+    // The pursuer steps of all rounds, those the scripted pursuer taught (`far_teacher`) and
+    // those whose speed the floor raised (`far_speed`).
+    let (mut all_rows, mut far_rows, mut floored_rows) = (0u64, 0u64, 0u64);
     for round in 0..p.rounds {
         let mut tally = RoundTally::default();
         for (env, evader, episodes, first_seed) in games.iter_mut() {
@@ -164,20 +180,30 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                     return Err("cancelled".into());
                 }
                 let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
-                let (steps, corrected, far_rows) = (&mut tally.pursuer_steps, &mut tally.corrected, &mut far_rows);
+                let (steps, corrected, far_rows, floored_rows) =
+                    (&mut tally.pursuer_steps, &mut tally.corrected, &mut far_rows, &mut floored_rows);
                 let act = |env: &Env, i: usize| {
                     let t = i % t_n;
                     let lim = env.limits(Role::Pursuer);
                     let obs = env.obs(i);
+                    let distance = (env.goal_position(i) - env.state(i).position()).norm();
                     // `far_teacher`: the scripted pursuer teaches beyond its distance.
-                    let far = p
-                        .far_teacher
-                        .is_some_and(|f| (env.goal_position(i) - env.state(i).position()).norm() > f.distance);
+                    let far = p.far_teacher.is_some_and(|f| distance > f.distance);
                     let a = if far {
                         *far_rows += 1;
                         from_command(scripted.act(env, i).clamped(lim), lim).to_vec()
                     } else {
-                        teachers[t].act(obs)
+                        let a = teachers[t].act(obs);
+                        // `far_speed`: beyond its distance the speed command is raised to the
+                        // floor; the turn command stays the expert's.
+                        match p.far_speed {
+                            Some(f) if distance > f.distance && to_command(&a, lim).v < f.min => {
+                                *floored_rows += 1;
+                                let u = to_command(&a, lim);
+                                from_command(mmots_sim::Action::new(f.min, u.w), lim).to_vec()
+                            }
+                            _ => a,
+                        }
                     };
                     let (u, _) = filter.filter(env, i, to_command(&a, lim));
                     let label = from_command(u, lim);
@@ -263,6 +289,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         near_teammates: p.near_teammates,
         far_teacher: p.far_teacher,
         far_share: p.far_teacher.map(|_| far_rows as f64 / all_rows.max(1) as f64),
+        far_speed: p.far_speed,
+        floored_share: p.far_speed.map(|_| floored_rows as f64 / all_rows.max(1) as f64),
     };
     let card = ModelCard { distilled: Some(Box::new(distilled)), ..card };
     std::fs::write(out.join(DISTILL_CSV.name), csv).map_err(|e| e.to_string())?;
