@@ -21,6 +21,21 @@
 # difference of the sums is at least 2 standard errors, and (c) no cell's capture rate falls
 # by more than 0.05 against quick's; otherwise quick's distill stays. The evaluation seeds
 # decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's -185 / -141 / +1 223
+# (sum +897); speed100 +676 / -745 / +283 (+213); speed200 +747 / -1 378 / +339 (-292).
+# Paired against quick's: speed100 -684 (SE 1 549, z -0.4), speed200 -1 189 (SE 1 505,
+# z -0.8). Both are higher with seed 0 and lower with seeds 1 and 2, captures within 0.04 of
+# quick's. So **neither is adopted**: quick's distill stays. The floor raised 14-19 % of the
+# teacher's pursuer steps beyond 100 m and 5-9 % beyond 200 m (`floored_share` of each
+# `model.json`). On this set quick's distilled expert has a mean >= 0 in 7 of the 12 cells.
+# 8 min 58 s. Added after the result (they decide nothing; 19 s): `far-quick-4` (the same
+# instances as experiments/stage2-far.yaml's), `far-speed100-4` and `far-speed200-4`, 100
+# games with 4 pursuers a seed on the rollout seeds, for `python experiments/far-pursuers.py`:
+# the floor removes the far stalls (rows 300-350 m from the evader below 1.2 m/s: 0.124 /
+# 0.167 / 0.118 with quick's, 0.009 / 0.046 / 0.004 with speed100, 0.063 / 0.058 / 0.042
+# with speed200), and the penalty rows 250 m and more from the evader (159 / 472 / 18) fall
+# to 141 / 63 / 31 and 5 / 97 / 55, but those nearer the evader rise on some seeds (all
+# rows 285 / 801 / 69 against 426 / 401 / 37 and 486 / 136 / 152).
 # `mmots run experiments/distill-speed.yaml`, then `mmots outputs experiments/distill-speed.yaml`.
 name: distill-speed
 seed: 0
@@ -76,6 +91,18 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill-speed200}
     params: {episodes: 200, policy: expert, label: expert distilled with its speed at least 2 m/s beyond 200 m (validation 12), evader_policy: scripted, max_steps: 1000, seed_offset: 15000000}
+  far-quick-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
+  far-speed100-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill-speed100}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
+  far-speed200-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill-speed200}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
   summary:
     kind: summary
     inputs:
