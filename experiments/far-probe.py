@@ -19,8 +19,9 @@ import math
 import struct
 import sys
 
-import pyarrow.parquet as pq
 import torch
+
+import rollout
 
 DISTANCE = 16  # evader_distance/diagonal in the pursuer's observation (mmots.obs_names.pursuer)
 LAYERS = ["actor.layer0", "actor.layer1", "actor.layer2"]
@@ -60,12 +61,10 @@ def mean_action(w, o):
 
 def main():
     data, actors = sys.argv[1], [load(p) for p in sys.argv[2:4]]
-    f = pq.ParquetFile(data)
-    sc = json.loads(f.metadata.metadata[b"mmots.scenario"])
+    t, sc = rollout.read(data, ["episode", "agent", "role", "step", "x", "y", "obs"])
     diagonal = math.hypot(*sc["area"])
-    t = f.read(columns=["episode", "agent", "role", "step", "x", "y", "obs"]).to_pydict()
     n = len(t["episode"])
-    evader = {(t["episode"][k], t["step"][k]): (t["x"][k], t["y"][k]) for k in range(n) if t["role"][k] == "evader"}
+    evader = rollout.evader_positions(t)
     rows = []
     for k in range(n):
         if t["role"][k] == "pursuer" and t["step"][k] >= 30:

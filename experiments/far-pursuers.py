@@ -12,19 +12,16 @@ import collections
 import math
 import sys
 
-import pyarrow.parquet as pq
+import rollout
 
 SKIP = 30
 SLOW = 1.2
 
 
 def far(path):
-    t = pq.ParquetFile(path).read(columns=["episode", "role", "step", "x", "y", "surge", "reward_collision"]).to_pydict()
+    t, _ = rollout.read(path, ["episode", "role", "step", "x", "y", "surge", "reward_collision"])
     n = len(t["episode"])
-    evader = {}
-    for k in range(n):
-        if t["role"][k] == "evader":
-            evader[(t["episode"][k], t["step"][k])] = (t["x"][k], t["y"][k])
+    evader = rollout.evader_positions(t)
     bins = collections.defaultdict(lambda: [0, 0.0, 0, 0])
     for k in range(n):
         if t["role"][k] != "pursuer" or t["step"][k] < SKIP:

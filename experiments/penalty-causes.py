@@ -10,20 +10,17 @@ any, and the worst (game, pursuer) pairs.
 """
 
 import collections
-import json
 import sys
 
-import pyarrow.parquet as pq
+import rollout
 
 COLUMNS = ["episode", "agent", "role", "step", "x", "y", "reward_collision"]
 
 
 def causes(path):
-    f = pq.ParquetFile(path)
-    sc = json.loads(f.metadata.metadata[b"mmots.scenario"])
+    t, sc = rollout.read(path, COLUMNS)
     w, h = sc["area"]
     lmin = sc["reward"]["safe_distance"]
-    t = f.read(columns=COLUMNS).to_pydict()
     n = len(t["episode"])
     at = collections.defaultdict(dict)
     for k in range(n):
