@@ -440,6 +440,17 @@ stages:
   floor-none:
     like: distill
     params: {far_speed: {distance: 10000, min: 3.0}}
+  wide:
+    like: distill
+    params: {student_hidden: 24}
+  wide-data:
+    kind: rollout
+    inputs: {scenario: scenario, model: wide}
+    params: {episodes: 1, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 60}
+  wide-suboptimal:
+    kind: rollout
+    inputs: {scenario: scenario, model: wide}
+    params: {episodes: 1, policy: suboptimal, evader_policy: scripted, pursuers: 2, max_steps: 60}
   off:
     kind: distill
     inputs: {model: train, scenario: scenario}
@@ -455,7 +466,9 @@ stages:
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
 /// adds games; `far_teacher` hands the far pursuers to the scripted teacher, and one beyond
 /// every game is the plain distillation; `far_speed` raises the far teacher's speed, and one
-/// beyond every game is the plain distillation; a floor above the top speed is refused; with `rounds: 0` every file is the training's, byte
+/// beyond every game is the plain distillation; a floor above the top speed is refused;
+/// `student_hidden` fits fresh students of another width, which play as the expert while the
+/// suboptimal actors keep the training's; with `rounds: 0` every file is the training's, byte
 /// for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
@@ -541,6 +554,15 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     }
     assert!(read("floor-none", "distill.csv") == read("distill", "distill.csv"));
     assert!(d.get("far_speed").is_none() && d.get("floored_share").is_none(), "{card}");
+    // `student_hidden: 24`: fresh students of width 24 (the training's is 16), recorded as
+    // the expert's width; they play, and so do the suboptimal actors of width 16.
+    let wcard: serde_json::Value = serde_json::from_slice(&read("wide", "model.json")).unwrap();
+    assert_eq!((wcard["expert_hidden"].as_i64(), wcard["hidden"].as_i64()), (Some(24), Some(16)), "{wcard}");
+    assert_eq!(wcard["distilled"]["student_hidden"], 24, "{wcard}");
+    assert!(card.get("expert_hidden").is_none() && d.get("student_hidden").is_none(), "{card}");
+    let wide = read("wide", "expert-pursuer_0.safetensors");
+    assert!(wide.len() > read("distill", "expert-pursuer_0.safetensors").len(), "a wider student is larger");
+    assert!(!read("wide-data", "data.parquet").is_empty() && !read("wide-suboptimal", "data.parquet").is_empty());
     let fast = DISTILL.replace("{far_speed: {distance: 1, min: 3.0}}", "{far_speed: {distance: 1, min: 3.5}}");
     assert!(fast.contains("min: 3.5"));
     std::fs::write(ws.path().join("fast.yaml"), fast).unwrap();

@@ -17,7 +17,8 @@
 //! states near hazards); `near_teammates` adds games that start with the pursuers near each
 //! other; `far_teacher` makes the scripted pursuer the teacher of a pursuer far from the
 //! evader; `far_speed` raises the expert's speed command of a pursuer far from the evader to
-//! a floor before the filter. With `rounds: 0` the model passes through
+//! a floor before the filter; `student_hidden` fits fresh students of another width. With
+//! `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -94,6 +95,13 @@ pub struct DistillParams {
     /// expert's command as it is. Not with `far_teacher`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub far_speed: Option<FarSpeed>,
+    /// The students' hidden width: fresh actors of this width (seeded from the stage seed),
+    /// fitted from round 0's set on, instead of copies of the expert's actors (the
+    /// training's `hidden`). A student of another width is written as the model's expert, and
+    /// the card's `expert_hidden` says its width. None (the default, left out of the key): the
+    /// copies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student_hidden: Option<i64>,
 }
 
 /// `far_speed`: from how far, and to what speed, the teacher's speed command is raised.
@@ -237,6 +245,11 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
             return bad("far_speed.min", format!("expected a speed > 0 m/s, found {}", f.min));
         }
     }
+    if let Some(h) = p.student_hidden {
+        if !(1..=4096).contains(&h) {
+            return bad("student_hidden", format!("expected 1..=4096, found {h}"));
+        }
+    }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
 }
@@ -319,6 +332,8 @@ mod tests {
             (json!({"far_speed": {"distance": 0, "min": 2}}), "far_speed.distance"),
             (json!({"far_speed": {"distance": 200, "min": 0}}), "far_speed.min"),
             (json!({"far_speed": {"distance": 200, "min": 2}, "far_teacher": {"distance": 200}}), "far_speed"),
+            (json!({"student_hidden": 0}), "student_hidden"),
+            (json!({"student_hidden": 5000}), "student_hidden"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -333,6 +348,7 @@ mod tests {
         assert!(resolved.get("near_teammates").is_none(), "{resolved}");
         assert!(resolved.get("far_teacher").is_none(), "{resolved}");
         assert!(resolved.get("far_speed").is_none(), "{resolved}");
+        assert!(resolved.get("student_hidden").is_none(), "{resolved}");
         let e = super::parse(&json!({"far_speed": {"distance": 200}})).unwrap_err();
         assert!(e.message.contains("min"), "{}", e.message);
         let e = super::parse(&json!({"far_teacher": {"distance": 200, "policy": "scripted"}})).unwrap_err();

@@ -64,6 +64,16 @@ impl Actor {
         Ok(Self { vs, net, act_dim })
     }
 
+    /// A fresh actor of the given sizes (the layout of a saved actor, default initialisation);
+    /// draws from torch's generator (inside [`crate::seeded`], from the seed given there).
+    pub fn fresh(obs_dim: i64, act_dim: i64, hidden: i64) -> Self {
+        crate::draw(|| {
+            let vs = nn::VarStore::new(tch::Device::Cpu);
+            let net = crate::mlp_init(&(vs.root() / "actor"), &[obs_dim, hidden, hidden, 2 * act_dim], false);
+            Self { vs, net, act_dim }
+        })
+    }
+
     /// An actor of the given sizes with the named tensors (the layout of a saved actor), as
     /// [`Actor::load`] would build it from a file holding them; draws nothing.
     pub fn from_tensors(

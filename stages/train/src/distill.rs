@@ -59,6 +59,9 @@ pub struct DistillCard {
     /// command the floor raised.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub floored_share: Option<f64>,
+    /// The fresh students' hidden width (absent: the students were copies of the teachers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student_hidden: Option<i64>,
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
@@ -120,11 +123,19 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let expert_file = |i: usize| format!("expert-{}.safetensors", card.agents[i].0);
     let load = |i: usize| -> Result<Actor, String> {
         let f = expert_file(i);
-        Actor::load(input.file(&f).map_err(|e| e.to_string())?, card.obs_dims[i] as i64, 2, card.hidden)
+        let hidden = card.actor_hidden(true, Role::Pursuer);
+        Actor::load(input.file(&f).map_err(|e| e.to_string())?, card.obs_dims[i] as i64, 2, hidden)
             .map_err(|e| format!("{f} of {}: {e}", input.instance))
     };
     let teachers: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
-    let mut students: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
+    // The students: copies of the teachers, or (`student_hidden`) fresh actors of that width,
+    // drawn from the stage seed.
+    let mut students: Vec<Actor> = match p.student_hidden {
+        None => pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?,
+        Some(h) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
+            pursuers.iter().map(|&i| Actor::fresh(card.obs_dims[i] as i64, 2, h)).collect()
+        }),
+    };
     let base = mmots_game::scenario::read_scenario_from(ctx, "scenario")?;
     let configs = crate::pick::with_pursuers(&base, &p.pursuers, p.max_steps)
         .map_err(|e| StageError::new(e).at_path("params.pursuers"))?;
@@ -291,8 +302,14 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         far_share: p.far_teacher.map(|_| far_rows as f64 / all_rows.max(1) as f64),
         far_speed: p.far_speed,
         floored_share: p.far_speed.map(|_| floored_rows as f64 / all_rows.max(1) as f64),
+        student_hidden: p.student_hidden,
     };
-    let card = ModelCard { distilled: Some(Box::new(distilled)), ..card };
+    // The students' width, where it is not the other actors'.
+    let expert_hidden = match p.student_hidden {
+        Some(h) => Some(h).filter(|&h| h != card.hidden),
+        None => card.expert_hidden,
+    };
+    let card = ModelCard { distilled: Some(Box::new(distilled)), expert_hidden, ..card };
     std::fs::write(out.join(DISTILL_CSV.name), csv).map_err(|e| e.to_string())?;
     std::fs::write(out.join(MODEL_CARD.name), serde_json::to_vec_pretty(&Card::Maisac(card)).expect("serialisable"))
         .map_err(|e| e.to_string())?;

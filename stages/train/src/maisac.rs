@@ -163,6 +163,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         agents: (0..learners).map(|i| (names[i].clone(), env.role(i))).collect(),
         obs_dims: (0..learners).map(|i| env.obs_size(env.role(i))).collect(),
         hidden: p.hidden,
+        expert_hidden: None,
         expert,
         suboptimal: sub.expect("the suboptimal episode is within training"),
         selection,

@@ -50,8 +50,9 @@ impl TrainedModel for Model {
             )),
             (Card::Maisac(c), None) => {
                 let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
+                let hidden = c.actor_hidden(which == PolicyChoice::Expert, role);
                 let actor =
-                    Actor::load(self.path(&file)?, obs_dim as i64, 2, c.hidden).map_err(|e| format!("{file}: {e}"))?;
+                    Actor::load(self.path(&file)?, obs_dim as i64, 2, hidden).map_err(|e| format!("{file}: {e}"))?;
                 Ok(Box::new(SacPolicy::new(actor)))
             }
             (Card::Offline(c), Some(algo)) if algo == c.settings.algo() => {
@@ -99,6 +100,10 @@ pub struct ModelCard {
     pub obs_dims: Vec<usize>,
     /// Hidden width of the actors.
     pub hidden: i64,
+    /// Hidden width of the expert's pursuer actors where it is not `hidden` (a `distill`
+    /// stage's students with `student_hidden`; absent: `hidden`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert_hidden: Option<i64>,
     /// Episode whose checkpoint is the expert, and its total pursuer reward (none: a training
     /// with `stop: suboptimal`, which has no expert).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -112,6 +117,17 @@ pub struct ModelCard {
     /// (a `distill` stage's model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distilled: Option<Box<crate::distill::DistillCard>>,
+}
+
+impl ModelCard {
+    /// The hidden width of an actor of the model: the expert's pursuers may have their own
+    /// (`expert_hidden`), every other actor has `hidden`.
+    pub fn actor_hidden(&self, expert: bool, role: Role) -> i64 {
+        match self.expert_hidden {
+            Some(h) if expert && role == Role::Pursuer => h,
+            _ => self.hidden,
+        }
+    }
 }
 
 /// What `model.json` holds: a MAISAC run's card or an offline stage's, told apart by its
@@ -304,6 +320,7 @@ mod tests {
             agents: vec![("pursuer_0".into(), Role::Pursuer)],
             obs_dims: vec![3],
             hidden: 8,
+            expert_hidden: None,
             expert: Some((4, 1.5)),
             suboptimal: (1, -2.0),
             selection: None,
