@@ -1,0 +1,95 @@
+# Wider students in the distillation (issue 13, criterion 2's mean). docs/model.md,
+# "Distilling the safety filter into the expert" and the sections after it: the distilled
+# expert's mean with 4 pursuers is below 0 on seeds 0 and 1 over 1200 validation games a cell
+# (`experiments/pooled.py`), from the 4-7 % of games in which a pursuer pays tens of collision
+# penalty steps, stalled or running along an obstacle or a wall inside its 15 m, in states
+# where the filtered teacher keeps clear. Every lever so far kept the student the expert's own
+# actor (hidden 64, two layers) and moved which games pay, not how many. The student has to
+# hold the pursuit and the filter's corrections near every kind of hazard in 64 units; the
+# filter's QP is a sharp function of the state. `student_hidden: H` fits fresh students of
+# width H instead (seeded from the stage seed; the rest of quick's distill, the near-teammate
+# games included). Variants: `distill-fresh64` (a fresh student of the expert's width: what
+# starting afresh does alone), `distill-wide128` and `distill-wide256`. Each distilled expert
+# plays (its mean action, unfiltered) 200 stage-2 games a cell with 1-4 pursuers, from the
+# training seeds 0, 1 and 2 (quick.yaml's and quick-seeds.yaml's trainings and quick's
+# distillation: from their caches), on a thirteenth set of validation games (`seed_offset:
+# 16000000`).
+# The rule, written before the run (distill-near.yaml's): take the variant with the highest
+# sum of the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers), if (a) it is
+# higher than quick's with each seed, (b) paired game by game (`python
+# experiments/paired-diff.py experiments/distill-student.yaml val13-quick val13-...`) the
+# difference of the sums is at least 2 standard errors, and (c) no cell's capture rate falls
+# by more than 0.05 against quick's; otherwise quick's distill stays. The evaluation seeds
+# decide nothing.
+# `mmots run experiments/distill-student.yaml`, then `mmots outputs experiments/distill-student.yaml`.
+name: distill-student
+seed: 0
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
+  training-scenario:
+    kind: scenario
+    params:
+      base: simple
+      overrides:
+        observation: extended-vortex
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
+  train:
+    kind: maisac
+    inputs: {scenario: training-scenario, selection: scenario}
+    params:
+      episodes: 3200
+      max_steps: 500
+      hidden: 64
+      batch: 64
+      warmup: 2000
+      replay: 100000
+      learn_evaders: false
+      games: 8
+      utd: 0.0625
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
+      suboptimal_at: 0.05
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params:
+      {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+       near_teammates: {episodes: 20, min: 8, max: 25}}
+  distill-fresh64:
+    like: distill
+    params: {student_hidden: 64}
+  distill-wide128:
+    like: distill
+    params: {student_hidden: 128}
+  distill-wide256:
+    like: distill
+    params: {student_hidden: 256}
+  val13-quick:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 200, policy: expert, label: expert distilled (validation 13), evader_policy: scripted, max_steps: 1000, seed_offset: 16000000}
+  val13-fresh64:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-fresh64}
+    params: {episodes: 200, policy: expert, label: expert distilled into a fresh student of width 64 (validation 13), evader_policy: scripted, max_steps: 1000, seed_offset: 16000000}
+  val13-wide128:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-wide128}
+    params: {episodes: 200, policy: expert, label: expert distilled into a fresh student of width 128 (validation 13), evader_policy: scripted, max_steps: 1000, seed_offset: 16000000}
+  val13-wide256:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-wide256}
+    params: {episodes: 200, policy: expert, label: expert distilled into a fresh student of width 256 (validation 13), evader_policy: scripted, max_steps: 1000, seed_offset: 16000000}
+  summary:
+    kind: summary
+    inputs:
+      evals: [val13-quick, val13-fresh64, val13-wide128, val13-wide256]
+sweeps:
+  seed: [0, 1, 2]
+  stages.val13-quick.params.pursuers: [1, 2, 3, 4]
+  stages.val13-fresh64.params.pursuers: [1, 2, 3, 4]
+  stages.val13-wide128.params.pursuers: [1, 2, 3, 4]
+  stages.val13-wide256.params.pursuers: [1, 2, 3, 4]
