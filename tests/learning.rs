@@ -443,6 +443,9 @@ stages:
   wide:
     like: distill
     params: {student_hidden: 24}
+  widened:
+    like: distill
+    params: {student_hidden: 24, student_init: widened}
   wide-data:
     kind: rollout
     inputs: {scenario: scenario, model: wide}
@@ -467,8 +470,8 @@ stages:
 /// adds games; `far_teacher` hands the far pursuers to the scripted teacher, and one beyond
 /// every game is the plain distillation; `far_speed` raises the far teacher's speed, and one
 /// beyond every game is the plain distillation; a floor above the top speed is refused;
-/// `student_hidden` fits fresh students of another width, which play as the expert while the
-/// suboptimal actors keep the training's; with `rounds: 0` every file is the training's, byte
+/// `student_hidden` fits fresh (or, `student_init: widened`, the expert's widened) students of
+/// another width, which play as the expert while the suboptimal actors keep the training's; with `rounds: 0` every file is the training's, byte
 /// for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
@@ -563,6 +566,19 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     let wide = read("wide", "expert-pursuer_0.safetensors");
     assert!(wide.len() > read("distill", "expert-pursuer_0.safetensors").len(), "a wider student is larger");
     assert!(!read("wide-data", "data.parquet").is_empty() && !read("wide-suboptimal", "data.parquet").is_empty());
+    // `student_init: widened`: the students start as the teachers widened to 24 units, acting
+    // as they do, so round 0's fit starts from the copies' loss; a fresh student does not.
+    let vcard: serde_json::Value = serde_json::from_slice(&read("widened", "model.json")).unwrap();
+    assert_eq!(
+        (vcard["expert_hidden"].as_i64(), vcard["distilled"]["student_init"].as_str()),
+        (Some(24), Some("widened"))
+    );
+    assert!(wcard["distilled"].get("student_init").is_none(), "{wcard}");
+    let start = |inst: &str| round0_cols(inst, &["loss_before"])[0];
+    let (copies, widened, fresh) = (start("distill"), start("widened"), start("wide"));
+    assert!((widened - copies).abs() <= 1e-4 * copies.max(1e-3), "copies {copies}, widened {widened}");
+    assert!((fresh - copies).abs() > 1e-3, "copies {copies}, fresh {fresh}");
+    assert!(read("widened", "expert-pursuer_0.safetensors") != wide, "widened and fresh students are other weights");
     let fast = DISTILL.replace("{far_speed: {distance: 1, min: 3.0}}", "{far_speed: {distance: 1, min: 3.5}}");
     assert!(fast.contains("min: 3.5"));
     std::fs::write(ws.path().join("fast.yaml"), fast).unwrap();

@@ -102,6 +102,29 @@ pub struct DistillParams {
     /// copies.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student_hidden: Option<i64>,
+    /// With `student_hidden`: how the students start. `fresh` (the default, left out of the
+    /// key): a fresh initialisation; `widened`: the expert's actor widened to that width, acting
+    /// as the expert does until the fit moves it (Net2WiderNet with zero outgoing weights for
+    /// the new units; the width must be at least the expert's).
+    #[serde(default, skip_serializing_if = "StudentInit::is_fresh")]
+    pub student_init: StudentInit,
+}
+
+/// `student_init`: how students of `student_hidden` units start.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StudentInit {
+    /// A fresh initialisation.
+    #[default]
+    Fresh,
+    /// The expert's actor widened, acting as it does.
+    Widened,
+}
+
+impl StudentInit {
+    fn is_fresh(&self) -> bool {
+        *self == StudentInit::Fresh
+    }
 }
 
 /// `far_speed`: from how far, and to what speed, the teacher's speed command is raised.
@@ -249,6 +272,8 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
         if !(1..=4096).contains(&h) {
             return bad("student_hidden", format!("expected 1..=4096, found {h}"));
         }
+    } else if p.student_init != StudentInit::Fresh {
+        return bad("student_init", "needs `student_hidden`, the width to start the students at".into());
     }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
@@ -334,6 +359,7 @@ mod tests {
             (json!({"far_speed": {"distance": 200, "min": 2}, "far_teacher": {"distance": 200}}), "far_speed"),
             (json!({"student_hidden": 0}), "student_hidden"),
             (json!({"student_hidden": 5000}), "student_hidden"),
+            (json!({"student_init": "widened"}), "student_init"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -349,6 +375,9 @@ mod tests {
         assert!(resolved.get("far_teacher").is_none(), "{resolved}");
         assert!(resolved.get("far_speed").is_none(), "{resolved}");
         assert!(resolved.get("student_hidden").is_none(), "{resolved}");
+        assert!(resolved.get("student_init").is_none(), "{resolved}");
+        let e = super::parse(&json!({"student_hidden": 256, "student_init": "copied"})).unwrap_err();
+        assert!(e.message.contains("widened"), "{}", e.message);
         let e = super::parse(&json!({"far_speed": {"distance": 200}})).unwrap_err();
         assert!(e.message.contains("min"), "{}", e.message);
         let e = super::parse(&json!({"far_teacher": {"distance": 200, "policy": "scripted"}})).unwrap_err();

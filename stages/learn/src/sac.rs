@@ -74,6 +74,44 @@ impl Actor {
         })
     }
 
+    /// This actor widened to `hidden` units a layer, acting as it does (Chen, Goodfellow and
+    /// Shlens 2016's function-preserving widening, Net2WiderNet, with zero outgoing weights for
+    /// the new units instead of split ones): each weight and bias keeps its values in the
+    /// block of the old units; the new units' incoming weights are a fresh initialisation (a
+    /// draw from torch's generator) and their outgoing weights are zero, so until a fit moves
+    /// them the new units change no output. An error when `hidden` is below the actor's width.
+    pub fn widened(&self, hidden: i64) -> Result<Self, tch::TchError> {
+        let old = self.vs.variables();
+        let first = old
+            .get("actor.layer0.weight")
+            .ok_or_else(|| tch::TchError::FileFormat("widened: no tensor 'actor.layer0.weight'".into()))?;
+        let (h, obs_dim) = (first.size()[0], first.size()[1]);
+        if hidden < h {
+            return Err(tch::TchError::Shape(format!(
+                "widened: {hidden} units a layer is narrower than the actor's {h}"
+            )));
+        }
+        let wide = Self::fresh(obs_dim, self.act_dim, hidden);
+        tch::no_grad(|| {
+            for (name, var) in wide.vs.variables() {
+                let src = &old[&name];
+                let rows = src.size()[0];
+                if src.dim() == 1 {
+                    var.narrow(0, 0, rows).copy_(src);
+                } else {
+                    let cols = src.size()[1];
+                    var.narrow(0, 0, rows).narrow(1, 0, cols).copy_(src);
+                    let extra = var.size()[1] - cols;
+                    if extra > 0 {
+                        // The old units read none of the new ones.
+                        let _ = var.narrow(0, 0, rows).narrow(1, cols, extra).zero_();
+                    }
+                }
+            }
+        });
+        Ok(wide)
+    }
+
     /// An actor of the given sizes with the named tensors (the layout of a saved actor), as
     /// [`Actor::load`] would build it from a file holding them; draws nothing.
     pub fn from_tensors(

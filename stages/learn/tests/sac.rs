@@ -229,3 +229,33 @@ fn an_actor_fitted_to_labels_acts_as_they_say_and_reads_back() {
     assert_eq!(back.act(&o), a, "read back, it acts the same");
     assert!(actor.fit_mean(&obs[..d * 10], &labels[..2 * 11], 1, 4, 1e-3, 0).is_err(), "10 rows against 11 labels");
 }
+
+/// `Actor::widened` (the `distill` stage's `student_init: widened`) acts as the actor it widens,
+/// and a fit then moves it; it refuses to narrow; a saved widened actor reads back at its width.
+#[test]
+fn a_widened_actor_acts_as_the_one_it_widens_until_fitted() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let (d, hidden) = (6usize, 16i64);
+    let sac = mmots_learn::seeded(4, || Sac::new(d as i64, 2, SacConfig { hidden, ..SacConfig::default() })).unwrap();
+    let path = dir.path().join("actor.safetensors");
+    sac.save_actor(&path).unwrap();
+    let actor = mmots_learn::sac::Actor::load(&path, d as i64, 2, hidden).unwrap();
+    let mut wide = mmots_learn::seeded(5, || actor.widened(48)).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+    let rows: Vec<Vec<f32>> = (0..50).map(|_| (0..d).map(|_| rng.random_range(-1.0..1.0f32)).collect()).collect();
+    for o in &rows {
+        let (a, w) = (actor.act(o), wide.act(o));
+        assert!(a.iter().zip(&w).all(|(x, y)| (x - y).abs() < 1e-5), "{a:?} against {w:?}");
+    }
+    assert!(mmots_learn::seeded(5, || actor.widened(8)).is_err(), "narrower than 16");
+    let obs: Vec<f32> = rows.concat();
+    let labels: Vec<f32> = rows.iter().flat_map(|o| [o[0].tanh() * 0.5, -0.3]).collect();
+    let (before, after) = wide.fit_mean(&obs, &labels, 300, 16, 3e-3, 2).unwrap();
+    assert!(after < 0.5 * before, "loss {before} -> {after}");
+    let saved = dir.path().join("wide.safetensors");
+    wide.save(&saved).unwrap();
+    let back = mmots_learn::sac::Actor::load(&saved, d as i64, 2, 48).unwrap();
+    assert_eq!(back.act(&rows[0]), wide.act(&rows[0]));
+    assert!(mmots_learn::sac::Actor::load(&saved, d as i64, 2, hidden).is_err(), "saved at 48 units, not 16");
+}

@@ -12,7 +12,7 @@
 
 use std::fmt::Write;
 
-use mmots_kinds::distill::{DistillParams, DISTILL_CSV, DISTILL_SEED_OFFSET};
+use mmots_kinds::distill::{DistillParams, StudentInit, DISTILL_CSV, DISTILL_SEED_OFFSET};
 use mmots_kinds::maisac::MODEL_CARD;
 use mmots_learn::maisac::{from_command, to_command};
 use mmots_learn::sac::Actor;
@@ -62,6 +62,10 @@ pub struct DistillCard {
     /// The fresh students' hidden width (absent: the students were copies of the teachers).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student_hidden: Option<i64>,
+    /// With `student_hidden`: `widened` when the students started as the widened teachers
+    /// (absent: a fresh initialisation, or copies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student_init: Option<StudentInit>,
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
@@ -130,11 +134,16 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let teachers: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
     // The students: copies of the teachers, or (`student_hidden`) fresh actors of that width,
     // drawn from the stage seed.
-    let mut students: Vec<Actor> = match p.student_hidden {
-        None => pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?,
-        Some(h) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
+    // (`student_init: widened`: the teachers widened to that width).
+    let mut students: Vec<Actor> = match (p.student_hidden, p.student_init) {
+        (None, _) => pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?,
+        (Some(h), StudentInit::Fresh) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
             pursuers.iter().map(|&i| Actor::fresh(card.obs_dims[i] as i64, 2, h)).collect()
         }),
+        (Some(h), StudentInit::Widened) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
+            teachers.iter().map(|t| t.widened(h)).collect::<Result<Vec<_>, _>>()
+        })
+        .map_err(|e| StageError::new(format!("{e}")).at_path("params.student_hidden"))?,
     };
     let base = mmots_game::scenario::read_scenario_from(ctx, "scenario")?;
     let configs = crate::pick::with_pursuers(&base, &p.pursuers, p.max_steps)
@@ -303,6 +312,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         far_speed: p.far_speed,
         floored_share: p.far_speed.map(|_| floored_rows as f64 / all_rows.max(1) as f64),
         student_hidden: p.student_hidden,
+        student_init: (p.student_hidden.is_some() && p.student_init == StudentInit::Widened).then_some(p.student_init),
     };
     // The students' width, where it is not the other actors'.
     let expert_hidden = match p.student_hidden {
