@@ -35,6 +35,9 @@
 # `student_hidden: 256` if wide256 passes the same rule (a)-(c) there against quick's
 # (`python experiments/paired-diff.py experiments/distill-student.yaml val14-quick
 # val14-wide256`); otherwise quick's distill stays.
+# Result on the fourteenth set: quick's +1 167 / +443 / +2 337 (+3 947), wide256 +1 903 /
+# +2 218 / +1 193 (+5 314); paired +1 366 (SE 1 078, z 1.3). Lower with seed 2 again: **not
+# adopted**; quick's distill stays. 3 min 59 s.
 # `mmots run experiments/distill-student.yaml`, then `mmots outputs experiments/distill-student.yaml`.
 name: distill-student
 seed: 0

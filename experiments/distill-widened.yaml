@@ -19,6 +19,14 @@
 # experiments/distill-widened.yaml val15-quick val15-widened256`) the difference of the sums
 # is at least 2 standard errors, and (c) no cell's capture rate falls by more than 0.05
 # against quick's; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +319 / +1 198 / +2 220
+# (sum +3 737); widened256 +1 567 / +2 503 / +1 076 (+5 146); paired +1 408 (SE 1 277, z 1.1).
+# Higher with seeds 0 and 1, lower with seed 2, captures within 0.03 of quick's: **not
+# adopted**; quick's distill stays. wide256 (deciding nothing) +1 788 / +2 443 / +1 270
+# (+5 501), paired against quick's +1 764 (SE 1 070, z 1.6); widened256 against wide256 -355
+# (SE 1 119). The widened students start from the expert's loss (round 0: 0.1334, as
+# quick's) and end lower than the fresh ones (0.034-0.040 against 0.047-0.051); they took
+# 429-514 s here, two at once. 18 min 54 s.
 # `mmots run experiments/distill-widened.yaml`, then `mmots outputs experiments/distill-widened.yaml`.
 name: distill-widened
 seed: 0
