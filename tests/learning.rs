@@ -525,38 +525,33 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     let ncard: serde_json::Value = serde_json::from_slice(&read("near", "model.json")).unwrap();
     assert_eq!(ncard["distilled"]["near_teammates"]["max"], 25.0, "{ncard}");
     assert!(d.get("near_teammates").is_none(), "{card}");
-    // `far_teacher`: from 1 m the scripted pursuer teaches (nearly) every step, so round 0
-    // plays other games and the student is another; from 10 km it teaches none, and the
-    // student is the plain one byte for byte.
-    let fcard: serde_json::Value = serde_json::from_slice(&read("far", "model.json")).unwrap();
+    // A far lever from 1 m changes round 0's games and the student, and records the share of
+    // the steps it changed; from 10 km it changes none, and the student and `distill.csv` are
+    // the plain distillation's, byte for byte; the plain card records neither.
+    let far_lever = |near: &str, off: &str, share: &str, least: f64| {
+        let c: serde_json::Value = serde_json::from_slice(&read(near, "model.json")).unwrap();
+        let s = c["distilled"][share].as_f64().unwrap();
+        assert!(s > least && s <= 1.0, "{near}: {c}");
+        assert!(read(near, "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
+        assert_ne!(round0_cols(near, &["mean_reward"]), round0_cols("distill", &["mean_reward"]));
+        let none: serde_json::Value = serde_json::from_slice(&read(off, "model.json")).unwrap();
+        assert_eq!(none["distilled"][share], 0.0, "{none}");
+        for p in ["pursuer_0", "pursuer_1"] {
+            let e = format!("expert-{p}.safetensors");
+            assert!(read(off, &e) == read("distill", &e), "{off}: {e}: no row changed, yet another student");
+        }
+        assert!(read(off, "distill.csv") == read("distill", "distill.csv"), "{off}");
+        assert!(d.get(share).is_none(), "{card}");
+        c
+    };
+    // `far_teacher`: from 1 m the scripted pursuer teaches (nearly) every step.
+    let fcard = far_lever("far", "far-none", "far_share", 0.9);
     assert_eq!(fcard["distilled"]["far_teacher"]["distance"], 1.0, "{fcard}");
-    assert!(fcard["distilled"]["far_share"].as_f64().unwrap() > 0.9, "{fcard}");
-    assert!(read("far", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
-    assert_ne!(round0_cols("far", &["mean_reward"]), round0_cols("distill", &["mean_reward"]));
-    let none: serde_json::Value = serde_json::from_slice(&read("far-none", "model.json")).unwrap();
-    assert_eq!(none["distilled"]["far_share"], 0.0, "{none}");
-    for p in ["pursuer_0", "pursuer_1"] {
-        let e = format!("expert-{p}.safetensors");
-        assert!(read("far-none", &e) == read("distill", &e), "{e}: no far row, yet another student");
-    }
-    assert!(read("far-none", "distill.csv") == read("distill", "distill.csv"));
-    assert!(d.get("far_teacher").is_none() && d.get("far_share").is_none(), "{card}");
-    // `far_speed`: from 1 m at the top speed the floor raises every speed command below it,
-    // so round 0 plays other games and the student is another; from 10 km it raises none.
-    let scard: serde_json::Value = serde_json::from_slice(&read("floor", "model.json")).unwrap();
+    assert!(d.get("far_teacher").is_none(), "{card}");
+    // `far_speed`: from 1 m at the top speed the floor raises every speed command below it.
+    let scard = far_lever("floor", "floor-none", "floored_share", 0.05);
     assert_eq!(scard["distilled"]["far_speed"]["min"], 3.0, "{scard}");
-    let floored = scard["distilled"]["floored_share"].as_f64().unwrap();
-    assert!(floored > 0.05 && floored <= 1.0, "{scard}");
-    assert!(read("floor", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
-    assert_ne!(round0_cols("floor", &["mean_reward"]), round0_cols("distill", &["mean_reward"]));
-    let none: serde_json::Value = serde_json::from_slice(&read("floor-none", "model.json")).unwrap();
-    assert_eq!(none["distilled"]["floored_share"], 0.0, "{none}");
-    for p in ["pursuer_0", "pursuer_1"] {
-        let e = format!("expert-{p}.safetensors");
-        assert!(read("floor-none", &e) == read("distill", &e), "{e}: no floored row, yet another student");
-    }
-    assert!(read("floor-none", "distill.csv") == read("distill", "distill.csv"));
-    assert!(d.get("far_speed").is_none() && d.get("floored_share").is_none(), "{card}");
+    assert!(d.get("far_speed").is_none(), "{card}");
     // `student_hidden: 24`: fresh students of width 24 (the training's is 16), recorded as
     // the expert's width; they play, and so do the suboptimal actors of width 16.
     let wcard: serde_json::Value = serde_json::from_slice(&read("wide", "model.json")).unwrap();
