@@ -17,8 +17,8 @@
 //! states near hazards); `near_teammates` adds games that start with the pursuers near each
 //! other; `far_teacher` makes the scripted pursuer the teacher of a pursuer far from the
 //! evader; `far_speed` raises the expert's speed command of a pursuer far from the evader to
-//! a floor before the filter; `student_hidden` fits fresh students of another width. With
-//! `rounds: 0` the model passes through
+//! a floor before the filter; `student_hidden` fits students of another width (fresh, or the
+//! expert's actors widened: `student_init`). With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -91,15 +91,17 @@ pub struct DistillParams {
     /// raised to at least `min` (m/s) before the filter; its turn command stays the expert's.
     /// The far pursuers slow before a vortex's danger region instead of going round it, and
     /// drift into an obstacle's 15 m; with the floor the filter's rows (which keep clear of the
-    /// danger region too) do the going round. None (the default, left out of the key): the
-    /// expert's command as it is. Not with `far_teacher`.
+    /// danger region too) do the going round (docs/model.md, "Stage-2 training games that start
+    /// far, ..."; not adopted: the stalls go, the costly games do not). None (the default, left
+    /// out of the key): the expert's command as it is. Not with `far_teacher`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub far_speed: Option<FarSpeed>,
     /// The students' hidden width: fresh actors of this width (seeded from the stage seed),
     /// fitted from round 0's set on, instead of copies of the expert's actors (the
     /// training's `hidden`). A student of another width is written as the model's expert, and
-    /// the card's `expert_hidden` says its width. None (the default, left out of the key): the
-    /// copies.
+    /// the card's `expert_hidden` says its width (docs/model.md, "Wider students": 256 lifts
+    /// every validation cell's mean to >= 0 but was not adopted by its rule). None (the
+    /// default, left out of the key): the copies.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student_hidden: Option<i64>,
     /// With `student_hidden`: how the students start. `fresh` (the default, left out of the
