@@ -59,7 +59,7 @@ pub struct DistillCard {
     /// command the floor raised.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub floored_share: Option<f64>,
-    /// The fresh students' hidden width (absent: the students were copies of the teachers).
+    /// The students' hidden width (absent: the students were copies of the teachers).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student_hidden: Option<i64>,
     /// With `student_hidden`: `widened` when the students started as the widened teachers
@@ -132,9 +132,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             .map_err(|e| format!("{f} of {}: {e}", input.instance))
     };
     let teachers: Vec<Actor> = pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?;
-    // The students: copies of the teachers, or (`student_hidden`) fresh actors of that width,
-    // drawn from the stage seed.
-    // (`student_init: widened`: the teachers widened to that width).
+    // The students: copies of the teachers, or (`student_hidden`) actors of that width drawn
+    // from the stage seed, fresh or (`student_init: widened`) the teachers widened.
     let mut students: Vec<Actor> = match (p.student_hidden, p.student_init) {
         (None, _) => pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?,
         (Some(h), StudentInit::Fresh) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
@@ -216,10 +215,10 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                         let a = teachers[t].act(obs);
                         // `far_speed`: beyond its distance the speed command is raised to the
                         // floor; the turn command stays the expert's.
+                        let u = to_command(&a, lim);
                         match p.far_speed {
-                            Some(f) if distance > f.distance && to_command(&a, lim).v < f.min => {
+                            Some(f) if distance > f.distance && u.v < f.min => {
                                 *floored_rows += 1;
-                                let u = to_command(&a, lim);
                                 from_command(mmots_sim::Action::new(f.min, u.w), lim).to_vec()
                             }
                             _ => a,
@@ -312,7 +311,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         far_speed: p.far_speed,
         floored_share: p.far_speed.map(|_| floored_rows as f64 / all_rows.max(1) as f64),
         student_hidden: p.student_hidden,
-        student_init: (p.student_hidden.is_some() && p.student_init == StudentInit::Widened).then_some(p.student_init),
+        student_init: (p.student_init == StudentInit::Widened).then_some(p.student_init),
     };
     // The students' width, where it is not the other actors'.
     let expert_hidden = match p.student_hidden {
