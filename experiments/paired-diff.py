@@ -3,8 +3,10 @@
 For every instance of stage A (each seed and number of pursuers of the sweep), the instance of
 stage B with the same coordinates; their `eval.parquet` files are matched on `seed` (the same
 games), and the per-game difference of `pursuer_reward` (B - A) gives the cell's mean
-difference and its standard error. Prints every cell, then the difference of the sums of the
-cells' means with its standard error (the cells are independent games) and z.
+difference and its standard error. Prints every cell, then each seed's difference of the sums
+of its cells' means with its standard error and z (where the sweep has a `seed` coordinate),
+then the difference of the sums of all the cells' means with its standard error (the cells are
+independent games) and z.
 
     python experiments/paired-diff.py SPEC A B   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it, ~/.cache/mmots/torch-2.13.0/bin/python)
@@ -25,6 +27,7 @@ def main():
         if len(f) == 4 and f[1] == "eval.parquet":
             files[f[0]] = f[3]
     total, var = 0.0, 0.0
+    seeds = {}
     cells = sorted(i for i in files if i.startswith(a + "["))
     if not cells:
         sys.exit(f"{spec}: no eval.parquet of a stage `{a}`")
@@ -43,7 +46,15 @@ def main():
         v = sum((e - m) ** 2 for e in d) / (n - 1) / n if n > 1 else 0.0
         total += m
         var += v
+        seed = [c for c in inst[len(a) + 1:-1].split(",") if c.startswith("seed=")]
+        if seed:
+            t = seeds.setdefault(seed[0], [0.0, 0.0])
+            t[0] += m
+            t[1] += v
         print(f"{inst[len(a):]}: {m:+.0f} (standard error {math.sqrt(v):.0f}, {n} games)")
+    for seed, (t, v) in sorted(seeds.items()):
+        s = math.sqrt(v)
+        print(f"{seed}: {t:+.0f}, standard error {s:.0f}, z {t / s if s > 0 else float('nan'):.2f}")
     se = math.sqrt(var)
     z = total / se if se > 0 else float("nan")
     print(f"sum of the cells: {b} - {a} = {total:+.0f}, standard error {se:.0f}, z {z:.2f}")
