@@ -18,7 +18,8 @@
 //! other; `far_teacher` makes the scripted pursuer the teacher of a pursuer far from the
 //! evader; `far_speed` raises the expert's speed command of a pursuer far from the evader to
 //! a floor before the filter; `student_hidden` fits students of another width (fresh, or the
-//! expert's actors widened: `student_init`). With `rounds: 0` the model passes through
+//! expert's actors widened: `student_init`); `barrier_weight` adds to the fit a cost on the
+//! student's actions that leave the filter's half-planes. With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -110,6 +111,25 @@ pub struct DistillParams {
     /// the new units; the width must be at least the expert's).
     #[serde(default, skip_serializing_if = "StudentInit::is_fresh")]
     pub student_init: StudentInit,
+    /// The weight of a barrier term in the fit, beside the squared error: in every row the
+    /// filter's barrier rows at that state (the half-planes of commands that keep the CBF
+    /// conditions, eq 17b's clearance among them), moved out where needed so that the
+    /// teacher's action keeps them, the [`BARRIER_ROWS`] nearest it; the student pays the
+    /// squared distance by which its mean action leaves each (in the normalised action
+    /// space). The squared error pulls the student's errors to either side of the teacher's
+    /// action alike; this term makes an error towards the hazard cost more than one away from
+    /// it (docs/model.md, "A barrier term in the fit"). 0 (the default, left out of the key):
+    /// the squared error alone.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub barrier_weight: f64,
+}
+
+/// The half-planes a row keeps for `barrier_weight`: the filter's rows nearest the teacher's
+/// action (most have one or two hazards in range).
+pub const BARRIER_ROWS: usize = 4;
+
+fn is_zero(w: &f64) -> bool {
+    *w == 0.0
 }
 
 /// `student_init`: how students of `student_hidden` units start.
@@ -277,6 +297,9 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
     } else if p.student_init != StudentInit::Fresh {
         return bad("student_init", "needs `student_hidden`, the width to start the students at".into());
     }
+    if !(p.barrier_weight.is_finite() && (0.0..=1e6).contains(&p.barrier_weight)) {
+        return bad("barrier_weight", format!("expected a number in [0, 1000000], found {}", p.barrier_weight));
+    }
     p.filter.check().map_err(|(k, m)| ParamError::new(format!("filter.{k}"), m))?;
     Ok(p)
 }
@@ -362,6 +385,8 @@ mod tests {
             (json!({"student_hidden": 0}), "student_hidden"),
             (json!({"student_hidden": 5000}), "student_hidden"),
             (json!({"student_init": "widened"}), "student_init"),
+            (json!({"barrier_weight": -1.0}), "barrier_weight"),
+            (json!({"barrier_weight": 2e6}), "barrier_weight"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -378,6 +403,9 @@ mod tests {
         assert!(resolved.get("far_speed").is_none(), "{resolved}");
         assert!(resolved.get("student_hidden").is_none(), "{resolved}");
         assert!(resolved.get("student_init").is_none(), "{resolved}");
+        assert!(resolved.get("barrier_weight").is_none(), "{resolved}");
+        let b = serde_json::to_value(super::parse(&json!({"barrier_weight": 10})).unwrap()).unwrap();
+        assert_eq!(b["barrier_weight"], 10.0, "{b}");
         let e = super::parse(&json!({"student_hidden": 256, "student_init": "copied"})).unwrap_err();
         assert!(e.message.contains("widened"), "{}", e.message);
         let e = super::parse(&json!({"far_speed": {"distance": 200}})).unwrap_err();

@@ -138,6 +138,18 @@ impl Actor {
     }
 }
 
+/// Half-planes in the action space that [`Actor::fit_mean_with`] keeps the mean action in.
+#[derive(Debug, Clone, Copy)]
+pub struct Barrier<'a> {
+    /// For each row of the set, `per_row` half-planes `c . x <= d`, each as the action's size
+    /// of coefficients c and then d (an all-zero half-plane holds everywhere).
+    pub rows: &'a [f32],
+    /// Half-planes a row.
+    pub per_row: usize,
+    /// The weight of the squared excess beside the squared error.
+    pub weight: f64,
+}
+
 impl Actor {
     /// Fit the mean action tanh(mean(s)) to `labels` (rows of the action size, one per row of
     /// `obs`) by squared error: `steps` Adam steps at `lr` on minibatches of `batch` rows drawn
@@ -154,6 +166,25 @@ impl Actor {
         lr: f64,
         seed: u64,
     ) -> Result<(f64, f64), tch::TchError> {
+        self.fit_mean_with(obs, labels, None, steps, batch, lr, seed)
+    }
+
+    /// [`Actor::fit_mean`] with, where `barrier` is given, a second term: for each row its
+    /// half-planes `c . x <= d` in the action space, and `weight` times the sum over them of
+    /// max(0, c . tanh(mean(s)) - d)^2, averaged over the minibatch, added to the squared
+    /// error. The minibatches are the same rows as without it; the returned losses are the
+    /// squared error alone.
+    #[allow(clippy::too_many_arguments)]
+    pub fn fit_mean_with(
+        &mut self,
+        obs: &[f32],
+        labels: &[f32],
+        barrier: Option<Barrier<'_>>,
+        steps: u32,
+        batch: usize,
+        lr: f64,
+        seed: u64,
+    ) -> Result<(f64, f64), tch::TchError> {
         use rand::{Rng, SeedableRng};
         let a = self.act_dim as usize;
         let n = labels.len() / a.max(1);
@@ -163,6 +194,19 @@ impl Actor {
                 obs.len(),
                 labels.len()
             )));
+        }
+        // Values of one row's half-planes.
+        let hw = barrier.map_or(0, |b| b.per_row * (a + 1));
+        if let Some(b) = barrier {
+            if b.per_row == 0 || b.rows.len() != n * hw {
+                return Err(tch::TchError::Shape(format!(
+                    "fit_mean: {} half-plane values are not {} rows of {} half-planes of {}",
+                    b.rows.len(),
+                    n,
+                    b.per_row,
+                    a + 1
+                )));
+            }
         }
         let d = obs.len() / n;
         let all_x = Tensor::from_slice(obs).view([n as i64, d as i64]);
@@ -177,16 +221,28 @@ impl Actor {
         self.vs.unfreeze();
         let mut opt = crate::optim::Adam::new(&self.vs, lr)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let (mut xb, mut yb) = (vec![0f32; batch * d], vec![0f32; batch * a]);
+        let (mut xb, mut yb, mut hb) = (vec![0f32; batch * d], vec![0f32; batch * a], vec![0f32; batch * hw]);
         for _ in 0..steps {
             for j in 0..batch {
                 let r = rng.random_range(0..n);
                 xb[j * d..(j + 1) * d].copy_from_slice(&obs[r * d..(r + 1) * d]);
                 yb[j * a..(j + 1) * a].copy_from_slice(&labels[r * a..(r + 1) * a]);
+                if let Some(b) = barrier {
+                    hb[j * hw..(j + 1) * hw].copy_from_slice(&b.rows[r * hw..(r + 1) * hw]);
+                }
             }
             let x = Tensor::from_slice(&xb).view([batch as i64, d as i64]);
             let y = Tensor::from_slice(&yb).view([batch as i64, a as i64]);
-            let loss = (mean_action(&self.net.forward(&x), self.act_dim) - y).pow_tensor_scalar(2).mean(Kind::Float);
+            let mean = mean_action(&self.net.forward(&x), self.act_dim);
+            let mut loss = (&mean - y).pow_tensor_scalar(2).mean(Kind::Float);
+            if let Some(b) = barrier {
+                let h = Tensor::from_slice(&hb).view([batch as i64, b.per_row as i64, a as i64 + 1]);
+                let c = h.narrow(2, 0, a as i64);
+                let rhs = h.select(2, a as i64);
+                let excess = ((c * mean.unsqueeze(1)).sum_dim_intlist(2, false, Kind::Float) - rhs).relu();
+                loss = loss
+                    + excess.pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float).mean(Kind::Float) * b.weight;
+            }
             opt.backward_step(&loss);
         }
         self.vs.freeze();

@@ -259,3 +259,44 @@ fn a_widened_actor_acts_as_the_one_it_widens_until_fitted() {
     assert_eq!(back.act(&rows[0]), wide.act(&rows[0]));
     assert!(mmots_learn::sac::Actor::load(&saved, d as i64, 2, hidden).is_err(), "saved at 48 units, not 16");
 }
+
+/// `Actor::fit_mean_with`'s barrier term (the `distill` stage's `barrier_weight`). The labels'
+/// speed entry is noise the actor cannot fit, and each row's half-plane `x0 <= label0` passes
+/// through its label. The squared error alone leaves the mean action near the noise's mean, on
+/// the wrong side of about half the half-planes, by up to 0.125 on average (0.09-0.11 here: the
+/// actor fits some of the noise). The barrier term at weight 10 moves it to the safe side
+/// (near -0.27, and 0.026 outside, in theory) and leaves the other entry where it was. The
+/// losses returned are the squared error's, so the barrier fit's is the higher. Three seeds;
+/// mismatched half-planes are refused.
+#[test]
+fn a_barrier_term_moves_the_fitted_action_into_its_half_planes() {
+    let _g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    let (d, n, per_row) = (4usize, 400usize, 2usize);
+    for seed in 0..3u64 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(100 + seed);
+        let obs: Vec<f32> = (0..n * d).map(|_| rng.random_range(-1.0..1.0f32)).collect();
+        let labels: Vec<f32> = (0..n).flat_map(|_| [rng.random_range(-0.5..0.5f32), 0.2]).collect();
+        // x0 <= label0, then an all-zero half-plane (holds everywhere).
+        let planes: Vec<f32> = (0..n).flat_map(|r| [1.0, 0.0, labels[2 * r], 0.0, 0.0, 0.0]).collect();
+        let fit = |weight: Option<f64>| {
+            let mut actor = mmots_learn::seeded(seed, || mmots_learn::sac::Actor::fresh(d as i64, 2, 16));
+            let barrier = weight.map(|w| mmots_learn::sac::Barrier { rows: &planes, per_row, weight: w });
+            let (_, after) = actor.fit_mean_with(&obs, &labels, barrier, 1500, 64, 3e-3, seed).unwrap();
+            let acts: Vec<Vec<f32>> = (0..n).map(|r| actor.act(&obs[r * d..(r + 1) * d])).collect();
+            let outside = (0..n).map(|r| (acts[r][0] - labels[2 * r]).max(0.0) as f64).sum::<f64>() / n as f64;
+            let w_mean = acts.iter().map(|a| a[1] as f64).sum::<f64>() / n as f64;
+            (after, outside, w_mean)
+        };
+        let (mse_plain, out_plain, w_plain) = fit(None);
+        let (mse_barrier, out_barrier, w_barrier) = fit(Some(10.0));
+        assert!(out_plain > 0.06, "seed {seed}: the squared error alone is {out_plain} outside on average");
+        assert!(out_barrier < 0.5 * out_plain, "seed {seed}: {out_barrier} outside with the term, {out_plain} without");
+        assert!((w_plain - 0.2).abs() < 0.05 && (w_barrier - 0.2).abs() < 0.05, "{w_plain} {w_barrier}");
+        assert!(mse_barrier > mse_plain, "seed {seed}: squared error {mse_barrier} with the term, {mse_plain} without");
+    }
+    let mut actor = mmots_learn::seeded(0, || mmots_learn::sac::Actor::fresh(d as i64, 2, 16));
+    let (obs, labels) = (vec![0f32; 10 * d], vec![0f32; 20]);
+    let short = vec![0f32; 9 * per_row * 3];
+    let barrier = mmots_learn::sac::Barrier { rows: &short, per_row, weight: 1.0 };
+    assert!(actor.fit_mean_with(&obs, &labels, Some(barrier), 1, 4, 1e-3, 0).is_err(), "9 rows of half-planes for 10");
+}

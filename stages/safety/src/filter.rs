@@ -138,6 +138,12 @@ impl SafetyFilter {
         self.stats
     }
 
+    /// The barrier rows of the last [`SafetyFilter::filter`] call (its agent's hazards in
+    /// range, in command units).
+    pub fn last_rows(&self) -> &[Row] {
+        &self.rows
+    }
+
     /// The safe command for agent `i` given the reference, and what was done.
     pub fn filter(&mut self, env: &Env, i: usize, reference: Action) -> (Action, Verdict) {
         let lim = *env.limits(env.role(i));

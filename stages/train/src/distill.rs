@@ -12,10 +12,10 @@
 
 use std::fmt::Write;
 
-use mmots_kinds::distill::{DistillParams, StudentInit, DISTILL_CSV, DISTILL_SEED_OFFSET};
+use mmots_kinds::distill::{DistillParams, StudentInit, BARRIER_ROWS, DISTILL_CSV, DISTILL_SEED_OFFSET};
 use mmots_kinds::maisac::MODEL_CARD;
 use mmots_learn::maisac::{from_command, to_command};
-use mmots_learn::sac::Actor;
+use mmots_learn::sac::{Actor, Barrier};
 use mmots_pipeline::{StageContext, StageError, StageOutput};
 use mmots_sim::{EndReason, Env, Role};
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,38 @@ pub struct DistillCard {
     /// (absent: a fresh initialisation, or copies).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student_init: Option<StudentInit>,
+    /// The weight of the barrier term in the fit (absent: the squared error alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub barrier_weight: Option<f64>,
+}
+
+/// The filter's rows at a state as half-planes `c . x <= d` of the normalised action x
+/// (`to_command`'s map is affine), each scaled to a unit c and moved out, where the teacher's
+/// action `label` leaves it (a step where the filter relaxed its rows), to pass through the
+/// label; the [`BARRIER_ROWS`] nearest the label, then all-zero half-planes, appended to `out`.
+fn half_planes(rows: &[mmots_safety::barrier::Row], lim: &mmots_sim::RoleLimits, label: &[f32; 2], out: &mut Vec<f32>) {
+    let half = 0.5 * (lim.v_max - lim.v_min);
+    let mut planes: Vec<(f64, [f64; 3])> = rows
+        .iter()
+        .filter_map(|r| {
+            let c = [r.a[0] * half, r.a[1] * lim.w_max];
+            let norm = c[0].hypot(c[1]);
+            if norm < 1e-9 {
+                return None;
+            }
+            let c = [c[0] / norm, c[1] / norm];
+            let at_label = c[0] * label[0] as f64 + c[1] * label[1] as f64;
+            let d = ((r.b - r.a[0] * (lim.v_min + half)) / norm).max(at_label);
+            Some((d - at_label, [c[0], c[1], d]))
+        })
+        .collect();
+    planes.sort_by(|x, y| x.0.total_cmp(&y.0));
+    for k in 0..BARRIER_ROWS {
+        match planes.get(k) {
+            Some((_, p)) => out.extend(p.iter().map(|&v| v as f32)),
+            None => out.extend([0f32; 3]),
+        }
+    }
 }
 
 /// `distill.csv`'s columns: per round, its games, their capture rate, mean total pursuer
@@ -186,6 +218,9 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     let t_n = pursuers.len();
     let mut obs_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut label_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
+    // `barrier_weight`: each row's half-planes.
+    let barrier = p.barrier_weight > 0.0;
+    let mut plane_set: Vec<Vec<f32>> = vec![Vec::new(); t_n];
     let mut csv = String::from(CSV_HEADER);
     // The pursuer steps of all rounds, those the scripted pursuer taught (`far_teacher`) and
     // those whose speed the floor raised (`far_speed`).
@@ -232,6 +267,9 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                     for _ in 0..if changed { p.corrected_weight } else { 1 } {
                         obs_set[t].extend_from_slice(obs);
                         label_set[t].extend_from_slice(&label);
+                        if barrier {
+                            half_planes(filter.last_rows(), lim, &label, &mut plane_set[t]);
+                        }
                     }
                     // DAgger: the teacher plays round 0, the student every later one.
                     if round == 0 {
@@ -260,8 +298,10 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         let (mut before, mut after) = (0.0, 0.0);
         for t in 0..t_n {
             let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(1000 * round as u64 + t as u64);
+            let planes =
+                barrier.then(|| Barrier { rows: &plane_set[t], per_row: BARRIER_ROWS, weight: p.barrier_weight });
             let (b, a) = students[t]
-                .fit_mean(&obs_set[t], &label_set[t], p.steps, p.batch, p.lr, seed)
+                .fit_mean_with(&obs_set[t], &label_set[t], planes, p.steps, p.batch, p.lr, seed)
                 .map_err(|e| format!("round {round}: fitting pursuer {t}: {e}"))?;
             before += b / t_n as f64;
             after += a / t_n as f64;
@@ -312,6 +352,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         floored_share: p.far_speed.map(|_| floored_rows as f64 / all_rows.max(1) as f64),
         student_hidden: p.student_hidden,
         student_init: (p.student_init == StudentInit::Widened).then_some(p.student_init),
+        barrier_weight: barrier.then_some(p.barrier_weight),
     };
     // The students' width, where it is not the other actors'.
     let expert_hidden = match p.student_hidden {
