@@ -443,6 +443,9 @@ stages:
   wide:
     like: distill
     params: {student_hidden: 24}
+  barrier:
+    like: distill
+    params: {barrier_weight: 100}
   widened:
     like: distill
     params: {student_hidden: 24, student_init: widened}
@@ -467,12 +470,13 @@ stages:
 /// `distill`: the student's actors are the expert's fitted to the filtered expert (other
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
-/// adds games; `far_teacher` hands the far pursuers to the scripted teacher, and one beyond
-/// every game is the plain distillation; `far_speed` raises the far teacher's speed, and one
-/// beyond every game is the plain distillation; a floor above the top speed is refused;
-/// `student_hidden` fits fresh (or, `student_init: widened`, the expert's widened) students of
-/// another width, which play as the expert while the suboptimal actors keep the training's; with `rounds: 0` every file is the training's, byte
-/// for byte; a model with no expert is refused by name.
+/// adds games; `barrier_weight` changes the fit alone; `far_teacher` hands the far pursuers to
+/// the scripted teacher, and one beyond every game is the plain distillation; `far_speed`
+/// raises the far teacher's speed, and one beyond every game is the plain distillation; a
+/// floor above the top speed is refused; `student_hidden` fits fresh (or, `student_init:
+/// widened`, the expert's widened) students of another width, which play as the expert while
+/// the suboptimal actors keep the training's; with `rounds: 0` every file is the training's,
+/// byte for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
     let ws = tempfile::tempdir().unwrap();
@@ -574,6 +578,14 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     assert!((widened - copies).abs() <= 1e-4 * copies.max(1e-3), "copies {copies}, widened {widened}");
     assert!((fresh - copies).abs() > 1e-3, "copies {copies}, fresh {fresh}");
     assert!(read("widened", "expert-pursuer_0.safetensors") != wide, "widened and fresh students are other weights");
+    // `barrier_weight`: the same round-0 games and set (the teacher plays them), another fit,
+    // so other students; the card records the weight, the plain card nothing.
+    let bcard: serde_json::Value = serde_json::from_slice(&read("barrier", "model.json")).unwrap();
+    assert_eq!(bcard["distilled"]["barrier_weight"], 100.0, "{bcard}");
+    assert!(d.get("barrier_weight").is_none(), "{card}");
+    let cols = ["mean_reward", "samples", "loss_before"];
+    assert_eq!(round0_cols("barrier", &cols), round0_cols("distill", &cols));
+    assert!(read("barrier", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
     let fast = DISTILL.replace("{far_speed: {distance: 1, min: 3.0}}", "{far_speed: {distance: 1, min: 3.5}}");
     assert!(fast.contains("min: 3.5"));
     std::fs::write(ws.path().join("fast.yaml"), fast).unwrap();
