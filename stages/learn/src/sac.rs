@@ -234,15 +234,19 @@ impl Actor {
             let x = Tensor::from_slice(&xb).view([batch as i64, d as i64]);
             let y = Tensor::from_slice(&yb).view([batch as i64, a as i64]);
             let mean = mean_action(&self.net.forward(&x), self.act_dim);
-            let mut loss = (&mean - y).pow_tensor_scalar(2).mean(Kind::Float);
-            if let Some(b) = barrier {
-                let h = Tensor::from_slice(&hb).view([batch as i64, b.per_row as i64, a as i64 + 1]);
-                let c = h.narrow(2, 0, a as i64);
-                let rhs = h.select(2, a as i64);
-                let excess = ((c * mean.unsqueeze(1)).sum_dim_intlist(2, false, Kind::Float) - rhs).relu();
-                loss = loss
-                    + excess.pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float).mean(Kind::Float) * b.weight;
-            }
+            let squared = (&mean - y).pow_tensor_scalar(2).mean(Kind::Float);
+            let loss = match barrier {
+                None => squared,
+                Some(b) => {
+                    let h = Tensor::from_slice(&hb).view([batch as i64, b.per_row as i64, a as i64 + 1]);
+                    let c = h.narrow(2, 0, a as i64);
+                    let rhs = h.select(2, a as i64);
+                    let excess = ((c * mean.unsqueeze(1)).sum_dim_intlist(2, false, Kind::Float) - rhs).relu();
+                    squared
+                        + excess.pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float).mean(Kind::Float)
+                            * b.weight
+                }
+            };
             opt.backward_step(&loss);
         }
         self.vs.freeze();
