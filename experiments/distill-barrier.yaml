@@ -25,6 +25,20 @@
 # run) against quick's, and quick.yaml's and quick-seeds.yaml's distill take its
 # `barrier_weight` if (a)-(c) hold there too. Otherwise quick's distill stays. The evaluation
 # seeds decide nothing.
+# Result on the seventeenth set (summed means of the four cells, seeds 0 / 1 / 2): quick's
+# -116 / +64 / +1 946 (sum +1 894); barrier10 +2 255 / +2 468 / +659 (+5 382, the highest);
+# barrier100 +1 041 / +1 456 / +913 (+3 410). Paired against quick's: barrier10 +3 488 (SE
+# 1 298, z 2.7), by seed +2 371 (SE 725) / +2 404 (SE 890) / -1 287 (SE 607, z -2.1);
+# barrier100 +1 516 (SE 1 436, z 1.1). barrier10 passes (a), but seed 2's difference is below
+# -2 standard errors (b) and seed 0's capture rate with 1 pursuer falls from 0.84 to 0.76 (c):
+# **not adopted**, and the eighteenth set is not played for it. barrier100 captures in
+# 0.59-0.90 (quick's 0.82-1.00). The term halves the collision penalty steps a game with 4
+# pursuers on seeds 0 and 1 (4.8 to 2.0, 3.7 to 0.5 at weight 10) and doubles them on seed 2
+# (2.2 to 4.7). 10 min 4 s.
+# A second round, written after that result and before its run: weights 1 and 3
+# (`distill-barrier1`, `distill-barrier3`), and quick's, on the eighteenth set
+# (`seed_offset: 21000000`, 200 games a cell), by the same rule (a)-(c), and the variant that
+# passes plays a nineteenth set (`seed_offset: 22000000`) to confirm it, as above.
 # `mmots run experiments/distill-barrier.yaml`, then `mmots outputs experiments/distill-barrier.yaml`.
 name: distill-barrier
 seed: 0
@@ -68,6 +82,12 @@ stages:
   distill-barrier100:
     like: distill
     params: {barrier_weight: 100}
+  distill-barrier1:
+    like: distill
+    params: {barrier_weight: 1}
+  distill-barrier3:
+    like: distill
+    params: {barrier_weight: 3}
   val17-quick:
     kind: evaluate
     inputs: {scenario: scenario, model: distill}
@@ -80,12 +100,27 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill-barrier100}
     params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 100 (validation 17), evader_policy: scripted, max_steps: 1000, seed_offset: 20000000}
+  val18-quick:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 200, policy: expert, label: expert distilled (validation 18), evader_policy: scripted, max_steps: 1000, seed_offset: 21000000}
+  val18-barrier1:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-barrier1}
+    params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 1 (validation 18), evader_policy: scripted, max_steps: 1000, seed_offset: 21000000}
+  val18-barrier3:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-barrier3}
+    params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 3 (validation 18), evader_policy: scripted, max_steps: 1000, seed_offset: 21000000}
   summary:
     kind: summary
     inputs:
-      evals: [val17-quick, val17-barrier10, val17-barrier100]
+      evals: [val17-quick, val17-barrier10, val17-barrier100, val18-quick, val18-barrier1, val18-barrier3]
 sweeps:
   seed: [0, 1, 2]
   stages.val17-quick.params.pursuers: [1, 2, 3, 4]
   stages.val17-barrier10.params.pursuers: [1, 2, 3, 4]
   stages.val17-barrier100.params.pursuers: [1, 2, 3, 4]
+  stages.val18-quick.params.pursuers: [1, 2, 3, 4]
+  stages.val18-barrier1.params.pursuers: [1, 2, 3, 4]
+  stages.val18-barrier3.params.pursuers: [1, 2, 3, 4]
