@@ -30,7 +30,7 @@
 # barrier100 +1 041 / +1 456 / +913 (+3 410). Paired against quick's: barrier10 +3 488 (SE
 # 1 298, z 2.7), by seed +2 371 (SE 725) / +2 404 (SE 890) / -1 287 (SE 607, z -2.1);
 # barrier100 +1 516 (SE 1 436, z 1.1). barrier10 passes (a), but seed 2's difference is below
-# -2 standard errors (b) and seed 0's capture rate with 1 pursuer falls from 0.84 to 0.76 (c):
+# -2 standard errors (b) and seed 0's capture rate with 1 pursuer falls from 0.84 to 0.765 (c):
 # **not adopted**, and the eighteenth set is not played for it. barrier100 captures in
 # 0.59-0.90 (quick's 0.82-1.00). The term halves the collision penalty steps a game with 4
 # pursuers on seeds 0 and 1 (4.8 to 2.0, 3.7 to 0.5 at weight 10) and doubles them on seed 2
@@ -39,6 +39,15 @@
 # (`distill-barrier1`, `distill-barrier3`), and quick's, on the eighteenth set
 # (`seed_offset: 21000000`, 200 games a cell), by the same rule (a)-(c), and the variant that
 # passes plays a nineteenth set (`seed_offset: 22000000`) to confirm it, as above.
+# Result on the eighteenth set: quick's +1 208 / +1 084 / +2 136 (+4 428); barrier1 +1 344 /
+# +2 337 / +1 794 (+5 475, the highest; its 12 cells all >= 0), paired +1 048 (SE 1 002, z
+# 1.0); barrier3 +1 777 / +921 / +572 (+3 270), paired -1 156 (SE 1 505, z -0.8). Neither
+# passes (a): **not adopted**, and quick's distill stays. Captures within 0.04 of quick's.
+# 9 min 27 s.
+# Rollouts for `python experiments/worst-stretches.py` (deciding nothing): `far-quick-4`
+# (distill-speed.yaml's instances) and `far-barrier10-4`, 100 games with 4 pursuers a seed on
+# the rollout seeds. Stretches of 20 or more penalty steps, seeds 0 / 1 / 2: quick's 7 / 9 /
+# 1, barrier10 3 / 2 / 5.
 # `mmots run experiments/distill-barrier.yaml`, then `mmots outputs experiments/distill-barrier.yaml`.
 name: distill-barrier
 seed: 0
@@ -112,6 +121,14 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill-barrier3}
     params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 3 (validation 18), evader_policy: scripted, max_steps: 1000, seed_offset: 21000000}
+  far-quick-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
+  far-barrier10-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill-barrier10}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
   summary:
     kind: summary
     inputs:
