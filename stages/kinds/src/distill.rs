@@ -19,7 +19,8 @@
 //! evader; `far_speed` raises the expert's speed command of a pursuer far from the evader to
 //! a floor before the filter; `student_hidden` fits students of another width (fresh, or the
 //! expert's actors widened: `student_init`); `barrier_weight` adds to the fit a cost on the
-//! student's actions that leave the filter's half-planes. With `rounds: 0` the model passes through
+//! student's actions that leave the filter's half-planes; `reroll` draws the same
+//! distillation again from other seeds. With `rounds: 0` the model passes through
 //! unchanged (the `paper` profile's setting).
 //!
 //! This is the kind's contract, without libtorch; the run is `mmots_train::distill`'s.
@@ -122,6 +123,21 @@ pub struct DistillParams {
     /// the squared error alone.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub barrier_weight: f64,
+    /// Another draw of the same distillation: every seed of its games, its fits and its fresh
+    /// students moves by this times [`REROLL_STRIDE`], so that the spread of one setting's
+    /// students (from one expert) can be measured beside the difference a lever makes
+    /// (docs/model.md, "A barrier term in the fit"). 0 (the default, left out of the key):
+    /// the stage seed's draw.
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub reroll: u32,
+}
+
+/// `reroll` k moves the distillation's seeds by k times this: apart from every other band
+/// (validation games of experiment specs lie below 100 000 000).
+pub const REROLL_STRIDE: u64 = 100_000_000;
+
+fn is_zero_u32(k: &u32) -> bool {
+    *k == 0
 }
 
 /// The half-planes a row keeps for `barrier_weight`: the filter's rows nearest the teacher's
@@ -297,6 +313,9 @@ pub fn parse(params: &Value) -> Result<DistillParams, ParamError> {
     } else if p.student_init != StudentInit::Fresh {
         return bad("student_init", "needs `student_hidden`, the width to start the students at".into());
     }
+    if p.reroll > 1000 {
+        return bad("reroll", format!("expected 0..=1000, found {}", p.reroll));
+    }
     if !(p.barrier_weight.is_finite() && (0.0..=1e6).contains(&p.barrier_weight)) {
         return bad("barrier_weight", format!("expected a number in [0, 1000000], found {}", p.barrier_weight));
     }
@@ -387,6 +406,7 @@ mod tests {
             (json!({"student_init": "widened"}), "student_init"),
             (json!({"barrier_weight": -1.0}), "barrier_weight"),
             (json!({"barrier_weight": 2e6}), "barrier_weight"),
+            (json!({"reroll": 1001}), "reroll"),
         ] {
             let e = super::parse(&params).unwrap_err();
             assert_eq!(e.path, path, "{params}: {}", e.message);
@@ -404,6 +424,7 @@ mod tests {
         assert!(resolved.get("student_hidden").is_none(), "{resolved}");
         assert!(resolved.get("student_init").is_none(), "{resolved}");
         assert!(resolved.get("barrier_weight").is_none(), "{resolved}");
+        assert!(resolved.get("reroll").is_none(), "{resolved}");
         let b = serde_json::to_value(super::parse(&json!({"barrier_weight": 10})).unwrap()).unwrap();
         assert_eq!(b["barrier_weight"], 10.0, "{b}");
         let e = super::parse(&json!({"student_hidden": 256, "student_init": "copied"})).unwrap_err();

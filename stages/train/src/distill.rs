@@ -12,7 +12,7 @@
 
 use std::fmt::Write;
 
-use mmots_kinds::distill::{DistillParams, StudentInit, BARRIER_ROWS, DISTILL_CSV, DISTILL_SEED_OFFSET};
+use mmots_kinds::distill::{DistillParams, StudentInit, BARRIER_ROWS, DISTILL_CSV, DISTILL_SEED_OFFSET, REROLL_STRIDE};
 use mmots_kinds::maisac::MODEL_CARD;
 use mmots_learn::maisac::{from_command, to_command};
 use mmots_learn::sac::{Actor, Barrier};
@@ -35,6 +35,9 @@ pub struct DistillCard {
     pub pursuers: Vec<usize>,
     /// Game g of round r used the stage seed + this + 10 000 r + g.
     pub seed_offset: u64,
+    /// The draw (absent: the stage seed's; k: every seed moved by k x 100 000 000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reroll: Option<u32>,
     /// Rows each distilled pursuer was fitted on at the end (a corrected row counted as often
     /// as it entered).
     pub samples: Vec<usize>,
@@ -156,6 +159,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         std::fs::write(out.join(DISTILL_CSV.name), CSV_HEADER).map_err(|e| e.to_string())?;
         return Ok(StageOutput::default());
     }
+    // `reroll`: every seed below moves with the draw (the stage seed's for 0).
+    let seed0 = ctx.seed.wrapping_add(p.reroll as u64 * REROLL_STRIDE);
     let expert_file = |i: usize| format!("expert-{}.safetensors", card.agents[i].0);
     let load = |i: usize| -> Result<Actor, String> {
         let f = expert_file(i);
@@ -168,10 +173,10 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
     // from the stage seed, fresh or (`student_init: widened`) the teachers widened.
     let mut students: Vec<Actor> = match (p.student_hidden, p.student_init) {
         (None, _) => pursuers.iter().map(|&i| load(i)).collect::<Result<_, _>>()?,
-        (Some(h), StudentInit::Fresh) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
+        (Some(h), StudentInit::Fresh) => mmots_learn::seeded(seed0.wrapping_add(DISTILL_SEED_OFFSET), || {
             pursuers.iter().map(|&i| Actor::fresh(card.obs_dims[i] as i64, 2, h)).collect()
         }),
-        (Some(h), StudentInit::Widened) => mmots_learn::seeded(ctx.seed.wrapping_add(DISTILL_SEED_OFFSET), || {
+        (Some(h), StudentInit::Widened) => mmots_learn::seeded(seed0.wrapping_add(DISTILL_SEED_OFFSET), || {
             teachers.iter().map(|t| t.widened(h)).collect::<Result<Vec<_>, _>>()
         })
         .map_err(|e| StageError::new(format!("{e}")).at_path("params.student_hidden"))?,
@@ -233,7 +238,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                 if ctx.cancelled() {
                     return Err("cancelled".into());
                 }
-                let seed = ctx.seed.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
+                let seed = seed0.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
                 let (steps, corrected, far_rows, floored_rows) =
                     (&mut tally.pursuer_steps, &mut tally.corrected, &mut far_rows, &mut floored_rows);
                 let act = |env: &Env, i: usize| {
@@ -297,7 +302,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         all_rows += tally.pursuer_steps;
         let (mut before, mut after) = (0.0, 0.0);
         for t in 0..t_n {
-            let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(1000 * round as u64 + t as u64);
+            let seed = seed0.wrapping_mul(1_000_003).wrapping_add(1000 * round as u64 + t as u64);
             let planes =
                 barrier.then(|| Barrier { rows: &plane_set[t], per_row: BARRIER_ROWS, weight: p.barrier_weight });
             let (b, a) = students[t]
@@ -342,7 +347,8 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
         rounds: p.rounds,
         episodes: p.episodes,
         pursuers: p.pursuers.clone(),
-        seed_offset: DISTILL_SEED_OFFSET,
+        seed_offset: DISTILL_SEED_OFFSET + p.reroll as u64 * REROLL_STRIDE,
+        reroll: (p.reroll > 0).then_some(p.reroll),
         samples: label_set.iter().map(|l| l.len() / 2).collect(),
         corrected_weight: (p.corrected_weight != 1).then_some(p.corrected_weight),
         near_teammates: p.near_teammates,
