@@ -446,6 +446,9 @@ stages:
   barrier:
     like: distill
     params: {barrier_weight: 100}
+  reroll:
+    like: distill
+    params: {reroll: 1}
   widened:
     like: distill
     params: {student_hidden: 24, student_init: widened}
@@ -470,13 +473,13 @@ stages:
 /// `distill`: the student's actors are the expert's fitted to the filtered expert (other
 /// bytes, the card's record, a row a round), the suboptimal actors pass through, the distilled
 /// model plays as an expert; `corrected_weight` repeats the corrected rows; `near_teammates`
-/// adds games; `barrier_weight` changes the fit alone; `far_teacher` hands the far pursuers to
-/// the scripted teacher, and one beyond every game is the plain distillation; `far_speed`
-/// raises the far teacher's speed, and one beyond every game is the plain distillation; a
-/// floor above the top speed is refused; `student_hidden` fits fresh (or, `student_init:
-/// widened`, the expert's widened) students of another width, which play as the expert while
-/// the suboptimal actors keep the training's; with `rounds: 0` every file is the training's,
-/// byte for byte; a model with no expert is refused by name.
+/// adds games; `barrier_weight` changes the fit alone; `reroll` is another draw;
+/// `far_teacher` hands the far pursuers to the scripted teacher, and one beyond every game is
+/// the plain distillation; `far_speed` raises the far teacher's speed, and one beyond every
+/// game is the plain distillation; a floor above the top speed is refused; `student_hidden`
+/// fits fresh (or, `student_init: widened`, the expert's widened) students of another width,
+/// which play as the expert while the suboptimal actors keep the training's; with `rounds: 0`
+/// every file is the training's, byte for byte; a model with no expert is refused by name.
 #[test]
 fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through() {
     let ws = tempfile::tempdir().unwrap();
@@ -586,6 +589,17 @@ fn a_distilled_expert_is_the_fitted_student_and_rounds_0_pass_the_model_through(
     let cols = ["mean_reward", "samples", "loss_before"];
     assert_eq!(round0_cols("barrier", &cols), round0_cols("distill", &cols));
     assert!(read("barrier", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
+    // `reroll: 1`: other games from round 0 on (seeds 100 000 000 on), so another student; the
+    // card records the draw and where its games' seeds start.
+    let rcard: serde_json::Value = serde_json::from_slice(&read("reroll", "model.json")).unwrap();
+    assert_eq!(
+        (rcard["distilled"]["reroll"].as_u64(), rcard["distilled"]["seed_offset"].as_u64()),
+        (Some(1), Some(104_000_000))
+    );
+    assert_eq!(d["seed_offset"].as_u64(), Some(4_000_000), "{card}");
+    assert!(d.get("reroll").is_none(), "{card}");
+    assert_ne!(round0_cols("reroll", &["mean_reward"]), round0_cols("distill", &["mean_reward"]));
+    assert!(read("reroll", "expert-pursuer_0.safetensors") != read("distill", "expert-pursuer_0.safetensors"));
     let fast = DISTILL.replace("{far_speed: {distance: 1, min: 3.0}}", "{far_speed: {distance: 1, min: 3.5}}");
     assert!(fast.contains("min: 3.5"));
     std::fs::write(ws.path().join("fast.yaml"), fast).unwrap();
