@@ -12,6 +12,21 @@
 # seed and in the units the rules use (`python experiments/paired-diff.py
 # experiments/distill-reroll.yaml val17-quick val17-reroll1`, and so on), against the
 # differences the levers made. Nothing is adopted from it. The evaluation seeds decide nothing.
+# Result (summed means of the four cells, seeds 0 / 1 / 2; draw 1 is quick's):
+#   set 17: draw 1 -116 / +64 / +1 946 (+1 894); draw 2 +1 623 / +1 005 / +854 (+3 481);
+#           draw 3 +954 / +1 349 / +1 534 (+3 837);
+#   set 18: draw 1 +1 208 / +1 084 / +2 136 (+4 428); draw 2 +1 677 / +1 226 / +1 517
+#           (+4 421); draw 3 +1 310 / +976 / +1 693 (+3 979).
+# Paired against draw 1 on set 17: draw 2 +1 587 (SE 1 172, z 1.4), by seed +1 738 (z 2.6) /
+# +941 (z 1.2) / -1 092 (z -1.9); draw 3 +1 943 (SE 1 225, z 1.6), by seed +1 069 / +1 285 /
+# -411. On set 18: draw 2 -7 (z 0.0), draw 3 -448 (z -0.4); seed 2 lower by 618 and 443.
+# Draw 1, the one every lever was compared with, has the lowest seed-0 sum of the three on
+# both sets and the highest seed-2 sum on both: another draw of quick's own setting is
+# "higher with seeds 0 and 1 and lower with seed 2", the pattern that refused width 256 and
+# the barrier term. 10 min 19 s.
+# Then, written after that result and before its run, a measurement again: two more draws of
+# distill-barrier.yaml's weight 10 (`distill-barrier10-reroll1`, `-reroll2`) on the
+# seventeenth set, so that the barrier term's three draws can be set beside quick's three.
 # `mmots run experiments/distill-reroll.yaml`, then `mmots outputs experiments/distill-reroll.yaml`.
 name: distill-reroll
 seed: 0
@@ -55,6 +70,15 @@ stages:
   distill-reroll2:
     like: distill
     params: {reroll: 2}
+  distill-barrier10:
+    like: distill
+    params: {barrier_weight: 10}
+  distill-barrier10-reroll1:
+    like: distill
+    params: {barrier_weight: 10, reroll: 1}
+  distill-barrier10-reroll2:
+    like: distill
+    params: {barrier_weight: 10, reroll: 2}
   val17-quick:
     kind: evaluate
     inputs: {scenario: scenario, model: distill}
@@ -79,10 +103,22 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill-reroll2}
     params: {episodes: 200, policy: expert, label: expert distilled draw 3 (validation 18), evader_policy: scripted, max_steps: 1000, seed_offset: 21000000}
+  val17-barrier10:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-barrier10}
+    params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 10 (validation 17), evader_policy: scripted, max_steps: 1000, seed_offset: 20000000}
+  val17-barrier10-reroll1:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-barrier10-reroll1}
+    params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 10 draw 2 (validation 17), evader_policy: scripted, max_steps: 1000, seed_offset: 20000000}
+  val17-barrier10-reroll2:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill-barrier10-reroll2}
+    params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 10 draw 3 (validation 17), evader_policy: scripted, max_steps: 1000, seed_offset: 20000000}
   summary:
     kind: summary
     inputs:
-      evals: [val17-quick, val17-reroll1, val17-reroll2, val18-quick, val18-reroll1, val18-reroll2]
+      evals: [val17-quick, val17-reroll1, val17-reroll2, val18-quick, val18-reroll1, val18-reroll2, val17-barrier10, val17-barrier10-reroll1, val17-barrier10-reroll2]
 sweeps:
   seed: [0, 1, 2]
   stages.val17-quick.params.pursuers: [1, 2, 3, 4]
@@ -91,3 +127,6 @@ sweeps:
   stages.val18-quick.params.pursuers: [1, 2, 3, 4]
   stages.val18-reroll1.params.pursuers: [1, 2, 3, 4]
   stages.val18-reroll2.params.pursuers: [1, 2, 3, 4]
+  stages.val17-barrier10.params.pursuers: [1, 2, 3, 4]
+  stages.val17-barrier10-reroll1.params.pursuers: [1, 2, 3, 4]
+  stages.val17-barrier10-reroll2.params.pursuers: [1, 2, 3, 4]
