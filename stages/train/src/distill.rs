@@ -7,8 +7,9 @@
 //! filtered commands, later rounds with the student's own mean action, unfiltered), records in
 //! every pursuer step the observation and the teacher's filtered action in the normalised
 //! action space, adds them to the trained pursuer's set, and fits the student's mean action
-//! to the whole set (`Actor::fit_mean`). Pursuer k of a game is driven by trained pursuer
-//! k mod P, as in the evaluations.
+//! to the whole set (`Actor::fit_mean_with`; with `barrier_weight`, each row's half-planes
+//! from the filter's rows too). Pursuer k of a game is driven by trained pursuer k mod P, as
+//! in the evaluations.
 
 use std::fmt::Write;
 
