@@ -289,6 +289,8 @@ fn a_barrier_term_moves_the_fitted_action_into_its_half_planes() {
         };
         let (mse_plain, out_plain, w_plain) = fit(None);
         let (mse_barrier, out_barrier, w_barrier) = fit(Some(10.0));
+        // `cargo test -p mmots-learn --test sac a_barrier -- --nocapture` shows them.
+        eprintln!("seed {seed}: outside on average {out_plain:.3} without the term, {out_barrier:.3} with it");
         assert!(out_plain > 0.06, "seed {seed}: the squared error alone is {out_plain} outside on average");
         assert!(out_barrier < 0.5 * out_plain, "seed {seed}: {out_barrier} outside with the term, {out_plain} without");
         assert!((w_plain - 0.2).abs() < 0.05 && (w_barrier - 0.2).abs() < 0.05, "{w_plain} {w_barrier}");
