@@ -29,7 +29,10 @@
 # seventeenth set, so that the barrier term's three draws can be set beside quick's three.
 # Result: seeds 0 / 1 / 2 +2 255 / +2 468 / +659 (draw 1, distill-barrier.yaml's instances),
 # +2 373 / +2 178 / -968, +2 358 / +1 577 / +1 629 (sums +5 382, +3 584, +5 563). Against
-# quick's three draws, game by game on the means of the three: +1 509 / +1 269 / -1 005
+# quick's three draws, game by game on the means of the three (`python
+# experiments/paired-diff.py experiments/distill-reroll.yaml
+# val17-quick,val17-reroll1,val17-reroll2
+# val17-barrier10,val17-barrier10-reroll1,val17-barrier10-reroll2`): +1 509 / +1 269 / -1 005
 # (standard errors of the games 420 / 448 / 590), the sum +1 772 (SE 852, z 2.1). Seeds 0
 # and 1 gain on every draw; seed 2 loses on average; every draw's capture rate with 1 pursuer
 # is lower (0.71-0.815 against 0.82-0.875). 8 min 29 s.

@@ -8,8 +8,14 @@ of its cells' means with its standard error and z (where the sweep has a `seed` 
 then the difference of the sums of all the cells' means with its standard error (the cells are
 independent games) and z.
 
+A or B may name several stages, comma-separated (draws of one setting: experiments/
+distill-reroll.yaml): each game's reward is then the mean over those stages' instances of the
+cell, and the standard errors are those of the games alone (the draws' own spread is not in
+them).
+
     python experiments/paired-diff.py SPEC A B   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it, ~/.cache/mmots/torch-2.13.0/bin/python)
+    python experiments/paired-diff.py SPEC A1,A2,A3 B1,B2,B3
 """
 import math
 import subprocess
@@ -20,6 +26,7 @@ import pyarrow.parquet as pq
 
 def main():
     spec, a, b = sys.argv[1:4]
+    a, b = a.split(","), b.split(",")
     out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
     files = {}
     for line in out.splitlines():
@@ -28,36 +35,49 @@ def main():
             files[f[0]] = f[3]
     total, var = 0.0, 0.0
     seeds = {}
-    cells = sorted(i for i in files if i.startswith(a + "["))
-    if not cells:
-        sys.exit(f"{spec}: no eval.parquet of a stage `{a}`")
-    for inst in cells:
-        other = b + inst[len(a):]
-        if other not in files:
-            sys.exit(f"{spec}: `{inst}` has no `{other}`")
-        x = pq.read_table(files[inst], columns=["seed", "pursuer_reward"]).to_pydict()
-        y = pq.read_table(files[other], columns=["seed", "pursuer_reward"]).to_pydict()
-        by_seed = dict(zip(y["seed"], y["pursuer_reward"]))
-        if sorted(by_seed) != sorted(x["seed"]):
-            sys.exit(f"{inst} and {other} played other games")
-        d = [by_seed[s] - r for s, r in zip(x["seed"], x["pursuer_reward"])]
+    coords = sorted(i[len(a[0]):] for i in files if i.startswith(a[0] + "["))
+    if not coords:
+        sys.exit(f"{spec}: no eval.parquet of a stage `{a[0]}`")
+
+    def rewards(stages, coord):
+        """Each game's reward, the mean over the stages' instances at `coord`."""
+        games = None
+        for stage in stages:
+            inst = stage + coord
+            if inst not in files:
+                sys.exit(f"{spec}: no `{inst}`")
+            t = pq.read_table(files[inst], columns=["seed", "pursuer_reward"]).to_pydict()
+            r = dict(zip(t["seed"], t["pursuer_reward"]))
+            if games is None:
+                games = {g: 0.0 for g in r}
+            if sorted(r) != sorted(games):
+                sys.exit(f"{inst} and {stages[0] + coord} played other games")
+            for g, x in r.items():
+                games[g] += x / len(stages)
+        return games
+
+    for coord in coords:
+        x, y = rewards(a, coord), rewards(b, coord)
+        if sorted(x) != sorted(y):
+            sys.exit(f"{a[0] + coord} and {b[0] + coord} played other games")
+        d = [y[g] - x[g] for g in sorted(x)]
         n = len(d)
         m = sum(d) / n
         v = sum((e - m) ** 2 for e in d) / (n - 1) / n if n > 1 else 0.0
         total += m
         var += v
-        seed = [c for c in inst[len(a) + 1:-1].split(",") if c.startswith("seed=")]
+        seed = [c for c in coord[1:-1].split(",") if c.startswith("seed=")]
         if seed:
             t = seeds.setdefault(seed[0], [0.0, 0.0])
             t[0] += m
             t[1] += v
-        print(f"{inst[len(a):]}: {m:+.0f} (standard error {math.sqrt(v):.0f}, {n} games)")
+        print(f"{coord}: {m:+.0f} (standard error {math.sqrt(v):.0f}, {n} games)")
     for seed, (t, v) in sorted(seeds.items()):
         s = math.sqrt(v)
         print(f"{seed}: {t:+.0f}, standard error {s:.0f}, z {t / s if s > 0 else float('nan'):.2f}")
     se = math.sqrt(var)
     z = total / se if se > 0 else float("nan")
-    print(f"sum of the cells: {b} - {a} = {total:+.0f}, standard error {se:.0f}, z {z:.2f}")
+    print(f"sum of the cells: {','.join(b)} - {','.join(a)} = {total:+.0f}, standard error {se:.0f}, z {z:.2f}")
 
 
 if __name__ == "__main__":
