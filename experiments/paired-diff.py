@@ -11,7 +11,10 @@ independent games) and z.
 A or B may name several stages, comma-separated (draws of one setting: experiments/
 distill-reroll.yaml): each game's reward is then the mean over those stages' instances of the
 cell, and the standard errors are those of the games alone (the draws' own spread is not in
-them).
+them). With several stages on a side, it also prints each stage's sum of the cells' means,
+the draws' standard error of the difference of the two sides' mean sums (from the spread of
+each side's sums: sqrt(var_A / k_A + var_B / k_B), a side of one stage adding nothing), and z
+against both errors together, sqrt(games^2 + draws^2).
 
     python experiments/paired-diff.py SPEC A B   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it, ~/.cache/mmots/torch-2.13.0/bin/python)
@@ -78,6 +81,16 @@ def main():
     se = math.sqrt(var)
     z = total / se if se > 0 else float("nan")
     print(f"sum of the cells: {','.join(b)} - {','.join(a)} = {total:+.0f}, standard error {se:.0f}, z {z:.2f}")
+    if len(a) > 1 or len(b) > 1:
+        draws = 0.0
+        for side in (a, b):
+            sums = [sum(sum(rewards([st], c).values()) / len(rewards([st], c)) for c in coords) for st in side]
+            print("  " + ", ".join(f"{st} {x:+.0f}" for st, x in zip(side, sums)))
+            if len(sums) > 1:
+                mean = sum(sums) / len(sums)
+                draws += sum((x - mean) ** 2 for x in sums) / (len(sums) - 1) / len(sums)
+        both = math.sqrt(var + draws)
+        print(f"draws' standard error {math.sqrt(draws):.0f}; games and draws together {both:.0f}, z {total / both:.2f}")
 
 
 if __name__ == "__main__":
