@@ -21,6 +21,17 @@
 # last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
 # cell's capture rate, the mean of the three draws', is lower than quick's by more than 0.05;
 # otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of the 12 cells; seeds 0 / 1 / 2 of the differences): quick's three
+# draws -535, +1 488, -848; weight 1's +2 986, +3 831, +3 352. The difference +3 355, by seed
+# +1 592 (SE 527, z 3.0) / +1 271 (SE 469, z 2.7) / +492 (SE 460, z 1.1); the games' standard
+# error 843, the draws' 772, together 1 143: z 2.9. The largest fall of a capture rate (the
+# mean of three draws) is 0.022 (seed 0, 1 pursuer). (a), (b) and (c) hold: **weight 1 is
+# adopted** for quick.yaml and quick-seeds.yaml's distill, to take effect with the main job's
+# regeneration. Collision penalty steps a game with 3 pursuers (means of three draws), seeds
+# 0 / 1 / 2: 3.10 / 3.30 / 2.91 with quick's, 1.32 / 1.52 / 2.52 with weight 1. Weight 10
+# (deciding nothing): +4 426, +2 657, +4 529; the difference +3 836, by seed +1 455 / +1 782
+# / +599, z 2.5 with both errors; its captures fall by up to 0.072 (seed 0, 1 pursuer).
+# 15 min 40 s.
 # `mmots run experiments/distill-draws.yaml`, then `mmots outputs experiments/distill-draws.yaml`.
 name: distill-draws
 seed: 0
