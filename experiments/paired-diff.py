@@ -42,15 +42,23 @@ def main():
     if not coords:
         sys.exit(f"{spec}: no eval.parquet of a stage `{a[0]}`")
 
+    read = {}
+
+    def instance(inst):
+        """One instance's reward by game, read once."""
+        if inst not in read:
+            if inst not in files:
+                sys.exit(f"{spec}: no `{inst}`")
+            t = pq.read_table(files[inst], columns=["seed", "pursuer_reward"]).to_pydict()
+            read[inst] = dict(zip(t["seed"], t["pursuer_reward"]))
+        return read[inst]
+
     def rewards(stages, coord):
         """Each game's reward, the mean over the stages' instances at `coord`."""
         games = None
         for stage in stages:
             inst = stage + coord
-            if inst not in files:
-                sys.exit(f"{spec}: no `{inst}`")
-            t = pq.read_table(files[inst], columns=["seed", "pursuer_reward"]).to_pydict()
-            r = dict(zip(t["seed"], t["pursuer_reward"]))
+            r = instance(inst)
             if games is None:
                 games = {g: 0.0 for g in r}
             if sorted(r) != sorted(games):
@@ -84,7 +92,7 @@ def main():
     if len(a) > 1 or len(b) > 1:
         draws = 0.0
         for side in (a, b):
-            sums = [sum(sum(rewards([st], c).values()) / len(rewards([st], c)) for c in coords) for st in side]
+            sums = [sum(sum(instance(st + c).values()) / len(instance(st + c)) for c in coords) for st in side]
             print("  " + ", ".join(f"{st} {x:+.0f}" for st, x in zip(side, sums)))
             if len(sums) > 1:
                 mean = sum(sums) / len(sums)

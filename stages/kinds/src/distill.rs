@@ -101,8 +101,8 @@ pub struct DistillParams {
     /// The students' hidden width: fresh actors of this width (seeded from the stage seed),
     /// fitted from round 0's set on, instead of copies of the expert's actors (the
     /// training's `hidden`). A student of another width is written as the model's expert, and
-    /// the card's `expert_hidden` says its width (docs/model.md, "Wider students": 256 lifts
-    /// every validation cell's mean to >= 0 but was not adopted by its rule). None (the
+    /// the card's `expert_hidden` says its width (docs/model.md, "Wider students": 256 sums
+    /// more over four validation sets, but not on the fourth, and was not adopted). None (the
     /// default, left out of the key): the copies.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student_hidden: Option<i64>,
@@ -119,15 +119,15 @@ pub struct DistillParams {
     /// squared distance by which its mean action leaves each (in the normalised action
     /// space). The squared error pulls the student's errors to either side of the teacher's
     /// action alike; this term makes an error towards the hazard cost more than one away from
-    /// it (docs/model.md, "A barrier term in the fit"). 0 (the default, left out of the key):
-    /// the squared error alone.
+    /// it (docs/model.md, "A barrier term in the fit"; weight 1 passed its rule and is to go
+    /// into the quick profile). 0 (the default, left out of the key): the squared error alone.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub barrier_weight: f64,
     /// Another draw of the same distillation: every seed of its games, its fits and its fresh
     /// students moves by this times [`REROLL_STRIDE`], so that the spread of one setting's
     /// students (from one expert) can be measured beside the difference a lever makes
-    /// (docs/model.md, "A barrier term in the fit"). 0 (the default, left out of the key):
-    /// the stage seed's draw.
+    /// (docs/model.md, "How far apart two draws of one distillation are"). 0 (the default,
+    /// left out of the key): the stage seed's draw.
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub reroll: u32,
 }
@@ -141,7 +141,7 @@ fn is_zero_u32(k: &u32) -> bool {
 }
 
 /// The half-planes a row keeps for `barrier_weight`: the filter's rows nearest the teacher's
-/// action (most have one or two hazards in range).
+/// action.
 pub const BARRIER_ROWS: usize = 4;
 
 fn is_zero(w: &f64) -> bool {

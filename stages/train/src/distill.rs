@@ -270,11 +270,16 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
                     let changed = (label[0] - a[0]).abs() + (label[1] - a[1]).abs() > 1e-6;
                     *steps += 1;
                     *corrected += u64::from(changed);
-                    for _ in 0..if changed { p.corrected_weight } else { 1 } {
+                    // `barrier_weight`: this state's half-planes, once, then entered with the row.
+                    let start = plane_set[t].len();
+                    if barrier {
+                        half_planes(filter.last_rows(), lim, &label, &mut plane_set[t]);
+                    }
+                    for k in 0..if changed { p.corrected_weight } else { 1 } {
                         obs_set[t].extend_from_slice(obs);
                         label_set[t].extend_from_slice(&label);
-                        if barrier {
-                            half_planes(filter.last_rows(), lim, &label, &mut plane_set[t]);
+                        if barrier && k > 0 {
+                            plane_set[t].extend_from_within(start..start + 3 * BARRIER_ROWS);
                         }
                     }
                     // DAgger: the teacher plays round 0, the student every later one.
