@@ -13,6 +13,12 @@
 # pursuer, 75-125 with 2 and 142-342 with 3 and 4; the sum +4 231 (SE 642). On the evaluation
 # seeds (50 games a cell) the same model has -715 with 4 pursuers on seed 0 and -414 with 3 on
 # seed 1, its only negative cells.
+# `rollout-4` (17 s): stretches of 20 or more collision penalty steps in 100 games with 4
+# pursuers, seeds 0 / 1 / 2: 6 / 3 / 4 (quick's before the barrier term, on the same games in
+# distill-barrier.yaml's `far-quick-4`: 7 / 9 / 1). 10 of the 13 begin with the evader 100 m
+# or more away, and 5 of them after speed commands of 0.02-0.79 m/s: the far pursuer that
+# slows near a hazard is still the main cause (docs/model.md, "Stage-2 training games that
+# start far").
 name: barrier-pooled
 seed: 0
 stages:
@@ -58,6 +64,13 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill}
     params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 1 (validation 19), evader_policy: scripted, max_steps: 1000, seed_offset: 22000000}
+  # 100 games with 4 pursuers rolled out step by step, for `python experiments/worst-stretches.py
+  # DATA.parquet` (the same games as distill-barrier.yaml's `far-quick-4`, whose model was
+  # quick's distill before the barrier term).
+  rollout-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
   summary:
     kind: summary
     inputs:
