@@ -16,6 +16,16 @@
 # cell's capture rate, the mean of the three draws', is lower than quick's by more than 0.05;
 # otherwise quick's distill stays. The evaluation seeds decide nothing. The cost: 8 rounds take
 # about 1.6 times the distillation's time, on the main job's critical path.
+# Result (2026-12-21, 19 min 37 s on the Zen 4 machine, the trainings and quick's draw 1
+# cached): summed means of the 12 cells, quick's three draws +5 931 / +4 192 / +6 473, 8
+# rounds' +8 146 / +6 202 / +8 744. The difference +2 165; by seed +204 (SE 222, z 0.9) /
+# +1 404 (SE 359, z 3.9) / +557 (SE 303, z 1.8); the games' standard error 520, the draws'
+# 1 031, together 1 155: **z 1.88, so (a) fails** and quick's distill stays at 5 rounds. (b)
+# holds (every seed higher), and (c) holds (the largest fall of a capture rate 0.022, seed 2
+# with 1 pursuer). Collision penalty steps a game with 2-4 pursuers, means of three draws,
+# fall in 8 of the 9 cells (seed 1: 1.38 / 1.68 / 1.55 to 0.36 / 0.85 / 0.60), and the draws'
+# spread, not the games', is what keeps z under 2. Each 8-round distillation took 150-173 s
+# (5 rounds: about 106 s).
 # `mmots run experiments/distill-rounds.yaml`, then `mmots outputs experiments/distill-rounds.yaml`.
 name: distill-rounds
 seed: 0
