@@ -1,31 +1,19 @@
-# More DAgger rounds in the distillation, against three draws of quick's (issue 13, criterion
-# 2's mean). With the barrier term (quick.yaml's distill since 2026-12-21) the costly games
-# left are mostly far pursuers that slow near a hazard (experiments/barrier-pooled.yaml's
-# `rollout-4`). More rounds (`rounds: 8`, 5 in quick) add games played by the student itself,
-# so its set holds more of its own far-and-slow states with the filter's label. Three draws of
-# each (`reroll` 0, 1, 2; quick's draw 1 is the main job's `distill`) play (their mean action,
-# unfiltered) 200 stage-2 games a cell with 1-4 pursuers, from the training seeds 0, 1 and 2,
-# on a twentieth set of validation games (`seed_offset: 23000000`), which no model has played.
-# The rule, written before the run (distill-draws.yaml's): quick.yaml's and quick-seeds.yaml's
-# distill take `rounds: 8` (with the main job and its docs regenerated) if, by `python
-# experiments/paired-diff.py experiments/distill-rounds.yaml
-# val20-quick,val20-quick-r1,val20-quick-r2 val20-rounds8,val20-rounds8-r1,val20-rounds8-r2`
-# (each game's reward the mean of a side's three draws), (a) the difference of the sums of the
-# 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
-# last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
-# cell's capture rate, the mean of the three draws', is lower than quick's by more than 0.05;
-# otherwise quick's distill stays. The evaluation seeds decide nothing. The cost: 8 rounds take
-# about 1.6 times the distillation's time, on the main job's critical path.
-# Result (2026-12-21, 19 min 37 s on the Zen 4 machine, the trainings and quick's draw 1
-# cached): summed means of the 12 cells, quick's three draws +5 931 / +4 192 / +6 473, 8
-# rounds' +8 146 / +6 202 / +8 744. The difference +2 165; by seed +204 (SE 222, z 0.9) /
-# +1 404 (SE 359, z 3.9) / +557 (SE 303, z 1.8); the games' standard error 520, the draws'
-# 1 031, together 1 155: **z 1.88, so (a) fails** and quick's distill stays at 5 rounds. (b)
-# holds (every seed higher), and (c) holds (the largest fall of a capture rate 0.022, seed 2
-# with 1 pursuer). Collision penalty steps a game with 2-4 pursuers, means of three draws,
-# fall in 8 of the 9 cells (seed 1: 1.38 / 1.68 / 1.55 to 0.36 / 0.85 / 0.60), and the draws'
-# spread, not the games', is what keeps z under 2. Each 8-round distillation took 150-173 s
-# (5 rounds: about 106 s).
+# More DAgger for the distilled expert (issue 13, criterion 2's mean). quick.yaml's `distill`
+# (5 rounds of 10 games with each of 1-4 pursuers; experiments/distill.yaml) left the worst
+# games with 3 and 4 pursuers, and in its own rounds the student, unfiltered, scored far below
+# the filtered teacher (distill.csv). Two variants give the student more of its own states:
+# `distill-r10`, 10 rounds; `distill-e20`, 20 games a cell a round. Each costs about twice the
+# stage's time (about 45 s more on the main job's critical path here). All three are played
+# by their mean action in 50 stage-2 games a cell with 1-4 pursuers, from the training seeds
+# 0, 1 and 2, on a second set of validation games that no spec has played
+# (`seed_offset: 5000000`; distill.yaml's rule was read on the games from 3 000 000).
+# The rule, written before the run: quick.yaml (and quick-seeds.yaml) take the variant whose
+# mean reward summed over the four cells and the three seeds is highest, if it is higher than
+# quick's distill with each of the three seeds and no cell's capture rate falls by more than
+# 0.10; otherwise quick's distill stays. The evaluation seeds decide nothing.
+# Result (summed means of seeds 0 / 1 / 2): distill -510 / -478 / +528, distill-r10 -1 141 /
+# +295 / +1 284 (sum +438, the highest), distill-e20 +634 / -1 714 / +1 118 (sum +38). The
+# highest is below quick's distill with seed 0, so neither is adopted: quick's distill stays.
 # `mmots run experiments/distill-rounds.yaml`, then `mmots outputs experiments/distill-rounds.yaml`.
 name: distill-rounds
 seed: 0
@@ -57,62 +45,34 @@ stages:
       shield: {penalty: 10}
       suboptimal_at: 0.05
       select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
-  # quick.yaml's and quick-seeds.yaml's distill (the same keys), and two more draws of it.
   distill:
     kind: distill
     inputs: {model: train, scenario: scenario}
-    params:
-      {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
-       near_teammates: {episodes: 20, min: 8, max: 25}, barrier_weight: 1}
-  distill-r1:
+    params: {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003}
+  distill-r10:
     like: distill
-    params: {reroll: 1}
-  distill-r2:
+    params: {rounds: 10}
+  distill-e20:
     like: distill
-    params: {reroll: 2}
-  # The lever: 8 DAgger rounds instead of 5, three draws.
-  rounds8:
-    like: distill
-    params: {rounds: 8}
-  rounds8-r1:
-    like: distill
-    params: {rounds: 8, reroll: 1}
-  rounds8-r2:
-    like: distill
-    params: {rounds: 8, reroll: 2}
-  val20-quick:
+    params: {episodes: 20}
+  val2-distilled:
     kind: evaluate
     inputs: {scenario: scenario, model: distill}
-    params: {episodes: 200, policy: expert, label: expert distilled (validation 20), evader_policy: scripted, max_steps: 1000, seed_offset: 23000000}
-  val20-quick-r1:
+    params: {episodes: 50, policy: expert, label: expert distilled (validation 2), evader_policy: scripted, max_steps: 1000, seed_offset: 5000000}
+  val2-distilled-r10:
     kind: evaluate
-    inputs: {scenario: scenario, model: distill-r1}
-    params: {episodes: 200, policy: expert, label: expert distilled draw 2 (validation 20), evader_policy: scripted, max_steps: 1000, seed_offset: 23000000}
-  val20-quick-r2:
+    inputs: {scenario: scenario, model: distill-r10}
+    params: {episodes: 50, policy: expert, label: expert distilled 10 rounds (validation 2), evader_policy: scripted, max_steps: 1000, seed_offset: 5000000}
+  val2-distilled-e20:
     kind: evaluate
-    inputs: {scenario: scenario, model: distill-r2}
-    params: {episodes: 200, policy: expert, label: expert distilled draw 3 (validation 20), evader_policy: scripted, max_steps: 1000, seed_offset: 23000000}
-  val20-rounds8:
-    kind: evaluate
-    inputs: {scenario: scenario, model: rounds8}
-    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds (validation 20), evader_policy: scripted, max_steps: 1000, seed_offset: 23000000}
-  val20-rounds8-r1:
-    kind: evaluate
-    inputs: {scenario: scenario, model: rounds8-r1}
-    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 2 (validation 20), evader_policy: scripted, max_steps: 1000, seed_offset: 23000000}
-  val20-rounds8-r2:
-    kind: evaluate
-    inputs: {scenario: scenario, model: rounds8-r2}
-    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 3 (validation 20), evader_policy: scripted, max_steps: 1000, seed_offset: 23000000}
+    inputs: {scenario: scenario, model: distill-e20}
+    params: {episodes: 50, policy: expert, label: expert distilled 20 games a round (validation 2), evader_policy: scripted, max_steps: 1000, seed_offset: 5000000}
   summary:
     kind: summary
     inputs:
-      evals: [val20-quick, val20-quick-r1, val20-quick-r2, val20-rounds8, val20-rounds8-r1, val20-rounds8-r2]
+      evals: [val2-distilled, val2-distilled-r10, val2-distilled-e20]
 sweeps:
   seed: [0, 1, 2]
-  stages.val20-quick.params.pursuers: [1, 2, 3, 4]
-  stages.val20-quick-r1.params.pursuers: [1, 2, 3, 4]
-  stages.val20-quick-r2.params.pursuers: [1, 2, 3, 4]
-  stages.val20-rounds8.params.pursuers: [1, 2, 3, 4]
-  stages.val20-rounds8-r1.params.pursuers: [1, 2, 3, 4]
-  stages.val20-rounds8-r2.params.pursuers: [1, 2, 3, 4]
+  stages.val2-distilled.params.pursuers: [1, 2, 3, 4]
+  stages.val2-distilled-r10.params.pursuers: [1, 2, 3, 4]
+  stages.val2-distilled-e20.params.pursuers: [1, 2, 3, 4]
