@@ -119,8 +119,9 @@ pub struct DistillParams {
     /// squared distance by which its mean action leaves each (in the normalised action
     /// space). The squared error pulls the student's errors to either side of the teacher's
     /// action alike; this term makes an error towards the hazard cost more than one away from
-    /// it (docs/model.md, "A barrier term in the fit"; weight 1 passed its rule and is to go
-    /// into the quick profile). 0 (the default, left out of the key): the squared error alone.
+    /// it (docs/model.md, "A barrier term in the fit"; weight 1 passed its rule and is the
+    /// quick profile's since 2026-12-21). 0 (the default, left out of the key): the squared
+    /// error alone.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub barrier_weight: f64,
     /// Another draw of the same distillation: every seed of its games, its fits and its fresh
