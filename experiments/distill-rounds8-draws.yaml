@@ -20,6 +20,16 @@
 # cell's capture rate, the mean of the five draws', is lower than quick's by more than 0.05;
 # otherwise quick's distill stays at 5 rounds. The evaluation seeds decide nothing. The cost:
 # an 8-round distillation took 150-173 s against about 106 s, on the main job's critical path.
+# Result (2026-12-21, 32 min 52 s on the Zen 4 machine, the trainings cached): summed means of
+# the 12 cells, quick's five draws +1 709 / +4 286 / +5 994 / +4 682 / +2 619, 8 rounds'
+# +6 584 / +6 483 / +6 329 / +7 830 / +6 162. The difference +2 820; by seed +1 658 (SE 356,
+# z 4.7) / +424 (SE 236, z 1.8) / +737 (SE 244, z 3.0); the games' standard error 492, the
+# draws' 817, together 953: **z 2.96, so (a) holds**; (b) holds (every seed higher), and (c)
+# holds (the largest fall of a capture rate 0.006, seed 0 with 1 pursuer and seed 1 with 2 and
+# seed 2 with 3). **Adopted**: quick.yaml's and quick-seeds.yaml's distill take `rounds: 8`.
+# Collision penalty steps a game with 2-4 pursuers (means of five draws) fall in 7 of the 9
+# cells (seed 0: 1.52 / 2.36 / 3.47 to 0.53 / 0.92 / 1.76). Each 8-round distillation took
+# 117-154 s, a 5-round one 68-85 s, two at a time.
 # `mmots run experiments/distill-rounds8-draws.yaml`, then `mmots outputs experiments/distill-rounds8-draws.yaml`.
 name: distill-rounds8-draws
 seed: 0
