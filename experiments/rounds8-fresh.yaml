@@ -9,6 +9,16 @@
 # expert's), for `python experiments/worst-stretches.py DATA.parquet` (run from
 # experiments/). `mmots run experiments/rounds8-fresh.yaml`, then `python
 # experiments/pooled.py experiments/rounds8-fresh.yaml:val22-quick`.
+# Result (2026-12-21, 5 min 11 s with the trainings and distillations cached, one job beside
+# CI): the means with 1 / 2 / 3 / 4 pursuers, 400 games a cell, are +735 / +710 / +269 / -64
+# (seed 0), +781 / +766 / +702 / +422 (seed 1) and +634 / +811 / +451 / +206 (seed 2);
+# standard errors 16-83 with 1 pursuer, 31-90 with 2 and 91-565 with 3 and 4; the sum +6 422
+# (SE 736). 11 of the 12 cells are >= 0; seed 0's with 4 pursuers is -64 ± 565, and one of
+# its 400 games pays 520 penalty steps (-217 159; without that game the cell is +480). 0.0-3.7 %
+# of a cell's games pay any collision penalty step, and no cell has more than 0.01 contact
+# ends a game. `rollout-4`: stretches of 20 or more collision penalty steps, seeds 0 / 1 / 2:
+# 4 / 3 / 3 (the 5-round expert 6 / 3 / 4 on the same games); 6 of the 10 begin with the
+# evader 100 m or more away, 5 of those 6 after speed commands of 0.02-0.52 m/s.
 name: rounds8-fresh
 seed: 0
 stages:
