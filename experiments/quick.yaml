@@ -24,8 +24,10 @@
 # expert's pursuer actors are taught the safety filter by DAgger (`distill`,
 # experiments/distill.yaml's rule chose it; the rows the filter corrected enter its fit 10
 # times, experiments/distill-weight.yaml's rule; each round adds 20 games with each of 2-4
-# pursuers that start 8-25 m apart, experiments/distill-near.yaml's rule): the expert of the data sets, the evaluations and
-# the report is that student, played by its own mean action with no filter, and
+# pursuers that start 8-25 m apart, experiments/distill-near.yaml's rule; the fit adds a
+# barrier term, experiments/distill-draws.yaml's rule; 8 rounds, experiments/
+# distill-rounds8-draws.yaml's rule): the expert of the data sets, the evaluations and the
+# report is that student, played by its own mean action with no filter, and
 # `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
 # blocks, the exact GELU rather than GPT-2's tanh one, for time; 6000 steps at lr 1e-3, the
