@@ -1,0 +1,147 @@
+# Twelve DAgger rounds against the main job's eight (issue 13, criterion 2's mean). With 8
+# rounds (quick.yaml's distill since the last regeneration of 2026-12-21) seed 0's mean with 4
+# pursuers is about 0 on fresh games (experiments/rounds8-fresh.yaml: -64 ± 565), and the
+# long penalty stretches left are mostly far pursuers that slow near a hazard. 8 rounds
+# against 5 made them rarer (experiments/distill-rounds8-draws.yaml); this asks whether 4 more
+# do it again. Five draws a side: quick's 8-round draws 3-7 (`reroll` 3 to 7, the same keys as
+# distill-rounds8-draws.yaml's `rounds8-r3`..`r7`, cached) against 12 rounds with the same
+# rerolls, each playing (its mean action, unfiltered) 200 stage-2 games a cell with 1-4
+# pursuers, from the training seeds 0, 1 and 2, on a twenty-third set of validation games
+# (`seed_offset: 26000000`), which no model has played.
+# The rule, written before the run (distill-rounds8-draws.yaml's): quick.yaml's and
+# quick-seeds.yaml's distill take `rounds: 12` (with the main job and its docs regenerated,
+# which the next round must do if it passes) if, by `python experiments/paired-diff.py
+# experiments/distill-rounds12.yaml
+# val23-rounds8-r3,val23-rounds8-r4,val23-rounds8-r5,val23-rounds8-r6,val23-rounds8-r7
+# val23-rounds12-r3,val23-rounds12-r4,val23-rounds12-r5,val23-rounds12-r6,val23-rounds12-r7`
+# (each game's reward the mean of a side's five draws), (a) the difference of the sums of the
+# 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
+# last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
+# cell's capture rate, the mean of the five draws', is lower than 8 rounds' by more than
+# 0.05; otherwise the distill stays at 8 rounds. The evaluation seeds decide nothing. The
+# cost: about 20 s a round on the main job's critical path.
+# `mmots run experiments/distill-rounds12.yaml`, then `mmots outputs experiments/distill-rounds12.yaml`.
+name: distill-rounds12
+seed: 0
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
+  training-scenario:
+    kind: scenario
+    params:
+      base: simple
+      overrides:
+        observation: extended-vortex
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
+  train:
+    kind: maisac
+    inputs: {scenario: training-scenario, selection: scenario}
+    params:
+      episodes: 3200
+      max_steps: 500
+      hidden: 64
+      batch: 64
+      warmup: 2000
+      replay: 100000
+      learn_evaders: false
+      games: 8
+      utd: 0.0625
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
+      suboptimal_at: 0.05
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  # quick.yaml's distill before 8 rounds; only the template of the draws below.
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params:
+      {rounds: 5, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+       near_teammates: {episodes: 20, min: 8, max: 25}, barrier_weight: 1}
+  rounds8-r3:
+    like: distill
+    params: {rounds: 8, reroll: 3}
+  rounds8-r4:
+    like: distill
+    params: {rounds: 8, reroll: 4}
+  rounds8-r5:
+    like: distill
+    params: {rounds: 8, reroll: 5}
+  rounds8-r6:
+    like: distill
+    params: {rounds: 8, reroll: 6}
+  rounds8-r7:
+    like: distill
+    params: {rounds: 8, reroll: 7}
+  # The lever: 12 DAgger rounds instead of 8, the same five draws.
+  rounds12-r3:
+    like: distill
+    params: {rounds: 12, reroll: 3}
+  rounds12-r4:
+    like: distill
+    params: {rounds: 12, reroll: 4}
+  rounds12-r5:
+    like: distill
+    params: {rounds: 12, reroll: 5}
+  rounds12-r6:
+    like: distill
+    params: {rounds: 12, reroll: 6}
+  rounds12-r7:
+    like: distill
+    params: {rounds: 12, reroll: 7}
+  val23-rounds8-r3:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds8-r3}
+    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 4 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds8-r4:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds8-r4}
+    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 5 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds8-r5:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds8-r5}
+    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 6 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds8-r6:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds8-r6}
+    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 7 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds8-r7:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds8-r7}
+    params: {episodes: 200, policy: expert, label: expert distilled in 8 rounds draw 8 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds12-r3:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds12-r3}
+    params: {episodes: 200, policy: expert, label: expert distilled in 12 rounds draw 4 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds12-r4:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds12-r4}
+    params: {episodes: 200, policy: expert, label: expert distilled in 12 rounds draw 5 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds12-r5:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds12-r5}
+    params: {episodes: 200, policy: expert, label: expert distilled in 12 rounds draw 6 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds12-r6:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds12-r6}
+    params: {episodes: 200, policy: expert, label: expert distilled in 12 rounds draw 7 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  val23-rounds12-r7:
+    kind: evaluate
+    inputs: {scenario: scenario, model: rounds12-r7}
+    params: {episodes: 200, policy: expert, label: expert distilled in 12 rounds draw 8 (validation 23), evader_policy: scripted, max_steps: 1000, seed_offset: 26000000}
+  summary:
+    kind: summary
+    inputs:
+      evals: [val23-rounds8-r3, val23-rounds8-r4, val23-rounds8-r5, val23-rounds8-r6, val23-rounds8-r7, val23-rounds12-r3, val23-rounds12-r4, val23-rounds12-r5, val23-rounds12-r6, val23-rounds12-r7]
+sweeps:
+  seed: [0, 1, 2]
+  stages.val23-rounds8-r3.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds8-r4.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds8-r5.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds8-r6.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds8-r7.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds12-r3.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds12-r4.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds12-r5.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds12-r6.params.pursuers: [1, 2, 3, 4]
+  stages.val23-rounds12-r7.params.pursuers: [1, 2, 3, 4]
