@@ -20,6 +20,18 @@
 # cell's capture rate, the mean of the five draws', is lower than 8 rounds' by more than
 # 0.05; otherwise the distill stays at 8 rounds. The evaluation seeds decide nothing. The
 # cost: about 20 s a round on the main job's critical path.
+# Result (2026-12-21, 28 min 15 s on the Zen 4 machine, the trainings and the 8-round draws
+# cached): summed means of the 12 cells, 8 rounds' five draws +7 102 / +6 901 / +5 891 /
+# +4 909 / +5 853, 12 rounds' +7 896 / +8 102 / +8 538 / +6 820 / +7 770. The difference
+# +1 694; by seed +289 (SE 227, z 1.3) / +983 (SE 253, z 3.9) / +422 (SE 175, z 2.4); the
+# games' standard error 382, the draws' 488, together 620: **z 2.73, so (a) holds**; (b)
+# holds (every seed higher) and (c) holds (the largest fall of a capture rate 0.012, seed 2
+# with 1 pursuer). **It passes**: the distill is to take `rounds: 12`. The main job and its
+# docs were not regenerated in the round that ran this (no time was left in it), so
+# quick.yaml still has 8 rounds, and the next round's first step is that regeneration.
+# Collision penalty steps a game with 2-4 pursuers (means of five draws) fall in 8 of the 9
+# cells (seed 1 with 4 pursuers 2.66 to 1.55). Each 12-round distillation took 161-209 s,
+# two at a time (8 rounds: 117-154 s in distill-rounds8-draws.yaml's run).
 # `mmots run experiments/distill-rounds12.yaml`, then `mmots outputs experiments/distill-rounds12.yaml`.
 name: distill-rounds12
 seed: 0
