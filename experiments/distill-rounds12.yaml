@@ -17,7 +17,8 @@
 # (each game's reward the mean of a side's five draws), (a) the difference of the sums of the
 # 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
 # last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
-# cell's capture rate, the mean of the five draws', is lower than 8 rounds' by more than
+# cell's capture rate, the mean of the five draws' (`python experiments/draw-captures.py` with
+# the same two stage lists), is lower than 8 rounds' by more than
 # 0.05; otherwise the distill stays at 8 rounds. The evaluation seeds decide nothing. The
 # cost: about 20 s a round on the main job's critical path.
 # Result (2026-12-21, 28 min 15 s on the Zen 4 machine, the trainings and the 8-round draws

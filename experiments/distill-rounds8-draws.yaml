@@ -17,7 +17,8 @@
 # (each game's reward the mean of a side's five draws), (a) the difference of the sums of the
 # 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
 # last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
-# cell's capture rate, the mean of the five draws', is lower than quick's by more than 0.05;
+# cell's capture rate, the mean of the five draws' (`python experiments/draw-captures.py` with
+# the same two stage lists), is lower than quick's by more than 0.05;
 # otherwise quick's distill stays at 5 rounds. The evaluation seeds decide nothing. The cost:
 # an 8-round distillation took 150-173 s against about 106 s, on the main job's critical path.
 # Result (2026-12-21, 32 min 52 s on the Zen 4 machine, the trainings cached): summed means of
