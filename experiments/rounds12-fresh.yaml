@@ -1,0 +1,64 @@
+# The main job's expert since 12 DAgger rounds (quick.yaml's `distill`, `rounds: 12`, by
+# experiments/distill-rounds12.yaml's rule) on games no model has played: a twenty-fourth set
+# (`seed_offset: 27000000`, 400 stage-2 games a cell, 1-4 pursuers, training seeds 0, 1 and
+# 2). A measurement, deciding nothing, written before its run, as
+# experiments/rounds8-fresh.yaml was for 8 rounds: criterion 2's mean (issue 13) read from
+# 400 fresh games a cell rather than the evaluation seeds' 50. (The twenty-third set was
+# read by the 12 rounds' judgement, with other draws.) `rollout-4` plays the 100 games with
+# 4 pursuers of experiments/barrier-pooled.yaml's and rounds8-fresh.yaml's `rollout-4`, for
+# `python experiments/worst-stretches.py DATA.parquet` (run from experiments/). `mmots run
+# experiments/rounds12-fresh.yaml`, then `python experiments/pooled.py
+# experiments/rounds12-fresh.yaml:val24-quick` and `python experiments/cell-games.py
+# experiments/rounds12-fresh.yaml val24-quick`.
+name: rounds12-fresh
+seed: 0
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
+  training-scenario:
+    kind: scenario
+    params:
+      base: simple
+      overrides:
+        observation: extended-vortex
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
+  train:
+    kind: maisac
+    inputs: {scenario: training-scenario, selection: scenario}
+    params:
+      episodes: 3200
+      max_steps: 500
+      hidden: 64
+      batch: 64
+      warmup: 2000
+      replay: 100000
+      learn_evaders: false
+      games: 8
+      utd: 0.0625
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
+      suboptimal_at: 0.05
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  # quick.yaml's and quick-seeds.yaml's distill since 12 rounds (the same keys).
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params:
+      {rounds: 12, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+       near_teammates: {episodes: 20, min: 8, max: 25}, barrier_weight: 1}
+  val24-quick:
+    kind: evaluate
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 400, policy: expert, label: expert distilled in 12 rounds (validation 24), evader_policy: scripted, max_steps: 1000, seed_offset: 27000000}
+  rollout-4:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 100, policy: expert, evader_policy: scripted, pursuers: 4, max_steps: 1000}
+  summary:
+    kind: summary
+    inputs:
+      evals: [val24-quick]
+sweeps:
+  seed: [0, 1, 2]
+  stages.val24-quick.params.pursuers: [1, 2, 3, 4]
