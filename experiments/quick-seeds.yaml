@@ -43,14 +43,15 @@ stages:
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
   # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
   # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
-  # 8 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule):
+  # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
+  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill
     inputs: {model: train, scenario: scenario}
     params:
-      {rounds: 8, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+      {rounds: 12, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
        near_teammates: {episodes: 20, min: 8, max: 25}, barrier_weight: 1}
   expert-data:
     kind: rollout

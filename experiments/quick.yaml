@@ -25,10 +25,10 @@
 # experiments/distill.yaml's rule chose it; the rows the filter corrected enter its fit 10
 # times, experiments/distill-weight.yaml's rule; each round adds 20 games with each of 2-4
 # pursuers that start 8-25 m apart, experiments/distill-near.yaml's rule; the fit adds a
-# barrier term, experiments/distill-draws.yaml's rule; 8 rounds, experiments/
-# distill-rounds8-draws.yaml's rule): the expert of the data sets, the evaluations and the
-# report is that student, played by its own mean action with no filter, and
-# `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
+# barrier term, experiments/distill-draws.yaml's rule; 12 rounds, experiments/
+# distill-rounds8-draws.yaml's and distill-rounds12.yaml's rules): the expert of the data
+# sets, the evaluations and the report is that student, played by its own mean action with
+# no filter, and `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
 # returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
 # blocks, the exact GELU rather than GPT-2's tanh one, for time; 6000 steps at lr 1e-3, the
 # count experiments/maidt-steps.yaml chose on validation games); each MAIDT writes the
@@ -89,14 +89,15 @@ stages:
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
   # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
   # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
-  # 8 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule):
+  # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
+  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill
     inputs: {model: train, scenario: scenario}
     params:
-      {rounds: 8, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+      {rounds: 12, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
        near_teammates: {episodes: 20, min: 8, max: 25}, barrier_weight: 1}
   expert-data:
     kind: rollout
