@@ -27,9 +27,10 @@
 # +1 694; by seed +289 (SE 227, z 1.3) / +983 (SE 253, z 3.9) / +422 (SE 175, z 2.4); the
 # games' standard error 382, the draws' 488, together 620: **z 2.73, so (a) holds**; (b)
 # holds (every seed higher) and (c) holds (the largest fall of a capture rate 0.012, seed 2
-# with 1 pursuer). **It passes**: the distill is to take `rounds: 12`. The main job and its
-# docs were not regenerated in the round that ran this (no time was left in it), so
-# quick.yaml still has 8 rounds, and the next round's first step is that regeneration.
+# with 1 pursuer). **It passes**: the distill is to take `rounds: 12`. The round that ran
+# this had no time left to regenerate the main job; the next one did (2026-12-21: quick.yaml
+# and quick-seeds.yaml take `rounds: 12`, and experiments/rounds12-fresh.yaml plays the
+# adopted experts on fresh games).
 # Collision penalty steps a game with 2-4 pursuers (means of five draws) fall in 8 of the 9
 # cells (seed 1 with 4 pursuers 2.66 to 1.55). Each 12-round distillation took 161-209 s,
 # two at a time (8 rounds: 117-154 s in distill-rounds8-draws.yaml's run).

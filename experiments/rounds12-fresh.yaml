@@ -10,6 +10,17 @@
 # experiments/rounds12-fresh.yaml`, then `python experiments/pooled.py
 # experiments/rounds12-fresh.yaml:val24-quick` and `python experiments/cell-games.py
 # experiments/rounds12-fresh.yaml val24-quick`.
+# Result (2026-12-21, 1 min 13 s on the Zen 4 machine with the trainings and distillations
+# cached, alone): the means with 1 / 2 / 3 / 4 pursuers, 400 games a cell, are +714 / +786 /
+# +299 / +492 (seed 0), +639 / +765 / +642 / +435 (seed 1) and +742 / +851 / +617 / +447
+# (seed 2); standard errors 27-79 with 1 pursuer, 31-65 with 2 and 106-233 with 3 and 4;
+# the sum +7 429 (SE 433). All 12 cells are >= 0, the lowest seed 0's with 3 pursuers,
+# +299 ± 233 (its worst game pays 147 penalty steps; +447 without it). 0.3-3.3 % of a cell's
+# games pay any collision penalty step, the worst 181 steps; contact ends at most 0.01 a
+# game; captures 0.82-0.86 with 1 pursuer, 0.95-1.00 with 2-4. `rollout-4`: stretches of 20
+# or more collision penalty steps, seeds 0 / 1 / 2: 1 / 1 / 0 (8 rounds 4 / 3 / 3, 5 rounds
+# 6 / 3 / 4, on the same games); both far pursuers (the evader about 300 m away) at speed
+# commands of 2.0-3.0 m/s.
 name: rounds12-fresh
 seed: 0
 stages:
