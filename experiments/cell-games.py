@@ -10,22 +10,21 @@ mean without the cell's worst game.
     libtorch venv of scripts/env.sh has it)
 """
 import math
-import subprocess
 import sys
 
 import pyarrow.parquet as pq
 
+import rollout
+
 
 def main():
     spec, stage = sys.argv[1:3]
-    out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
     found = False
-    for line in out.splitlines():
-        f = line.split()
-        if len(f) != 4 or f[1] != "eval.parquet" or not f[0].startswith(stage + "["):
+    for inst, path in rollout.outputs(spec, "eval.parquet"):
+        if not inst.startswith(stage + "["):
             continue
         found = True
-        t = pq.read_table(f[3]).to_pydict()
+        t = pq.read_table(path).to_pydict()
         r = t["pursuer_reward"]
         n = len(r)
         m = sum(r) / n
@@ -34,7 +33,7 @@ def main():
         pen = [c for c in t["collision_penalty_steps"] if c > 0]
         ends = sum(t["collisions"]) + sum(t["boundary"]) + sum(t["vortex_ends"])
         rest = (sum(r) - min(r)) / (n - 1) if n > 1 else float("nan")
-        print(f"{f[0]}: captures {sum(t['captured']) / n:.2f}, mean {m:+.0f} (standard error "
+        print(f"{inst}: captures {sum(t['captured']) / n:.2f}, mean {m:+.0f} (standard error "
               f"{sd / math.sqrt(n):.0f}), IQM {sum(mid) / len(mid):+.0f}, games with collision penalty "
               f"steps {len(pen)}, the most {max(pen) if pen else 0}, contact ends a game {ends / n:.2f}, "
               f"mean without the worst game {rest:+.0f}")

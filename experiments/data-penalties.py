@@ -8,26 +8,25 @@ rows, and how many of them carry a collision penalty (eq 18's r_C < 0) and a cur
     python experiments/data-penalties.py SPEC STAGE   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it)
 """
-import subprocess
 import sys
 
 import pyarrow.parquet as pq
 
+import rollout
+
 
 def main():
     spec, stage = sys.argv[1:3]
-    out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
     found = False
-    for line in out.splitlines():
-        f = line.split()
-        if len(f) != 4 or f[1] != "data.parquet" or not (f[0] == stage or f[0].startswith(stage + "[")):
+    for inst, path in rollout.outputs(spec, "data.parquet"):
+        if not (inst == stage or inst.startswith(stage + "[")):
             continue
         found = True
-        t = pq.read_table(f[3], columns=["role", "reward_collision", "reward_vortex"]).to_pydict()
+        t = pq.read_table(path, columns=["role", "reward_collision", "reward_vortex"]).to_pydict()
         rows = [i for i, r in enumerate(t["role"]) if r == "pursuer"]
         coll = sum(1 for i in rows if t["reward_collision"][i] < 0)
         cur = sum(1 for i in rows if t["reward_vortex"][i] < 0)
-        print(f"{f[0]}: {len(rows)} pursuer rows, {coll} with a collision penalty "
+        print(f"{inst}: {len(rows)} pursuer rows, {coll} with a collision penalty "
               f"({100 * coll / len(rows):.2f} %), {cur} with a current penalty ({100 * cur / len(rows):.2f} %)")
     if not found:
         sys.exit(f"{spec}: no rollout instance of {stage} with a data.parquet in the lockfile")

@@ -11,10 +11,11 @@ stages of the capture rate, of the collision penalty steps a game and of the con
     python experiments/draw-captures.py SPEC A1,A2,... B1,B2,...   (run where `mmots` is on
     PATH; pyarrow: the libtorch venv of scripts/env.sh has it)
 """
-import subprocess
 import sys
 
 import pyarrow.parquet as pq
+
+import rollout
 
 COLUMNS = ["captured", "collision_penalty_steps", "collisions", "boundary", "vortex_ends"]
 
@@ -22,12 +23,7 @@ COLUMNS = ["captured", "collision_penalty_steps", "collisions", "boundary", "vor
 def main():
     spec, a, b = sys.argv[1:4]
     a, b = a.split(","), b.split(",")
-    out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
-    files = {}
-    for line in out.splitlines():
-        f = line.split()
-        if len(f) == 4 and f[1] == "eval.parquet":
-            files[f[0]] = f[3]
+    files = dict(rollout.outputs(spec, "eval.parquet"))
     coords = sorted(i[len(a[0]):] for i in files if i.startswith(a[0] + "["))
     if not coords:
         sys.exit(f"{spec}: no eval.parquet of a stage `{a[0]}`")

@@ -21,21 +21,17 @@ against both errors together, sqrt(games^2 + draws^2).
     python experiments/paired-diff.py SPEC A1,A2,A3 B1,B2,B3
 """
 import math
-import subprocess
 import sys
 
 import pyarrow.parquet as pq
+
+import rollout
 
 
 def main():
     spec, a, b = sys.argv[1:4]
     a, b = a.split(","), b.split(",")
-    out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
-    files = {}
-    for line in out.splitlines():
-        f = line.split()
-        if len(f) == 4 and f[1] == "eval.parquet":
-            files[f[0]] = f[3]
+    files = dict(rollout.outputs(spec, "eval.parquet"))
     total, var = 0.0, 0.0
     seeds = {}
     coords = sorted(i[len(a[0]):] for i in files if i.startswith(a[0] + "["))

@@ -14,10 +14,11 @@ script checks only that the games differ.
 """
 import collections
 import math
-import subprocess
 import sys
 
 import pyarrow.parquet as pq
+
+import rollout
 
 
 def main():
@@ -26,13 +27,11 @@ def main():
     seeds = collections.defaultdict(set)
     for pair in sys.argv[1:]:
         spec, stage = pair.split(":")
-        out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
         found = 0
-        for line in out.splitlines():
-            f = line.split()
-            if len(f) == 4 and f[1] == "eval.parquet" and f[0].startswith(stage + "["):
-                cell = f[0][len(stage) :]
-                t = pq.read_table(f[3], columns=["seed", "pursuer_reward", "captured", "collision_penalty_steps"]).to_pydict()
+        for inst, path in rollout.outputs(spec, "eval.parquet"):
+            if inst.startswith(stage + "["):
+                cell = inst[len(stage) :]
+                t = pq.read_table(path, columns=["seed", "pursuer_reward", "captured", "collision_penalty_steps"]).to_pydict()
                 if seeds[cell] & set(t["seed"]):
                     sys.exit(f"{pair}{cell}: games already pooled from another pair")
                 seeds[cell] |= set(t["seed"])

@@ -1,13 +1,24 @@
-"""What the rollout scripts of this folder share: a rollout's `data.parquet` read into columns,
-its scenario, and where the evader is at each (game, step).
+"""What the scripts of this folder share: a spec's output files as `mmots outputs` lists them,
+a rollout's `data.parquet` read into columns, its scenario, and where the evader is at each
+(game, step).
 
-Imported by far-pursuers.py, far-probe.py and penalty-causes.py (run them as `python
-experiments/NAME.py`, which puts this folder on the import path).
+Imported by far-pursuers.py, far-probe.py, penalty-causes.py, worst-stretches.py,
+cell-games.py, data-penalties.py, draw-captures.py, paired-diff.py and pooled.py (run them as
+`python experiments/NAME.py`, which puts this folder on the import path).
 """
 
 import json
+import subprocess
 
 import pyarrow.parquet as pq
+
+
+def outputs(spec, name):
+    """(instance, path) of every output file called `name` in SPEC's lockfile, in the order
+    `mmots outputs SPEC` lists them (`mmots` on PATH)."""
+    out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
+    rows = [line.split() for line in out.splitlines()]
+    return [(f[0], f[3]) for f in rows if len(f) == 4 and f[1] == name]
 
 
 def read(path, columns):
