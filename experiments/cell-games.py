@@ -19,11 +19,7 @@ import rollout
 
 def main():
     spec, stage = sys.argv[1:3]
-    found = False
-    for inst, path in rollout.outputs(spec, "eval.parquet"):
-        if not inst.startswith(stage + "["):
-            continue
-        found = True
+    for inst, path in rollout.stage_outputs(spec, "eval.parquet", stage):
         t = pq.read_table(path).to_pydict()
         r = t["pursuer_reward"]
         n = len(r)
@@ -37,8 +33,6 @@ def main():
               f"{sd / math.sqrt(n):.0f}), IQM {sum(mid) / len(mid):+.0f}, games with collision penalty "
               f"steps {len(pen)}, the most {max(pen) if pen else 0}, contact ends a game {ends / n:.2f}, "
               f"mean without the worst game {rest:+.0f}")
-    if not found:
-        sys.exit(f"{spec}: no eval.parquet of a stage `{stage}`")
 
 
 if __name__ == "__main__":

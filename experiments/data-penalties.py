@@ -17,19 +17,13 @@ import rollout
 
 def main():
     spec, stage = sys.argv[1:3]
-    found = False
-    for inst, path in rollout.outputs(spec, "data.parquet"):
-        if not (inst == stage or inst.startswith(stage + "[")):
-            continue
-        found = True
+    for inst, path in rollout.stage_outputs(spec, "data.parquet", stage):
         t = pq.read_table(path, columns=["role", "reward_collision", "reward_vortex"]).to_pydict()
         rows = [i for i, r in enumerate(t["role"]) if r == "pursuer"]
         coll = sum(1 for i in rows if t["reward_collision"][i] < 0)
         cur = sum(1 for i in rows if t["reward_vortex"][i] < 0)
         print(f"{inst}: {len(rows)} pursuer rows, {coll} with a collision penalty "
               f"({100 * coll / len(rows):.2f} %), {cur} with a current penalty ({100 * cur / len(rows):.2f} %)")
-    if not found:
-        sys.exit(f"{spec}: no rollout instance of {stage} with a data.parquet in the lockfile")
 
 
 if __name__ == "__main__":

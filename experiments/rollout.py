@@ -9,6 +9,7 @@ cell-games.py, data-penalties.py, draw-captures.py, paired-diff.py and pooled.py
 
 import json
 import subprocess
+import sys
 
 import pyarrow.parquet as pq
 
@@ -19,6 +20,15 @@ def outputs(spec, name):
     out = subprocess.run(["mmots", "outputs", spec], capture_output=True, text=True, check=True).stdout
     rows = [line.split() for line in out.splitlines()]
     return [(f[0], f[3]) for f in rows if len(f) == 4 and f[1] == name]
+
+
+def stage_outputs(spec, name, stage):
+    """`outputs(spec, name)` of the instances of one stage (the stage itself, or each point of
+    its sweep, `stage[...]`); exits naming the spec and the stage when there is none."""
+    rows = [(i, p) for i, p in outputs(spec, name) if i == stage or i.startswith(stage + "[")]
+    if not rows:
+        sys.exit(f"{spec}: no {name} of a stage `{stage}`")
+    return rows
 
 
 def read(path, columns):
