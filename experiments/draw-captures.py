@@ -24,9 +24,7 @@ def main():
     spec, a, b = sys.argv[1:4]
     a, b = a.split(","), b.split(",")
     files = dict(rollout.outputs(spec, "eval.parquet"))
-    coords = sorted(i[len(a[0]):] for i in files if i.startswith(a[0] + "["))
-    if not coords:
-        sys.exit(f"{spec}: no eval.parquet of a stage `{a[0]}`")
+    coords = rollout.sweep_points(spec, files, a[0])
 
     def side(stages, coord):
         """(capture rate, collision penalty steps a game, contact ends a game), means of the stages."""

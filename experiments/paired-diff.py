@@ -34,9 +34,7 @@ def main():
     files = dict(rollout.outputs(spec, "eval.parquet"))
     total, var = 0.0, 0.0
     seeds = {}
-    coords = sorted(i[len(a[0]):] for i in files if i.startswith(a[0] + "["))
-    if not coords:
-        sys.exit(f"{spec}: no eval.parquet of a stage `{a[0]}`")
+    coords = rollout.sweep_points(spec, files, a[0])
 
     read = {}
 

@@ -29,7 +29,7 @@ def main():
         spec, stage = pair.split(":")
         found = 0
         for inst, path in rollout.outputs(spec, "eval.parquet"):
-            if inst.startswith(stage + "["):
+            if rollout.of_stage(inst, stage):
                 cell = inst[len(stage) :]
                 t = pq.read_table(path, columns=["seed", "pursuer_reward", "captured", "collision_penalty_steps"]).to_pydict()
                 if seeds[cell] & set(t["seed"]):

@@ -22,13 +22,28 @@ def outputs(spec, name):
     return [(f[0], f[3]) for f in rows if len(f) == 4 and f[1] == name]
 
 
+def of_stage(instance, stage):
+    """Whether `instance` is the stage itself or a point of its sweep, `stage[...]`."""
+    return instance == stage or instance.startswith(stage + "[")
+
+
 def stage_outputs(spec, name, stage):
-    """`outputs(spec, name)` of the instances of one stage (the stage itself, or each point of
-    its sweep, `stage[...]`); exits naming the spec and the stage when there is none."""
-    rows = [(i, p) for i, p in outputs(spec, name) if i == stage or i.startswith(stage + "[")]
+    """`outputs(spec, name)` of the instances of one stage; exits naming the spec and the stage
+    when there is none."""
+    rows = [(i, p) for i, p in outputs(spec, name) if of_stage(i, stage)]
     if not rows:
         sys.exit(f"{spec}: no {name} of a stage `{stage}`")
     return rows
+
+
+def sweep_points(spec, files, stage, name="eval.parquet"):
+    """The sweep coordinates (`[seed=0,pursuers=1]`, ...; "" for a stage without a sweep) of the
+    instances of `stage` among `files` (`dict(outputs(spec, name))`), sorted; exits naming the
+    spec and the stage when there is none."""
+    points = sorted(i[len(stage):] for i in files if of_stage(i, stage))
+    if not points:
+        sys.exit(f"{spec}: no {name} of a stage `{stage}`")
+    return points
 
 
 def read(path, columns):
