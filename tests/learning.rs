@@ -289,6 +289,92 @@ fn the_offline_model_picked_by_playing_is_the_best_candidate() {
     }
 }
 
+const EXTRA_DATA: &str = r#"
+name: extra-data
+seed: 3
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {spawn: {min_separation: 40}}}}
+  scripted:
+    kind: rollout
+    inputs: {scenario: scenario}
+    params: {episodes: 2, policy: scripted, pursuers: 2, max_steps: 60}
+  random:
+    kind: rollout
+    inputs: {scenario: scenario}
+    params: {episodes: 3, policy: random, pursuers: 2, max_steps: 60}
+  alone:
+    kind: offline
+    inputs: {data: scripted}
+    params: {algo: bc, steps: 20, batch: 8, hidden: 8, roles: [pursuer]}
+  other:
+    kind: offline
+    inputs: {data: random}
+    params: {algo: bc, steps: 20, batch: 8, hidden: 8, roles: [pursuer]}
+  both:
+    kind: offline
+    inputs: {data: scripted, extra_data: random}
+    params: {algo: bc, steps: 20, batch: 8, hidden: 8, roles: [pursuer]}
+"#;
+
+#[test]
+fn an_offline_learner_learns_from_a_second_data_set_of_the_same_game() {
+    let ws = tempfile::tempdir().unwrap();
+    std::fs::write(ws.path().join("extra.yaml"), EXTRA_DATA).unwrap();
+    mmots(ws.path(), &["run", "extra.yaml", "--quiet"]);
+    let card = |inst: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(output(ws.path(), "extra.yaml", inst, "model.json")).unwrap()).unwrap()
+    };
+    let (alone, other, both) = (card("alone"), card("other"), card("both"));
+    assert!(alone.get("extra_data").is_none(), "{alone}");
+    assert_eq!(both["data"], alone["data"], "the first data set is `data`");
+    assert_eq!(both["extra_data"], other["data"], "the second is named as `extra_data`");
+    let num = |v: &serde_json::Value| v.as_f64().unwrap();
+    // Each vehicle's best episode is the better of the two sets' best, and its observation
+    // mean lies between theirs: both sets' rows were learnt from.
+    for i in 0..2 {
+        let best = num(&both["best_returns"][i]);
+        assert_eq!(best, num(&alone["best_returns"][i]).max(num(&other["best_returns"][i])), "vehicle {i}");
+        let mean =
+            |c: &serde_json::Value| c["norms"][i]["mean"].as_array().unwrap().iter().map(num).collect::<Vec<_>>();
+        let (a, o, b) = (mean(&alone), mean(&other), mean(&both));
+        for k in 0..a.len() {
+            let (lo, hi) = (a[k].min(o[k]), a[k].max(o[k]));
+            assert!(b[k] >= lo - 1e-4 && b[k] <= hi + 1e-4, "vehicle {i} entry {k}: {} not in [{lo}, {hi}]", b[k]);
+        }
+        assert!(a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-3), "vehicle {i}: the mean is the first set's alone");
+    }
+    // A second data set of another game (three pursuers) is refused with the input's name and
+    // its file, and nothing is published for the stage.
+    let bad = EXTRA_DATA.replace(
+        "params: {episodes: 3, policy: random, pursuers: 2, max_steps: 60}",
+        "params: {episodes: 3, policy: random, pursuers: 3, max_steps: 60}",
+    );
+    assert_ne!(bad, EXTRA_DATA);
+    std::fs::write(ws.path().join("bad.yaml"), bad).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mmots"))
+        .current_dir(ws.path())
+        .args(["run", "bad.yaml", "--quiet"])
+        .env_remove("MMOTS_STORE")
+        .env_remove("MMOTS_REGISTRY")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("inputs.extra_data") && err.contains("another scenario") && err.contains(".parquet"), "{err}");
+    let listing = String::from_utf8_lossy(
+        &Command::new(env!("CARGO_BIN_EXE_mmots"))
+            .current_dir(ws.path())
+            .args(["outputs", "bad.yaml"])
+            .env_remove("MMOTS_STORE")
+            .env_remove("MMOTS_REGISTRY")
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .into_owned();
+    assert!(!listing.lines().any(|l| l.starts_with("both ")), "{listing}");
+}
+
 #[test]
 fn a_training_killed_mid_way_resumes_from_its_checkpoint_with_the_same_bytes() {
     let whole = tempfile::tempdir().unwrap();

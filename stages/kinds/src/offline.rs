@@ -501,6 +501,8 @@ impl StageKind for OfflineKind {
     fn inputs(&self) -> &'static [InputSpec] {
         &[
             InputSpec { name: "data", all: false, optional: false },
+            // A second data set of the same game, learnt from together with `data`.
+            InputSpec { name: "extra_data", all: false, optional: true },
             InputSpec { name: "selection", all: false, optional: true },
         ]
     }

@@ -42,6 +42,9 @@ pub struct OfflineCard {
     pub target_returns: Vec<f64>,
     /// Where the data came from (the rollout's `dataset.json`).
     pub data: Value,
+    /// Where the second data set came from (`extra_data`), when there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extra_data: Option<Value>,
     /// How the written model was picked, when it was picked by playing (`select`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub selection: Option<SelectionCard>,
@@ -114,10 +117,52 @@ pub fn read_vehicle_data(path: &Path) -> Result<VehicleData, StageError> {
     }
     Ok(VehicleData { agents, data, scenario })
 }
+/// Append `more`'s trajectories to `vd`'s, vehicle by vehicle; both must be recorded in the
+/// same scenario, with the same vehicles and observation sizes.
+pub fn append(vd: &mut VehicleData, more: VehicleData) -> Result<(), StageError> {
+    if more.scenario != vd.scenario {
+        return Err(StageError::new("recorded in another scenario than inputs.data's"));
+    }
+    if more.agents != vd.agents {
+        return Err(StageError::new(format!("vehicles {:?}, inputs.data has {:?}", more.agents, vd.agents)));
+    }
+    for ((name, _), (d, m)) in vd.agents.iter().zip(vd.data.iter_mut().zip(more.data)) {
+        if d.obs_dim != m.obs_dim || d.act_dim != m.act_dim {
+            return Err(StageError::new(format!(
+                "{name}: observations of {} values, inputs.data's of {}",
+                m.obs_dim, d.obs_dim
+            )));
+        }
+        d.trajectories.extend(m.trajectories);
+    }
+    Ok(())
+}
+
+/// A data input's `dataset.json` (null if it has none).
+fn dataset_info(input: &mmots_pipeline::InputArtifact) -> Result<Value, StageError> {
+    Ok(match input.files.get(mmots_game::rollout::DATASET_JSON.name) {
+        Some(f) => serde_json::from_slice(&std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?)
+            .map_err(|e| format!("{}: {e}", f.display()))?,
+        None => Value::Null,
+    })
+}
+
 /// Train an `offline` instance.
 pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
     let input = ctx.input("data")?;
     let mut vd = read_vehicle_data(input.file(mmots_game::rollout::DATA.name)?)?;
+    // `extra_data`: a second data set of the same game, its trajectories after the first's
+    // (D4RL's "medium-expert" mixing; docs/model.md, "CQL on mixed data").
+    let extra = match ctx.inputs.get("extra_data") {
+        Some(_) => {
+            let more = ctx.input("extra_data")?;
+            let path = more.file(mmots_game::rollout::DATA.name)?;
+            append(&mut vd, read_vehicle_data(path)?)
+                .map_err(|e| e.at_path("inputs.extra_data").in_file(path.display()))?;
+            Some(dataset_info(more)?)
+        }
+        None => None,
+    };
     if let Some(roles) = p.roles() {
         let keep: Vec<bool> = vd.agents.iter().map(|(_, r)| roles.contains(r)).collect();
         let mut k = keep.iter();
@@ -130,11 +175,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             );
         }
     }
-    let data_info: Value = match input.files.get(mmots_game::rollout::DATASET_JSON.name) {
-        Some(f) => serde_json::from_slice(&std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?)
-            .map_err(|e| format!("{}: {e}", f.display()))?,
-        None => Value::Null,
-    };
+    let data_info = dataset_info(input)?;
     let out = ctx.out_dir;
     let algo = p.algo();
     let steps = p.steps();
@@ -213,6 +254,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         best_returns: vd.data.iter().map(OfflineData::best_return).collect(),
         target_returns,
         data: data_info,
+        extra_data: extra,
         selection: None,
     };
     if let Some((sel, games)) = &games {
