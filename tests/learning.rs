@@ -360,7 +360,10 @@ fn an_offline_learner_learns_from_a_second_data_set_of_the_same_game() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
-    assert!(err.contains("inputs.extra_data") && err.contains("another scenario") && err.contains(".parquet"), "{err}");
+    assert!(
+        err.contains("inputs.extra_data") && err.contains("another scenario") && err.contains(".mmots/blobs/"),
+        "{err}"
+    );
     let listing = String::from_utf8_lossy(
         &Command::new(env!("CARGO_BIN_EXE_mmots"))
             .current_dir(ws.path())
