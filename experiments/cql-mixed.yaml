@@ -105,6 +105,14 @@ stages:
     kind: offline
     inputs: {data: expert-data, extra_data: suboptimal-data}
     params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+  # Added after the first run, by rule 2: `cql-expert-12000` is level first at N = 4000 (both
+  # pursuers, `loss-level.py`: pursuer 0 -3.6 % between the end points and -8.9 % along the
+  # line, pursuer 1 -8.3 % and -1.9 %), and at no other N from 3000 to 12 000;
+  # `cql-mixed-12000` at no N, so it is out.
+  cql-expert-4000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
   val-cql:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
@@ -129,10 +137,18 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-mixed-12000}
     params: {episodes: 50, policy: cql, label: cql (expert + suboptimal data; 12000 steps; filter; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 28000000, filter: true}
+  val-cql-expert-4000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert-4000}
+    params: {episodes: 50, policy: cql, label: cql (expert data; 4000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 28000000}
+  val-cql-expert-4000-filter:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert-4000}
+    params: {episodes: 50, policy: cql, label: cql (expert data; 4000 steps; filter; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 28000000, filter: true}
   summary:
     kind: summary
     inputs:
-      evals: [val-cql, val-cql-filter, val-cql-expert-12000, val-cql-expert-12000-filter, val-cql-mixed-12000, val-cql-mixed-12000-filter]
+      evals: [val-cql, val-cql-filter, val-cql-expert-12000, val-cql-expert-12000-filter, val-cql-mixed-12000, val-cql-mixed-12000-filter, val-cql-expert-4000, val-cql-expert-4000-filter]
 sweeps:
   stages.val-cql.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-filter.params.pursuers: [1, 2, 3, 4]
@@ -140,3 +156,5 @@ sweeps:
   stages.val-cql-expert-12000-filter.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-mixed-12000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-mixed-12000-filter.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-expert-4000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-expert-4000-filter.params.pursuers: [1, 2, 3, 4]
