@@ -34,6 +34,14 @@
 # `val-cql` and `val-cql-filter` play quick.yaml's own CQL (`cql-expert`, its key) on the same
 # games, and `val-cql-expert-12000(-filter)` and `val-cql-mixed-12000(-filter)` the 12 000-step
 # models; they decide nothing unless rule 1 gives N = 12 000.
+# Result (2026-12-21, 11 min 45 s for the first run, 3 min 41 s for rule 2's stages):
+# `cql-expert-12000` is level at N = 4000 only, `cql-mixed-12000` at no N (rule 1), so quick.yaml's
+# CQL takes 4000 steps on the expert data (rule 3; it is the only variant left). On these
+# games it captures in 0.02 / 0.38 / 0.40 / 0.52 (sum 1.32; quick's 3000 steps 1.78) and
+# through the filter in 0.10 / 0.40 / 0.74 / 0.72, so criterion 4 is not met here (+0.34 with
+# 3 pursuers). The mixed data's CQL at 12 000 steps captures in 0.16 / 0.28 / 0.56 / 0.42,
+# with 0.66-2.00 contact ends a game against 0.78-1.24 for the expert data's: the mixed data
+# do not teach it to avoid hazards (docs/model.md, "The quick profile", CQL).
 # `mmots run experiments/cql-mixed.yaml`; `mmots outputs experiments/cql-mixed.yaml` names the
 # loss.csv and summary files.
 name: cql-mixed
