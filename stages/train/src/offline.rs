@@ -192,27 +192,36 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         let _ = std::fs::remove_dir_all(&kept);
     }
     let n = vd.agents.len();
-    let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
-    // The bar has steps/50 units for the whole stage: vehicle i's step s is at
-    // (i * steps + s) / (50 n) of it.
-    let total_units = (steps as u64).div_ceil(50);
-    let done = std::cell::Cell::new(0u64);
-    let advance = |i: usize, s: u64, msg: &str| {
-        let at = ((i as u64 * steps as u64 + s) * total_units) / (steps as u64 * n as u64);
-        if at > done.get() {
-            ctx.progress.inc(at - done.get(), msg);
-            done.set(at);
-        }
-    };
-    for (i, ((name, _), data)) in vd.agents.iter().zip(&vd.data).enumerate() {
+    for ((name, _), data) in vd.agents.iter().zip(&vd.data) {
         if data.steps() == 0 {
             return Err(format!("{name} has no step in the data set").into());
         }
+    }
+    // The vehicles train at once, one thread each (libtorch on one thread in each, its draws
+    // seeded per training: `mmots_learn::seeded`), so a stage of two vehicles keeps both
+    // cores busy when nothing else runs; each vehicle's bytes are those of training it alone.
+    // The bar has steps/50 units for the whole stage: the vehicles' steps so far, summed,
+    // over n x steps.
+    let total_units = (steps as u64).div_ceil(50);
+    let progress = std::sync::Mutex::new((vec![0u64; n], 0u64));
+    let advance = |i: usize, s: u64, msg: &str| {
+        let mut g = progress.lock().unwrap_or_else(|e| e.into_inner());
+        g.0[i] = s;
+        let at = (g.0.iter().sum::<u64>() * total_units) / (steps as u64 * n as u64);
+        if at > g.1 {
+            ctx.progress.inc(at - g.1, msg);
+            g.1 = at;
+        }
+    };
+    // A vehicle that fails stops the others.
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let stop = || ctx.cancelled() || failed.load(std::sync::atomic::Ordering::Relaxed);
+    let train_one = |i: usize, name: &str, data: &OfflineData| -> Result<LossCurve, String> {
         // Each vehicle's seed differs, so that two vehicles with the same data still differ.
         let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
         let file = out.join(format!("{}-{name}.safetensors", algo.name()));
-        let curve = settings.learner().train(data, seed, &file, &mut |step, loss, save| {
-            if ctx.cancelled() {
+        let r = settings.learner().train(data, seed, &file, &mut |step, loss, save| {
+            if stop() {
                 return Err("cancelled".into());
             }
             // The last step's networks are the stage's own files.
@@ -223,11 +232,40 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             }
             advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
             Ok(())
-        })?;
-        if ctx.cancelled() {
-            return Err("cancelled".into());
+        });
+        if r.is_err() {
+            failed.store(true, std::sync::atomic::Ordering::Relaxed);
         }
-        curves.push(curve);
+        r
+    };
+    let results: Vec<Result<LossCurve, String>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = vd
+            .agents
+            .iter()
+            .zip(&vd.data)
+            .enumerate()
+            .map(|(i, ((name, _), data))| {
+                let train_one = &train_one;
+                sc.spawn(move || train_one(i, name, data))
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("a vehicle's training panicked".into()))).collect()
+    });
+    if ctx.cancelled() {
+        return Err("cancelled".into());
+    }
+    // The first vehicle's own error, not the "cancelled" it caused in the others.
+    let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
+    let mut errors = Vec::new();
+    for r in results {
+        match r {
+            Ok(c) => curves.push(c),
+            Err(e) => errors.push(e),
+        }
+    }
+    let first_err = errors.iter().find(|e| *e != "cancelled").or(errors.first()).cloned();
+    if let Some(e) = first_err {
+        return Err(e.into());
     }
     let mut csv = String::from("step");
     for (name, _) in &vd.agents {
