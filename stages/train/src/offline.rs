@@ -152,7 +152,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
     let input = ctx.input("data")?;
     let mut vd = read_vehicle_data(input.file(mmots_game::rollout::DATA.name)?)?;
     // `extra_data`: a second data set of the same game, its trajectories after the first's
-    // (D4RL's "medium-expert" mixing; docs/model.md, "CQL on mixed data").
+    // (D4RL's "medium-expert" mixing; docs/model.md, "BC and CQL", the second data set).
     let extra = match ctx.inputs.get("extra_data") {
         Some(_) => {
             let more = ctx.input("extra_data")?;
