@@ -364,17 +364,7 @@ fn an_offline_learner_learns_from_a_second_data_set_of_the_same_game() {
         err.contains("inputs.extra_data") && err.contains("another scenario") && err.contains(".mmots/blobs/"),
         "{err}"
     );
-    let listing = String::from_utf8_lossy(
-        &Command::new(env!("CARGO_BIN_EXE_mmots"))
-            .current_dir(ws.path())
-            .args(["outputs", "bad.yaml"])
-            .env_remove("MMOTS_STORE")
-            .env_remove("MMOTS_REGISTRY")
-            .output()
-            .unwrap()
-            .stdout,
-    )
-    .into_owned();
+    let listing = mmots(ws.path(), &["outputs", "bad.yaml"]);
     assert!(!listing.lines().any(|l| l.starts_with("both ")), "{listing}");
 }
 
