@@ -63,6 +63,13 @@ mod tests {
         assert_eq!((e.path.as_str(), e.message.as_str()), ("bc_fit", "a fit of the warm start needs bc_start"));
         let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_start": 4, "bc_fit": "l2"})).unwrap_err();
         assert!(e.message.contains("unknown variant `l2`, expected `likelihood` or `mse`"), "{}", e.message);
+        assert!(plain.get("bc_lambda").is_none(), "no behaviour term stays out of the key: {plain}");
+        let e = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_lambda": -1})).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("bc_lambda", "expected a positive number, found -1"));
+        let e = offline.resolve(&json!({"algo": "bc", "steps": 10, "bc_lambda": 2.5})).unwrap_err();
+        assert_eq!((e.path.as_str(), e.message.as_str()), ("bc_lambda", "not a setting of bc"));
+        let kept = offline.resolve(&json!({"algo": "cql", "steps": 10, "bc_lambda": 2.5})).unwrap();
+        assert_eq!(kept["bc_lambda"], 2.5);
         // Each learner's own defaults are filled in, under its tag; MAIDT's warm-up is a
         // tenth of its steps.
         assert_eq!((&plain["algo"], &plain["q_lr"], &plain["batch"]), (&json!("cql"), &json!(3e-4), &json!(256)));

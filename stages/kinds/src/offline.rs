@@ -237,6 +237,12 @@ pub struct CqlParams {
     /// action, BC's loss.
     #[serde(default, skip_serializing_if = "BcFit::is_likelihood")]
     pub bc_fit: BcFit,
+    /// A behaviour term throughout (TD3+BC's form, Fujimoto and Gu 2021, their alpha): once
+    /// the actor follows the critics its loss is `bc_lambda (alpha log pi - Q) / mean |Q|` plus
+    /// BC's squared error of the mean action (default: none, SAC's term alone; left out of the
+    /// key).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bc_lambda: Option<f64>,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roles: Option<Vec<Role>>,
@@ -382,6 +388,7 @@ const SETTINGS: [(&str, &[&str]); 3] = [
             "cql_tau",
             "bc_start",
             "bc_fit",
+            "bc_lambda",
             "roles",
         ],
     ),
@@ -460,6 +467,9 @@ pub fn parse(params: &Value) -> Result<OfflineParams, ParamError> {
             }
             if let Some(n) = c.bc_start {
                 range("bc_start", (1..=c.steps).contains(&n), n.to_string(), &format!("1..={} (steps)", c.steps))?;
+            }
+            if let Some(l) = c.bc_lambda {
+                positive("bc_lambda", l)?;
             }
             if c.bc_start.is_none() && !c.bc_fit.is_likelihood() {
                 return Err(ParamError::new("bc_fit", "a fit of the warm start needs bc_start"));

@@ -6,7 +6,9 @@
 //! weighted by their densities. With `lagrange` the weight's multiplier is a dual variable that
 //! holds the weighted term near a target (the Lagrangian form). With `bc_start` the actor's
 //! first steps learn the data's actions, by likelihood (the warm start of Kumar et al.'s code)
-//! or by BC's squared error (`bc_mse`).
+//! or by BC's squared error (`bc_mse`). With `bc_lambda` the actor keeps BC's squared error after
+//! the warm start, beside SAC's term scaled by the critics' mean magnitude (TD3+BC's form,
+//! Fujimoto and Gu 2021).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -59,6 +61,13 @@ pub struct CqlConfig {
     /// term is the same in both.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub bc_mse: bool,
+    /// A behaviour term throughout (TD3+BC's form, Fujimoto and Gu 2021, whose alpha is this
+    /// lambda): once it follows the critics, the actor's loss is `lambda (alpha log pi - Q) /
+    /// mean |Q| + (mean action - a_data)^2`, the mean magnitude of the batch's Q taken as a
+    /// constant, so that lambda weighs the critics against BC's squared error whatever the
+    /// scale of the reward (default: none, `alpha log pi - Q` alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bc_lambda: Option<f64>,
 }
 
 impl Default for CqlConfig {
@@ -77,6 +86,7 @@ impl Default for CqlConfig {
             lagrange: None,
             bc_start: None,
             bc_mse: false,
+            bc_lambda: None,
         }
     }
 }
@@ -245,6 +255,14 @@ impl Cql {
                 (&alpha * &logp - logp_data).mean(Kind::Float)
             };
             (loss, logp)
+        } else if let Some(lambda) = self.cfg.bc_lambda {
+            // TD3+BC's form: SAC's term over the batch's mean |Q|, plus BC's squared error.
+            let out = self.core.actor.forward(&b.obs);
+            let (a_new, logp) = squash(&out, self.core.act_dim);
+            let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
+            let scale = q_new.abs().mean(Kind::Float).detach().clamp_min(1e-6);
+            let fit = (mean_action(&out, self.core.act_dim) - &b.act).pow_tensor_scalar(2).mean(Kind::Float);
+            ((&alpha * &logp - q_new).mean(Kind::Float) * lambda / scale + fit, logp)
         } else {
             let (a_new, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &b.obs);
             let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);

@@ -254,6 +254,52 @@ fn cqls_warm_start_brings_the_actor_to_the_data() {
 }
 
 #[test]
+fn cqls_behaviour_term_keeps_the_actor_near_the_data() {
+    // The data's actions scatter around `smooth`, and the reward is the first action: the
+    // critics (with a small conservative weight) learn that more of it pays, so an actor that
+    // follows them moves its first action up from the data's. With `bc_lambda` (TD3+BC's form, no warm start) BC's squared error
+    // holds it back: for every seed its mean action stays nearer `smooth` than the actor of
+    // SAC's term alone, and moves up less.
+    let mut d = data(20, 50, 6, smooth);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for t in &mut d.trajectories {
+        for (i, a) in t.act.iter_mut().enumerate() {
+            *a = (*a + rng.random_range(-0.3..0.3f32)).clamp(-0.99, 0.99);
+            if i % 2 == 0 {
+                t.rew[i / 2] = *a;
+            }
+        }
+    }
+    let tr = d.transitions();
+    let n = 500i64;
+    let obs = Tensor::from_slice(&tr.obs[..(n * 4) as usize]).view([n, 4]);
+    let clean: Vec<f32> = tr.obs[..(n * 4) as usize].chunks(4).flat_map(smooth).collect();
+    let clean = Tensor::from_slice(&clean).view([n, 2]);
+    let gap = |c: &Cql| {
+        let diff = c.mean_action(&obs) - &clean;
+        let up = diff.select(1, 0).mean(Kind::Float).double_value(&[]);
+        (diff.pow_tensor_scalar(2).mean(Kind::Float).double_value(&[]), up)
+    };
+    let cfg = |bc_lambda| CqlConfig {
+        hidden: 32,
+        batch: 64,
+        steps: 800,
+        policy_lr: 1e-3,
+        reward_scale: 1.0,
+        weight: 0.5,
+        bc_lambda,
+        ..CqlConfig::default()
+    };
+    for seed in [1, 2, 3] {
+        let (kept, _) = Cql::train(&d, &cfg(Some(0.5)), seed).unwrap();
+        let (free, _) = Cql::train(&d, &cfg(None), seed).unwrap();
+        let ((e, up), (e_free, up_free)) = (gap(&kept), gap(&free));
+        eprintln!("seed {seed}: squared error {e:.4} and first action {up:+.3} with the term, {e_free:.4} and {up_free:+.3} without");
+        assert!(e < e_free && up < up_free, "seed {seed}: {e}, {up:+} with the term; {e_free}, {up_free:+} without");
+    }
+}
+
+#[test]
 fn cql_in_the_lagrangian_form_holds_the_weighted_gap_near_its_target() {
     // The multiplier alpha' rises while weight x gap is above the target and falls while it
     // is below: with a target far above what the data gives it goes towards 0, with one far

@@ -101,6 +101,7 @@ impl Settings {
                 tau: c.cql_tau.unwrap_or(CqlConfig::default().tau),
                 bc_start: c.bc_start,
                 bc_mse: c.bc_fit == mmots_kinds::offline::BcFit::Mse,
+                bc_lambda: c.bc_lambda,
                 ..CqlConfig::default()
             }),
         }
