@@ -31,6 +31,17 @@
 #    cells; quick's own wins a tie. The evaluation seeds decide nothing.
 # `val-cql-bc...-12000(-filter)` play the 12 000-step models; they decide nothing unless rule 1
 # gives N = 12 000.
+# Result (2026-12-22, 16 min 49 s for the first run, 4 min 21 s for rule 2's stages): both
+# variants are level at N = 4000 only (rule 1). On these games (rule 2; capture rates with 1 /
+# 2 / 3 / 4 pursuers, unfiltered, then through the filter):
+#   quick's own:     0.02 / 0.44 / 0.40 / 0.48 (sum 1.34); 0.06 / 0.54 / 0.56 / 0.68 (+0.20 with 4)
+#   bc_lambda 1:     0.54 / 0.88 / 0.84 / 0.90 (sum 3.16); 0.74 / 0.82 / 0.92 / 0.96 (+0.20 with 1)
+#   bc_lambda 2.5:   0.36 / 0.82 / 0.74 / 0.94 (sum 2.86); 0.60 / 0.80 / 0.84 / 0.98 (+0.24 with 1)
+# None meets criterion 4 on these games, so rule 3 takes the highest unfiltered sum:
+# quick.yaml's CQL is now `bc_lambda: 1` at 4000 steps. Contact ends a game fall from
+# 0.98-2.48 (quick's own) to 0.34-0.66. At 12 000 steps (not level, so not a budget) the term
+# gives 0.72 / 0.86 / 0.98 / 1.00 with `bc_lambda: 1` and the filter adds 0.00 / 0.06 / 0.02 /
+# 0.00 (docs/model.md, the quick profile's CQL bullet).
 # `mmots run experiments/cql-bc.yaml`; `mmots outputs experiments/cql-bc.yaml` names the
 # loss.csv and summary files.
 name: cql-bc
@@ -92,6 +103,18 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 12000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 2.5, roles: [pursuer]}
+  # Added after the first run, by rule 2: both variants are level first at N = 4000 and at no
+  # other N from 3000 to 12 000 (`loss-level.py`; `cql-bc1-12000`: pursuer 0 +0.8 % between
+  # the end points and -6.9 % along the line, pursuer 1 -7.2 % and +0.5 %; `cql-bc25-12000`:
+  # -2.9 % and -8.5 %, -8.4 % and -0.8 %).
+  cql-bc1-4000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 1, roles: [pursuer]}
+  cql-bc25-4000:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 2.5, roles: [pursuer]}
   val-cql:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-expert}
@@ -116,10 +139,26 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: cql-bc25-12000}
     params: {episodes: 50, policy: cql, label: cql (bc_lambda 2.5; 12000 steps; filter; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 29000000, filter: true}
+  val-cql-bc1-4000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-bc1-4000}
+    params: {episodes: 50, policy: cql, label: cql (bc_lambda 1; 4000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 29000000}
+  val-cql-bc1-4000-filter:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-bc1-4000}
+    params: {episodes: 50, policy: cql, label: cql (bc_lambda 1; 4000 steps; filter; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 29000000, filter: true}
+  val-cql-bc25-4000:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-bc25-4000}
+    params: {episodes: 50, policy: cql, label: cql (bc_lambda 2.5; 4000 steps; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 29000000}
+  val-cql-bc25-4000-filter:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-bc25-4000}
+    params: {episodes: 50, policy: cql, label: cql (bc_lambda 2.5; 4000 steps; filter; validation), evader_policy: scripted, max_steps: 1000, seed_offset: 29000000, filter: true}
   summary:
     kind: summary
     inputs:
-      evals: [val-cql, val-cql-filter, val-cql-bc1-12000, val-cql-bc1-12000-filter, val-cql-bc25-12000, val-cql-bc25-12000-filter]
+      evals: [val-cql, val-cql-filter, val-cql-bc1-12000, val-cql-bc1-12000-filter, val-cql-bc25-12000, val-cql-bc25-12000-filter, val-cql-bc1-4000, val-cql-bc1-4000-filter, val-cql-bc25-4000, val-cql-bc25-4000-filter]
 sweeps:
   stages.val-cql.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-filter.params.pursuers: [1, 2, 3, 4]
@@ -127,3 +166,7 @@ sweeps:
   stages.val-cql-bc1-12000-filter.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-bc25-12000.params.pursuers: [1, 2, 3, 4]
   stages.val-cql-bc25-12000-filter.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-bc1-4000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-bc1-4000-filter.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-bc25-4000.params.pursuers: [1, 2, 3, 4]
+  stages.val-cql-bc25-4000-filter.params.pursuers: [1, 2, 3, 4]
