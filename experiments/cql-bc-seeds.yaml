@@ -1,0 +1,71 @@
+# quick.yaml's CQL (4000 steps, the actor at 1e-3 after 2000 warm steps by BC's squared error,
+# then the critics' term with BC's squared error kept, `bc_lambda: 1`: experiments/cql-bc.yaml's
+# choice, made on seed 0's data and validation games) on the expert data of the three seeds of
+# experiments/quick-seeds.yaml (the same keys: from its cache; seed 0's are the main job's),
+# evaluated as quick.yaml evaluates it: 50 stage-2 games a cell with 1 to 4 pursuers on the
+# evaluation seeds, with and without the safety filter. It decides nothing; it says whether the
+# choice holds on data it was not made on: the loss's level at 4000 steps (`python3
+# experiments/loss-level.py LOSS.csv 4000` on each `cql-expert` loss.csv), the capture rates
+# and criterion 4 (`mmots outputs experiments/cql-bc-seeds.yaml` names them).
+name: cql-bc-seeds
+seed: 0
+stages:
+  scenario: {kind: scenario, params: {base: simple, overrides: {observation: extended-vortex}}}
+  training-scenario:
+    kind: scenario
+    params:
+      base: simple
+      overrides:
+        observation: extended-vortex
+        spawn: {min_separation: 40}
+        reward: {w_approach: 20, w_collision: 0.1, w_vortex: 0.1}
+  train:
+    kind: maisac
+    inputs: {scenario: training-scenario, selection: scenario}
+    params:
+      episodes: 3200
+      max_steps: 500
+      hidden: 64
+      batch: 64
+      warmup: 2000
+      replay: 100000
+      learn_evaders: false
+      games: 8
+      utd: 0.0625
+      stage2_games: 2
+      shaping: {safety: 400, safety_range: 30, current: 1000}
+      shield: {penalty: 10}
+      suboptimal_at: 0.05
+      select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
+  # As in quick.yaml: the same training stopped at its suboptimal checkpoint, so that what
+  # reads that checkpoint runs beside the training.
+  distill:
+    kind: distill
+    inputs: {model: train, scenario: scenario}
+    params:
+      {rounds: 12, episodes: 10, pursuers: [1, 2, 3, 4], max_steps: 1000, steps: 3000, batch: 256, lr: 0.0003, corrected_weight: 10,
+       near_teammates: {episodes: 20, min: 8, max: 25}, barrier_weight: 1}
+  expert-data:
+    kind: rollout
+    inputs: {scenario: scenario, model: distill}
+    params: {episodes: 40, policy: expert, evader_policy: scripted, pursuers: 2, max_steps: 1000, dataset: quick-expert}
+  cql-expert:
+    kind: offline
+    inputs: {data: expert-data}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 1, roles: [pursuer]}
+  eval-cql-expert:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert}
+    params: {episodes: 50, policy: cql, evader_policy: scripted, max_steps: 1000}
+  eval-cql-expert-filter:
+    kind: evaluate
+    inputs: {scenario: scenario, model: cql-expert}
+    params: {episodes: 50, policy: cql, evader_policy: scripted, max_steps: 1000, filter: true}
+  summary:
+    kind: summary
+    inputs:
+      evals: [eval-cql-expert, eval-cql-expert-filter]
+sweeps:
+  seed: [0, 1, 2]
+  stages.eval-cql-expert.params.pursuers: [1, 2, 3, 4]
+  stages.eval-cql-expert-filter.params.pursuers: [1, 2, 3, 4]
