@@ -37,10 +37,11 @@
 # count by, now per training). CQL trains at hidden 64 in its Lagrangian form with gap 5 and
 # its critics at lr 1e-4 (the rate experiments/cql-target.yaml's rule chose); its actor at lr
 # 1e-3 starts with 2000 steps of BC's squared error on the data's actions (`bc_start`,
-# `bc_fit: mse`) and then follows the critics, 4000 steps in all (experiments/cql-mse.yaml's
-# rule chose the variant, and experiments/cql-mixed.yaml's the budget on the 12-round expert's
-# data: the first at which its loss is level over the last fifth; 3000 steps before, 8000
-# steps of an actor at 3e-5 with no warm start before that). The `report` stage draws Figs 8
+# `bc_fit: mse`) and then follows the critics with BC's squared error kept beside them
+# (`bc_lambda: 1`, TD3+BC's form, experiments/cql-bc.yaml's rule), 4000 steps in all
+# (experiments/cql-mse.yaml's rule chose the warm start, and experiments/cql-mixed.yaml's the
+# budget on the 12-round expert's data: the first at which its loss is level over the last
+# fifth; 3000 steps before, 8000 steps of an actor at 3e-5 with no warm start before that). The `report` stage draws Figs 8
 # (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
 # suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
 # reports/quick/. The `paper` profile has Table I's scale and none of the levers (`distill`
@@ -127,7 +128,7 @@ stages:
   cql-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 1, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
