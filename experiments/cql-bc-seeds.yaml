@@ -7,6 +7,14 @@
 # choice holds on data it was not made on: the loss's level at 4000 steps (`python3
 # experiments/loss-level.py LOSS.csv 4000` on each `cql-expert` loss.csv), the capture rates
 # and criterion 4 (`mmots outputs experiments/cql-bc-seeds.yaml` names them).
+# Result (2026-12-22, 2 min 34 s; seed 0's instances from the main job's cache): capture rates
+# with 1 / 2 / 3 / 4 pursuers, unfiltered, then through the filter:
+#   seed 0: 0.64 / 0.74 / 0.78 / 0.86; 0.76 / 0.84 / 0.94 / 0.96 (+0.12 / +0.10 / +0.16 / +0.10)
+#   seed 1: 0.80 / 0.88 / 0.90 / 0.92; 0.80 / 0.84 / 0.94 / 0.94 (0.00 / -0.04 / +0.04 / +0.02)
+#   seed 2: 0.64 / 0.72 / 0.88 / 0.82; 0.66 / 0.78 / 0.92 / 0.92 (+0.02 / +0.06 / +0.04 / +0.10)
+# so criterion 4 holds on seeds 1 and 2 and is missed on seed 0 by 0.01 with 3 pursuers; 0.04-0.88
+# contact ends a game unfiltered, none through the filter. The loss is level at 4000 on seeds 0
+# and 2 and not on seed 1 (-11.4 % and -10.6 % between the end points).
 name: cql-bc-seeds
 seed: 0
 stages:
