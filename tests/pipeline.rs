@@ -1,5 +1,6 @@
 //! `mmots run`, `status`, `store` and `datasets` end to end on the game's stages.
 
+use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -69,8 +70,22 @@ fn cold_then_warm_then_status_explains_an_edit() {
     assert!(line.contains("after eval-random"), "{st}");
     let dry = ws.ok(&["run", "smoke.yaml", "--profile", "tiny", "--dry-run"]);
     assert!(dry.contains("8 cached, 2 would run"), "{dry}");
+    // `outputs` still lists the lockfile's files, and marks those the edited spec would not
+    // give: the edited stage's and the summary's, no other.
+    let marked = |o: &Output| -> BTreeSet<String> {
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        text.lines().filter(|l| l.contains("  [")).map(|l| l.split_whitespace().next().unwrap().to_string()).collect()
+    };
+    let o = ws.run(&["outputs", "smoke.yaml", "--profile", "tiny"]);
+    assert!(o.status.success());
+    let stale = marked(&o);
+    assert!(stale.iter().any(|id| id.starts_with("eval-random")) && stale.contains("summary"), "{stale:?}");
+    assert!(stale.iter().all(|id| id.starts_with("eval-random") || id == "summary"), "{stale:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 10 locked instance(s) are not what smoke.yaml gives now"));
     let out = ws.ok(&["run", "smoke.yaml", "--profile", "tiny"]);
     assert_eq!(ran_cached(&out), (2, 8), "only the edited stage and the summary:\n{out}");
+    let o = ws.run(&["outputs", "smoke.yaml", "--profile", "tiny"]);
+    assert!(marked(&o).is_empty() && o.stderr.is_empty(), "after the run every file is current");
 }
 
 #[test]

@@ -1,5 +1,7 @@
 //! `mmots status`, `outputs`, `numeric` and `verify`.
 
+use std::io::Write;
+
 use super::*;
 
 /// `mmots status` (and `run --dry-run`).
@@ -205,17 +207,61 @@ pub fn verify(a: &VerifyArgs) -> Result<()> {
     Ok(())
 }
 
-/// `mmots outputs`: every locked instance's files and where they are in the store.
+/// `mmots outputs`: every locked instance's files and where they are in the store. A file the
+/// spec would not give now is marked at the end of its line: its instance's key moved (an edit,
+/// or a run that failed after the lockfile was written), its instance left the spec, or its
+/// blob is not in the store; the columns before the mark stay as they are.
 pub fn outputs(a: &StatusArgs) -> Result<()> {
     let lock_path = Lockfile::path_for(&a.spec, a.profile.as_deref());
     let lock = Lockfile::read(&lock_path)
         .with_context(|| format!("no lockfile yet: run `mmots run {}` first", a.spec.display()))?;
+    let mode = a.numeric.mode()?;
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, None)?;
     let root = Store::resolve_root(a.places.store.as_deref());
+    let store = Store::at(root.clone());
+    let progress = reporter(true);
+    let runner = Runner {
+        plan: &plan,
+        kinds: &kinds,
+        store: &store,
+        registry: None,
+        progress: progress.as_ref(),
+        cancel: &CANCEL,
+        remote: None,
+    };
+    let now = runner.status(Some(&lock), &BTreeSet::new());
+    let now: std::collections::HashMap<&str, &mmots_pipeline::StatusLine> =
+        now.iter().map(|l| (l.id.as_str(), l)).collect();
+    let mut marked = BTreeSet::new();
+    let mut out = std::io::stdout().lock();
     for i in &lock.instances {
+        let current = match now.get(i.id.as_str()) {
+            None => Some("  [not in the spec now]"),
+            Some(l) if l.key.as_deref() != Some(i.key.as_str()) => Some("  [stale: the spec gives another key now]"),
+            Some(_) => None,
+        };
         for (name, f) in &i.outputs {
             let p = root.join("blobs").join(&f.sha256[..2]).join(&f.sha256);
-            println!("{:<40} {:<16} {:>10}  {}", i.id, name, f.size, p.display());
+            let mark = current.or_else(|| (!p.is_file()).then_some("  [not in the store]")).unwrap_or_default();
+            if !mark.is_empty() {
+                marked.insert(i.id.as_str());
+            }
+            let line = writeln!(out, "{:<40} {:<16} {:>10}  {}{mark}", i.id, name, f.size, p.display());
+            // A reader that stops early (`| head`) is not an error.
+            if matches!(&line, Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe) {
+                return Ok(());
+            }
+            line?;
         }
+    }
+    if !marked.is_empty() {
+        eprintln!(
+            "mmots: {} of {} locked instance(s) are not what {} gives now (marked); `mmots status {}` says why",
+            marked.len(),
+            lock.instances.len(),
+            a.spec.display(),
+            a.spec.display()
+        );
     }
     Ok(())
 }
