@@ -21,6 +21,17 @@
 #    (criterion 4 on these games), and among them (or among all, if none is) the one with the
 #    highest unfiltered capture rate summed over the four cells; quick's own wins a tie. The
 #    evaluation seeds decide nothing.
+# Result (2026-12-22, 5 min 00 s beside a CI run): all three are level at 4000 (rule 1;
+# `bc_lambda` 0.5: pursuer 0 +5.3 % between the end points and -3.6 % along the line, pursuer
+# 1 -4.3 % and +3.0 %; 0.25: +9.7 % and -0.1 %, +1.0 % and +8.2 %). On these games (rule 2;
+# capture rates with 1 / 2 / 3 / 4 pursuers, unfiltered, then through the filter):
+#   quick's own (1):  0.50 / 0.74 / 0.84 / 0.90 (sum 2.98); 0.66 / 0.86 / 0.92 / 0.94 (+0.16 with 1)
+#   bc_lambda 0.5:    0.46 / 0.70 / 0.80 / 0.88 (sum 2.84); 0.56 / 0.86 / 0.92 / 0.94 (+0.16 with 2)
+#   bc_lambda 0.25:   0.54 / 0.76 / 0.86 / 0.84 (sum 3.00); 0.56 / 0.86 / 0.90 / 0.92 (at most +0.10)
+# Only `bc_lambda: 0.25` meets criterion 4 on these games, so rule 3 takes it: quick.yaml's
+# CQL is now `bc_lambda: 0.25`. The three sums are within one standard error of a cell's rate
+# (about 0.07) of each other, and the filter's gains differ by 0.06 at most from cell to
+# cell: the rule's choice, not a measured difference in skill.
 # `mmots run experiments/cql-bc-lower.yaml`; `mmots outputs experiments/cql-bc-lower.yaml` names
 # the loss.csv and summary files.
 name: cql-bc-lower
