@@ -17,6 +17,14 @@
 # so criterion 4 holds on seeds 1 and 2 and is missed on seed 0 by 0.01 with 3 pursuers; 0.04-0.88
 # contact ends a game unfiltered, none through the filter. The loss is level at 4000 on seeds 0
 # and 2 and not on seed 1 (-11.4 % and -10.6 % between the end points).
+# Result with `bc_lambda: 0.25` (2026-12-22, 5 min 47 s beside another run; seed 0 from the
+# main job's cache):
+#   seed 0: 0.66 / 0.72 / 0.86 / 0.90; 0.68 / 0.76 / 0.90 / 0.98 (+0.02 / +0.04 / +0.04 / +0.08)
+#   seed 1: 0.70 / 0.80 / 0.96 / 0.98; 0.72 / 0.92 / 0.98 / 0.96 (+0.02 / +0.12 / +0.02 / -0.02)
+#   seed 2: 0.76 / 0.78 / 0.92 / 0.86; 0.74 / 0.88 / 0.90 / 0.92 (-0.02 / +0.10 / -0.02 / +0.06)
+# so criterion 4 holds on all three seeds; 0.04-0.78 contact ends a game unfiltered, none
+# through the filter. The loss is level at 4000 on seed 0 only (seed 1: pursuer 1's line
+# -14.3 %; seed 2: pursuer 0's line +20.8 %, pursuer 1's end points +14.2 %).
 name: cql-bc-seeds
 seed: 0
 stages:

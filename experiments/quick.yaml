@@ -38,7 +38,8 @@
 # its critics at lr 1e-4 (the rate experiments/cql-target.yaml's rule chose); its actor at lr
 # 1e-3 starts with 2000 steps of BC's squared error on the data's actions (`bc_start`,
 # `bc_fit: mse`) and then follows the critics with BC's squared error kept beside them
-# (`bc_lambda: 1`, TD3+BC's form, experiments/cql-bc.yaml's rule), 4000 steps in all
+# (`bc_lambda: 0.25`, TD3+BC's form: experiments/cql-bc.yaml's rule chose 1 over 2.5 and
+# none, experiments/cql-bc-lower.yaml's 0.25 over 0.5 and 1), 4000 steps in all
 # (experiments/cql-mse.yaml's rule chose the warm start, and experiments/cql-mixed.yaml's the
 # budget on the 12-round expert's data: the first at which its loss is level over the last
 # fifth; 3000 steps before, 8000 steps of an actor at 3e-5 with no warm start before that). The `report` stage draws Figs 8
@@ -128,7 +129,7 @@ stages:
   cql-expert:
     kind: offline
     inputs: {data: expert-data}
-    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 1, roles: [pursuer]}
+    params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 0.25, roles: [pursuer]}
   eval-maidt-expert:
     kind: evaluate
     inputs: {scenario: scenario, model: maidt-expert}
