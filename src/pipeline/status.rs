@@ -4,6 +4,21 @@ use std::io::Write;
 
 use super::*;
 
+/// Every instance of `plan`: its key where its inputs are known, cached or not, and why it
+/// would run (against `lock`), computed from the store alone.
+fn status_lines(
+    plan: &Plan,
+    kinds: &mmots_pipeline::Kinds,
+    store: &Store,
+    lock: Option<&Lockfile>,
+    force: &BTreeSet<String>,
+) -> Vec<mmots_pipeline::StatusLine> {
+    let progress = reporter(true);
+    let runner =
+        Runner { plan, kinds, store, registry: None, progress: progress.as_ref(), cancel: &CANCEL, remote: None };
+    runner.status(lock, force)
+}
+
 /// `mmots status` (and `run --dry-run`).
 pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
     let mode = a.numeric.mode()?;
@@ -14,17 +29,7 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
     if let Some(note) = lock.as_ref().and_then(|l| other_machine(l, mode)) {
         println!("{note}");
     }
-    let progress = reporter(true);
-    let runner = Runner {
-        plan: &plan,
-        kinds: &kinds,
-        store: &store,
-        registry: None,
-        progress: progress.as_ref(),
-        cancel: &CANCEL,
-        remote: None,
-    };
-    let lines = runner.status(lock.as_ref(), force);
+    let lines = status_lines(&plan, &kinds, &store, lock.as_ref(), force);
     if a.json {
         for (l, inst) in lines.iter().zip(&plan.instances) {
             let r = &inst.resources;
@@ -218,18 +223,7 @@ pub fn outputs(a: &StatusArgs) -> Result<()> {
     let mode = a.numeric.mode()?;
     let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, None)?;
     let root = Store::resolve_root(a.places.store.as_deref());
-    let store = Store::at(root.clone());
-    let progress = reporter(true);
-    let runner = Runner {
-        plan: &plan,
-        kinds: &kinds,
-        store: &store,
-        registry: None,
-        progress: progress.as_ref(),
-        cancel: &CANCEL,
-        remote: None,
-    };
-    let now = runner.status(Some(&lock), &BTreeSet::new());
+    let now = status_lines(&plan, &kinds, &Store::at(root.clone()), Some(&lock), &BTreeSet::new());
     let now: std::collections::HashMap<&str, &mmots_pipeline::StatusLine> =
         now.iter().map(|l| (l.id.as_str(), l)).collect();
     let mut marked = BTreeSet::new();

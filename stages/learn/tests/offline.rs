@@ -257,9 +257,9 @@ fn cqls_warm_start_brings_the_actor_to_the_data() {
 fn cqls_behaviour_term_keeps_the_actor_near_the_data() {
     // The data's actions scatter around `smooth`, and the reward is the first action: the
     // critics (with a small conservative weight) learn that more of it pays, so an actor that
-    // follows them moves its first action up from the data's. With `bc_lambda` (TD3+BC's form, no warm start) BC's squared error
-    // holds it back: for every seed its mean action stays nearer `smooth` than the actor of
-    // SAC's term alone, and moves up less.
+    // follows them moves its first action up from the data's. With `bc_lambda` (TD3+BC's
+    // form, no warm start) BC's squared error holds it back: for every seed its mean action
+    // stays nearer `smooth` than the actor of SAC's term alone, and moves up less.
     let mut d = data(20, 50, 6, smooth);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for t in &mut d.trajectories {
