@@ -255,18 +255,21 @@ impl Cql {
                 (&alpha * &logp - logp_data).mean(Kind::Float)
             };
             (loss, logp)
-        } else if let Some(lambda) = self.cfg.bc_lambda {
-            // TD3+BC's form: SAC's term over the batch's mean |Q|, plus BC's squared error.
+        } else {
             let out = self.core.actor.forward(&b.obs);
             let (a_new, logp) = squash(&out, self.core.act_dim);
             let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
-            let scale = q_new.abs().mean(Kind::Float).detach().clamp_min(1e-6);
-            let fit = (mean_action(&out, self.core.act_dim) - &b.act).pow_tensor_scalar(2).mean(Kind::Float);
-            ((&alpha * &logp - q_new).mean(Kind::Float) * lambda / scale + fit, logp)
-        } else {
-            let (a_new, logp) = squashed_sample(&self.core.actor, self.core.act_dim, &b.obs);
-            let q_new = self.core.critic.forward(&Tensor::cat(&[&b.obs, &a_new], 1)).amin([0i64].as_slice(), false);
-            ((&alpha * &logp - q_new).mean(Kind::Float), logp)
+            let sac = (&alpha * &logp - &q_new).mean(Kind::Float);
+            let loss = match self.cfg.bc_lambda {
+                None => sac,
+                // TD3+BC's form: SAC's term over the batch's mean |Q|, plus BC's squared error.
+                Some(lambda) => {
+                    let scale = q_new.abs().mean(Kind::Float).detach().clamp_min(1e-6);
+                    let fit = (mean_action(&out, self.core.act_dim) - &b.act).pow_tensor_scalar(2).mean(Kind::Float);
+                    sac * lambda / scale + fit
+                }
+            };
+            (loss, logp)
         };
         self.core.actor_opt.backward_step(&actor_loss);
         self.updates += 1;
