@@ -197,6 +197,21 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             return Err(format!("{name} has no step in the data set").into());
         }
     }
+    let target_returns = match p {
+        OfflineParams::Maidt(m) => vd.data.iter().map(|d| m.target_return.unwrap_or_else(|| d.best_return())).collect(),
+        _ => Vec::new(),
+    };
+    let mut card = OfflineCard {
+        settings: settings.clone(),
+        agents: vd.agents.clone(),
+        obs_dims: vd.data.iter().map(|d| d.obs_dim).collect(),
+        norms: vd.data.iter().map(OfflineData::normaliser).collect(),
+        best_returns: vd.data.iter().map(OfflineData::best_return).collect(),
+        target_returns,
+        data: data_info,
+        extra_data: extra,
+        selection: None,
+    };
     // The vehicles train at once, one thread each (libtorch on one thread in each, its draws
     // seeded per training: `mmots_learn::seeded`), so a stage of two vehicles keeps both
     // cores busy when nothing else runs; each vehicle's bytes are those of training it alone.
@@ -213,7 +228,13 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             g.1 = at;
         }
     };
-    // A vehicle that fails stops the others.
+    // `select`: each vehicle's last candidate kept so far; a thread of its own plays every
+    // candidate before the last as soon as each vehicle has kept it, beside the trainings
+    // (playing draws nothing and reads only the kept files, so the scores are those of
+    // playing after the trainings), and the last after them.
+    let kept_upto = std::sync::Mutex::new(vec![0u32; n]);
+    let kept_more = std::sync::Condvar::new();
+    // A vehicle or the selection that fails stops the others.
     let failed = std::sync::atomic::AtomicBool::new(false);
     let stop = || ctx.cancelled() || failed.load(std::sync::atomic::Ordering::Relaxed);
     let train_one = |i: usize, name: &str, data: &OfflineData| -> Result<LossCurve, String> {
@@ -229,16 +250,38 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
                 let dir = kept.join(step.to_string());
                 std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
                 save(&dir.join(file.file_name().expect("a file name")))?;
+                kept_upto.lock().unwrap_or_else(|e| e.into_inner())[i] = step;
+                kept_more.notify_all();
             }
             advance(i, step as u64, &format!("{name}: step {step}, loss {loss:.4}"));
             Ok(())
         });
         if r.is_err() {
             failed.store(true, std::sync::atomic::Ordering::Relaxed);
+            kept_more.notify_all();
         }
         r
     };
-    let results: Vec<Result<LossCurve, String>> = std::thread::scope(|sc| {
+    let early: Vec<u32> = candidates.iter().copied().filter(|&s| s < steps).collect();
+    let select_early = |games: &crate::pick::SelectionGames| -> Result<Vec<crate::pick::Scored>, String> {
+        let mut scores = Vec::with_capacity(early.len());
+        for &step in &early {
+            let mut upto = kept_upto.lock().unwrap_or_else(|e| e.into_inner());
+            while upto.iter().any(|&s| s < step) {
+                if stop() {
+                    return Err("cancelled".into());
+                }
+                upto = kept_more
+                    .wait_timeout(upto, std::time::Duration::from_millis(200))
+                    .unwrap_or_else(|e| e.into_inner())
+                    .0;
+            }
+            drop(upto);
+            scores.push(play_candidate(step, &kept.join(step.to_string()), games, &card, ctx)?);
+        }
+        Ok(scores)
+    };
+    let (results, early_scores) = std::thread::scope(|sc| {
         let handles: Vec<_> = vd
             .agents
             .iter()
@@ -249,12 +292,29 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
                 sc.spawn(move || train_one(i, name, data))
             })
             .collect();
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("a vehicle's training panicked".into()))).collect()
+        let selection = games.as_ref().map(|(_, g)| {
+            let (select_early, failed, kept_more) = (&select_early, &failed, &kept_more);
+            sc.spawn(move || {
+                let r = select_early(g);
+                if r.is_err() {
+                    failed.store(true, std::sync::atomic::Ordering::Relaxed);
+                    kept_more.notify_all();
+                }
+                r
+            })
+        });
+        let results: Vec<Result<LossCurve, String>> = handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err("a vehicle's training panicked".into())))
+            .collect();
+        let early_scores = selection.map(|h| h.join().unwrap_or_else(|_| Err("the selection panicked".into())));
+        (results, early_scores)
     });
     if ctx.cancelled() {
         return Err("cancelled".into());
     }
-    // The first vehicle's own error, not the "cancelled" it caused in the others.
+    // The first vehicle's own error (or the selection's), not the "cancelled" it caused in the
+    // others.
     let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
     let mut errors = Vec::new();
     for r in results {
@@ -263,6 +323,14 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             Err(e) => errors.push(e),
         }
     }
+    let early_scores = match early_scores {
+        Some(Ok(s)) => Some(s),
+        Some(Err(e)) => {
+            errors.push(e);
+            None
+        }
+        None => None,
+    };
     let first_err = errors.iter().find(|e| *e != "cancelled").or(errors.first()).cloned();
     if let Some(e) = first_err {
         return Err(e.into());
@@ -280,23 +348,10 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         }
         csv.push('\n');
     }
-    let target_returns = match p {
-        OfflineParams::Maidt(m) => vd.data.iter().map(|d| m.target_return.unwrap_or_else(|| d.best_return())).collect(),
-        _ => Vec::new(),
-    };
-    let mut card = OfflineCard {
-        settings,
-        agents: vd.agents.clone(),
-        obs_dims: vd.data.iter().map(|d| d.obs_dim).collect(),
-        norms: vd.data.iter().map(OfflineData::normaliser).collect(),
-        best_returns: vd.data.iter().map(OfflineData::best_return).collect(),
-        target_returns,
-        data: data_info,
-        extra_data: extra,
-        selection: None,
-    };
     if let Some((sel, games)) = &games {
-        card.selection = Some(pick(steps, sel, games, &candidates, &card, &kept, ctx)?);
+        let mut scores = early_scores.expect("the selection ran");
+        scores.push(play_candidate(steps, out, games, &card, ctx)?);
+        card.selection = Some(pick(steps, sel, &candidates, &scores, &card, &kept, ctx)?);
         let _ = std::fs::remove_dir_all(&kept);
     }
     std::fs::write(out.join(offline::LOSS.name), csv).map_err(|e| e.to_string())?;
@@ -306,31 +361,39 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
     Ok(StageOutput::default())
 }
 
-/// `select`: play every candidate (the networks kept every `select.every` steps, and the last
-/// step's in `ctx.out_dir`) in the selection games, write `selection.csv`, and put the best
-/// candidate's networks in `ctx.out_dir`. Ties go to the earlier candidate.
-fn pick(
-    last: u32,
-    sel: &mmots_kinds::maisac::Selection,
+/// `select`: candidate `step`'s networks (in `dir`) played in the selection games.
+fn play_candidate(
+    step: u32,
+    dir: &Path,
     games: &crate::pick::SelectionGames,
-    steps: &[u32],
     card: &OfflineCard,
-    kept: &Path,
     ctx: &StageContext<'_>,
-) -> Result<SelectionCard, String> {
+) -> Result<crate::pick::Scored, String> {
     let algo = card.settings.algo();
     // The kind allows `select` for MAIDT only.
     let policy = mmots_game::policy::PolicyChoice::Maidt;
     let file = |name: &str| format!("{}-{name}.safetensors", algo.name());
-    let mut scores: Vec<crate::pick::Scored> = Vec::with_capacity(steps.len());
-    for &step in steps {
-        let dir = if step == last { ctx.out_dir.to_path_buf() } else { kept.join(step.to_string()) };
-        let files = card.agents.iter().map(|(n, _)| (file(n), dir.join(file(n)))).collect();
-        let model = crate::policy::Model::offline(card.clone(), ctx.instance, files);
-        let s = games.play(std::sync::Arc::new(model), policy, &|| ctx.cancelled())?;
-        ctx.progress.inc(0, &format!("select: step {step}: capture rate {:.2}, reward {:.1}", s.capture, s.reward));
-        scores.push(s);
-    }
+    let files = card.agents.iter().map(|(n, _)| (file(n), dir.join(file(n)))).collect();
+    let model = crate::policy::Model::offline(card.clone(), ctx.instance, files);
+    let s = games.play(std::sync::Arc::new(model), policy, &|| ctx.cancelled())?;
+    ctx.progress.inc(0, &format!("select: step {step}: capture rate {:.2}, reward {:.1}", s.capture, s.reward));
+    Ok(s)
+}
+
+/// `select`: of the candidates `steps` (the networks kept every `select.every` steps, and the
+/// last step's in `ctx.out_dir`) and what each scored in the selection games, write
+/// `selection.csv` and put the best candidate's networks in `ctx.out_dir`. Ties go to the
+/// earlier candidate.
+fn pick(
+    last: u32,
+    sel: &mmots_kinds::maisac::Selection,
+    steps: &[u32],
+    scores: &[crate::pick::Scored],
+    card: &OfflineCard,
+    kept: &Path,
+    ctx: &StageContext<'_>,
+) -> Result<SelectionCard, String> {
+    let file = |name: &str| format!("{}-{name}.safetensors", card.settings.algo().name());
     let mut best = 0;
     for (k, s) in scores.iter().enumerate().skip(1) {
         if sel.score.better((s.capture, s.reward), (scores[best].capture, scores[best].reward)) {
@@ -344,7 +407,7 @@ fn pick(
         }
     }
     let mut csv = String::from("step,selection_capture,selection_reward\n");
-    for (step, s) in steps.iter().zip(&scores) {
+    for (step, s) in steps.iter().zip(scores) {
         let _ = writeln!(csv, "{step},{:.6},{:.6}", s.capture, s.reward);
     }
     std::fs::write(ctx.out_dir.join(offline::SELECTION_CSV.name), csv).map_err(|e| e.to_string())?;
