@@ -81,7 +81,22 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         }
     }
     let st = std::cell::RefCell::new(st);
-    let picker = std::cell::RefCell::new(picker);
+    // `select`: the candidates play their games on a thread of their own, in training order,
+    // while the training goes on (their actors are copies, and playing draws nothing, so the
+    // scores are those of playing them in turn). A checkpoint first waits until every
+    // candidate sent has played, so that it holds the picker's whole state and its expert.
+    let has_picker = picker.is_some();
+    let picker = std::sync::Mutex::new(picker);
+    let played = std::sync::Mutex::new(Played { count: 0, error: None });
+    let played_more = std::sync::Condvar::new();
+    let sent = std::cell::Cell::new(0usize);
+    let wait_played = || -> Result<(), String> {
+        let mut g = played.lock().unwrap_or_else(|e| e.into_inner());
+        while g.count < sent.get() && g.error.is_none() {
+            g = played_more.wait(g).unwrap_or_else(|e| e.into_inner());
+        }
+        g.error.clone().map_or(Ok(()), Err)
+    };
     let save = |prefix: &str, agents: &Learners| -> Result<(), String> {
         for (i, n) in names.iter().enumerate().take(agents.len()) {
             agents.save_actor(i, &out.join(format!("{prefix}-{n}.safetensors"))).map_err(|e| e.to_string())?;
@@ -98,7 +113,8 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
         if snap.episodes_done() >= p.trained_episodes() || (!cancelled && last_checkpoint.elapsed() < every) {
             return Ok(());
         }
-        let pk = picker.borrow();
+        wait_played()?;
+        let pk = picker.lock().unwrap_or_else(|e| e.into_inner());
         ck.write(snap, out, &st.borrow(), pk.as_ref().map(|p| (&p.tried, p.best)))?;
         last_checkpoint = std::time::Instant::now();
         if cancelled {
@@ -109,47 +125,104 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
     if let Some(dir) = &resume {
         eprintln!("[mmots] {}: resuming from the checkpoint {}", ctx.instance, dir.display());
     }
-    train_resumable(
-        &mut env,
-        &mc,
-        run_seed(ctx.seed, p.replicate),
-        resume.as_ref().map(|d| d.join("learn")).as_deref(),
-        filter.as_mut().map(|f| f as &mut dyn Shield),
-        round_end,
-        |rec, agents| {
-            let mut st = st.borrow_mut();
-            let (sps, ups) = rate.episode(rec.steps);
-            let pr = history_row(&mut st.csv, rec, np);
-            let record = st.best.is_none_or(|(_, b)| pr > b);
-            if record {
-                st.best = Some((rec.episode, pr));
-            }
-            match picker.borrow_mut().as_mut() {
-                None if record && !stopped => save("expert", agents)?,
-                None => {}
-                Some(pk) => {
-                    let candidate = record || (rec.episode + 1) % pk.sel.every == 0;
-                    if candidate && pk.try_candidate(rec.episode, pr, agents, np.min(agents.len()))? {
-                        save("expert", agents)?;
-                    }
+    let (to_picker, candidates) = std::sync::mpsc::channel::<Candidate>();
+    // Closed once the training returns (or unwinds), which ends the selection's thread.
+    let to_picker = std::cell::RefCell::new(Some(to_picker));
+    // `stop: suboptimal` has no picker, and so no candidate.
+    let every_candidate = p.select.as_ref().filter(|_| has_picker).map(|sel| sel.every);
+    let after = |rec: &mmots_learn::maisac::EpisodeRecord, agents: &Learners| -> Result<(), String> {
+        let mut st = st.borrow_mut();
+        let (sps, ups) = rate.episode(rec.steps);
+        let pr = history_row(&mut st.csv, rec, np);
+        let record = st.best.is_none_or(|(_, b)| pr > b);
+        if record {
+            st.best = Some((rec.episode, pr));
+        }
+        match every_candidate {
+            None if record && !stopped => save("expert", agents)?,
+            None => {}
+            Some(every) => {
+                if let Some(e) = &played.lock().unwrap_or_else(|e| e.into_inner()).error {
+                    return Err(e.clone());
+                }
+                if record || (rec.episode + 1).is_multiple_of(every) {
+                    let actors = (0..agents.len()).map(|i| agents.actor(i)).collect::<Result<Vec<_>, _>>();
+                    let actors = actors.map_err(|e| e.to_string())?;
+                    to_picker
+                        .borrow()
+                        .as_ref()
+                        .expect("open while the training runs")
+                        .send(Candidate { episode: rec.episode, reward: pr, actors, pursuers: np.min(agents.len()) })
+                        .map_err(|_| "the selection's thread stopped".to_string())?;
+                    sent.set(sent.get() + 1);
                 }
             }
-            if rec.episode == sub_ep {
-                st.sub = Some((rec.episode, pr));
-                save("suboptimal", agents)?;
-            }
-            ctx.progress.inc(
-                1,
-                &format!(
-                    "episode {}: pursuer reward {pr:.1}; so far {sps:.0} steps/s, {ups:.0} updates/s",
-                    rec.episode
-                ),
-            );
-            Ok(())
-        },
-    )?;
+        }
+        if rec.episode == sub_ep {
+            st.sub = Some((rec.episode, pr));
+            save("suboptimal", agents)?;
+        }
+        ctx.progress.inc(
+            1,
+            &format!("episode {}: pursuer reward {pr:.1}; so far {sps:.0} steps/s, {ups:.0} updates/s", rec.episode),
+        );
+        Ok(())
+    };
+    let save_expert = |actors: &[mmots_learn::sac::Actor]| -> Result<(), String> {
+        for (a, n) in actors.iter().zip(&names) {
+            a.save(&out.join(format!("expert-{n}.safetensors"))).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    };
+    let trained = std::thread::scope(|sc| {
+        if has_picker {
+            let (picker, played, played_more, save_expert) = (&picker, &played, &played_more, &save_expert);
+            sc.spawn(move || {
+                // A panic here still wakes a checkpoint that waits on the selection.
+                let _woken = WakeOnPanic(played, played_more);
+                for c in candidates {
+                    let failed = played.lock().unwrap_or_else(|e| e.into_inner()).error.is_some();
+                    let r = if failed {
+                        Ok(())
+                    } else {
+                        let mut pk = picker.lock().unwrap_or_else(|e| e.into_inner());
+                        let pk = pk.as_mut().expect("a picker with select");
+                        pk.try_candidate(c.episode, c.reward, &c.actors[..c.pursuers]).and_then(|better| {
+                            if better {
+                                save_expert(&c.actors)
+                            } else {
+                                Ok(())
+                            }
+                        })
+                    };
+                    let mut g = played.lock().unwrap_or_else(|e| e.into_inner());
+                    g.count += 1;
+                    if let Err(e) = r {
+                        g.error.get_or_insert(e);
+                    }
+                    played_more.notify_all();
+                }
+            });
+        } else {
+            drop(candidates);
+        }
+        let _close = CloseOnDrop(&to_picker);
+        train_resumable(
+            &mut env,
+            &mc,
+            run_seed(ctx.seed, p.replicate),
+            resume.as_ref().map(|d| d.join("learn")).as_deref(),
+            filter.as_mut().map(|f| f as &mut dyn Shield),
+            round_end,
+            after,
+        )
+    });
+    trained?;
+    if let Some(e) = played.into_inner().unwrap_or_else(|e| e.into_inner()).error {
+        return Err(e.into());
+    }
     let Kept { best, sub, csv } = st.into_inner();
-    let picker = picker.into_inner();
+    let picker = picker.into_inner().unwrap_or_else(|e| e.into_inner());
     let (expert, selection) = match picker {
         None if stopped => (None, None),
         None => (Some(best.expect("at least one episode")), None),
@@ -179,7 +252,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
 
 /// Environment steps and SAC updates per second of training so far, for the progress line:
 /// `utd` updates per learning vehicle per game step once the warm-up is over. Wall-clock time
-/// (the selection's games included); it reaches no artifact.
+/// (the selection plays its games beside the training); it reaches no artifact.
 struct UpdateRate {
     warmup: usize,
     learners: usize,
@@ -292,4 +365,42 @@ fn training_env(
     cfg.validate().map_err(|e| e.to_string())?;
     let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;
     Ok((cfg, env))
+}
+
+/// A candidate of `select` on its way to the selection's thread: its training episode and
+/// reward, and a copy of every learner's actor (the first `pursuers` of them play).
+struct Candidate {
+    episode: u32,
+    reward: f64,
+    actors: Vec<mmots_learn::sac::Actor>,
+    pursuers: usize,
+}
+
+/// The selection thread's count of candidates played, and its first error.
+struct Played {
+    count: usize,
+    error: Option<String>,
+}
+
+/// Sets the selection's error and wakes whoever waits on it when its thread panics.
+struct WakeOnPanic<'a>(&'a std::sync::Mutex<Played>, &'a std::sync::Condvar);
+
+impl Drop for WakeOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+            g.error.get_or_insert_with(|| "the selection's thread panicked".into());
+            self.1.notify_all();
+        }
+    }
+}
+
+/// Empties its cell when dropped: the selection's channel closes when the training returns or
+/// unwinds.
+struct CloseOnDrop<'a, T>(&'a std::cell::RefCell<Option<T>>);
+
+impl<T> Drop for CloseOnDrop<'_, T> {
+    fn drop(&mut self) {
+        self.0.borrow_mut().take();
+    }
 }

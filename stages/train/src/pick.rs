@@ -3,7 +3,8 @@
 //! (game i: the stage seed + [`SELECTION_SEED_OFFSET`] + i, the same for every candidate and
 //! every number of pursuers), apart from the rollouts' (from 0) and the evaluations' (from
 //! 1 000 000). MAISAC's expert is picked in them by `Picker` as the training goes, an offline
-//! stage's model after its training (`offline::run_offline`) with [`SelectionGames::play`].
+//! stage's model among the networks it kept (`offline::run_offline`) with
+//! [`SelectionGames::play`]; both play on a thread of their own beside the training.
 
 use std::sync::Arc;
 
@@ -12,7 +13,6 @@ use mmots_game::policy::{PolicyChoice, PolicySet, TrainedModel};
 use std::fmt::Write;
 
 use mmots_kinds::maisac::{Score, Selection, SELECTION_SEED_OFFSET};
-use mmots_learn::maisac::Learners;
 use mmots_pipeline::{StageContext, StageError};
 use mmots_sim::{Env, ScenarioConfig};
 
@@ -196,11 +196,9 @@ impl<'s> Picker<'s> {
         &mut self,
         episode: u32,
         training_reward: f64,
-        learners: &Learners,
-        trained_pursuers: usize,
+        actors: &[mmots_learn::sac::Actor],
     ) -> Result<bool, String> {
-        let actors: Vec<mmots_learn::sac::Actor> =
-            (0..trained_pursuers).map(|i| learners.actor(i)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+        let trained_pursuers = actors.len();
         let mut total = 0.0;
         let mut captured = 0u32;
         for (env, evader) in self.games.iter_mut() {
