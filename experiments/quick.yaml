@@ -12,7 +12,8 @@
 #   everything is evaluated with 1 to 4 pursuers (pursuer k uses the model of trained pursuer
 #   k mod 2) against the scripted evader in 50 games a cell (the capture rates' Wilson
 #   intervals are in the report), in the simple and the complex scenario, with the safety
-#   filter, and in 2000-step games where the evader respawns after each capture (`long`).
+#   filter, and in 2000-step games where the evader respawns after each capture (`long`;
+#   MAIDT, BC and CQL there with and without the filter).
 # The training levers (docs/model.md, "Training levers"; experiments/levers.yaml measures
 # them one at a time; experiments/safety.yaml the vortex observation and what followed it):
 # every vehicle observes eq 14, 15 more entries and the nearest vortex's danger region
@@ -210,6 +211,20 @@ stages:
     kind: evaluate
     inputs: {scenario: long, model: cql-expert}
     params: {episodes: 10, policy: cql, evader_policy: scripted, max_steps: 2000}
+  # Fig 13's long games through the safety filter, as the filter's short games
+  # (eval-*-filter) are: the offline learners alone pay contact and current there.
+  eval-maidt-expert-long-filter:
+    kind: evaluate
+    inputs: {scenario: long, model: maidt-expert}
+    params: {episodes: 10, policy: maidt, label: maidt (expert data), evader_policy: scripted, max_steps: 2000, filter: true}
+  eval-bc-expert-long-filter:
+    kind: evaluate
+    inputs: {scenario: long, model: bc-expert}
+    params: {episodes: 10, policy: bc, evader_policy: scripted, max_steps: 2000, filter: true}
+  eval-cql-expert-long-filter:
+    kind: evaluate
+    inputs: {scenario: long, model: cql-expert}
+    params: {episodes: 10, policy: cql, evader_policy: scripted, max_steps: 2000, filter: true}
   eval-expert-long:
     kind: evaluate
     inputs: {scenario: long, model: distill}
@@ -241,7 +256,8 @@ stages:
       losses: [maidt-expert, maidt-suboptimal, bc-expert, cql-expert]
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
               eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-expert-undistilled, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
-              eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long, eval-expert-long, eval-scripted-long]
+              eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long,
+              eval-maidt-expert-long-filter, eval-bc-expert-long-filter, eval-cql-expert-long-filter, eval-expert-long, eval-scripted-long]
       tracks: [tracks-expert, tracks-suboptimal, tracks-expert-complex, tracks-suboptimal-complex]
     params:
       title: "Quick profile: the MMOTS chain"
@@ -254,7 +270,8 @@ stages:
     inputs:
       evals: [eval-maidt-expert, eval-maidt-suboptimal, eval-bc-expert, eval-cql-expert, eval-maidt-expert-filter,
               eval-bc-expert-filter, eval-cql-expert-filter, eval-expert, eval-expert-undistilled, eval-suboptimal, eval-scripted, eval-random, eval-maidt-expert-complex, eval-scripted-complex,
-              eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long, eval-expert-long, eval-scripted-long]
+              eval-expert-training, eval-random-training, eval-maidt-expert-long, eval-bc-expert-long, eval-cql-expert-long,
+              eval-maidt-expert-long-filter, eval-bc-expert-long-filter, eval-cql-expert-long-filter, eval-expert-long, eval-scripted-long]
 sweeps:
   stages.eval-maidt-expert.params.pursuers: [1, 2, 3, 4]
   stages.eval-maidt-suboptimal.params.pursuers: [1, 2, 3, 4]
@@ -273,6 +290,9 @@ sweeps:
   stages.eval-maidt-expert-long.params.pursuers: [1, 2, 3, 4]
   stages.eval-bc-expert-long.params.pursuers: [1, 2, 3, 4]
   stages.eval-cql-expert-long.params.pursuers: [1, 2, 3, 4]
+  stages.eval-maidt-expert-long-filter.params.pursuers: [1, 2, 3, 4]
+  stages.eval-bc-expert-long-filter.params.pursuers: [1, 2, 3, 4]
+  stages.eval-cql-expert-long-filter.params.pursuers: [1, 2, 3, 4]
   stages.eval-expert-long.params.pursuers: [1, 2, 3, 4]
   stages.eval-scripted-long.params.pursuers: [1, 2, 3, 4]
 profiles:
@@ -370,6 +390,12 @@ profiles:
     stages.eval-bc-expert-long.params.max_steps: 6000
     stages.eval-cql-expert-long.params.episodes: 140
     stages.eval-cql-expert-long.params.max_steps: 6000
+    stages.eval-maidt-expert-long-filter.params.episodes: 140
+    stages.eval-maidt-expert-long-filter.params.max_steps: 6000
+    stages.eval-bc-expert-long-filter.params.episodes: 140
+    stages.eval-bc-expert-long-filter.params.max_steps: 6000
+    stages.eval-cql-expert-long-filter.params.episodes: 140
+    stages.eval-cql-expert-long-filter.params.max_steps: 6000
     stages.eval-expert-long.params.episodes: 140
     stages.eval-expert-long.params.max_steps: 6000
     stages.eval-scripted-long.params.episodes: 140
