@@ -258,8 +258,11 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         });
         if r.is_err() {
             failed.store(true, std::sync::atomic::Ordering::Relaxed);
-            kept_more.notify_all();
         }
+        // Done: the selection waits on this vehicle no more (a candidate it did not keep is
+        // then a missing file, an error, rather than a wait without end).
+        kept_upto.lock().unwrap_or_else(|e| e.into_inner())[i] = u32::MAX;
+        kept_more.notify_all();
         r
     };
     let early: Vec<u32> = candidates.iter().copied().filter(|&s| s < steps).collect();
