@@ -152,7 +152,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
                         .borrow()
                         .as_ref()
                         .expect("open while the training runs")
-                        .send(Candidate { episode: rec.episode, reward: pr, actors, pursuers: np.min(agents.len()) })
+                        .send(Candidate { episode: rec.episode, reward: pr, actors })
                         .map_err(|_| "the selection's thread stopped".to_string())?;
                     sent.set(sent.get() + 1);
                 }
@@ -187,7 +187,7 @@ pub fn run_maisac(p: &MaisacParams, ctx: &StageContext<'_>) -> Result<StageOutpu
                     } else {
                         let mut pk = picker.lock().unwrap_or_else(|e| e.into_inner());
                         let pk = pk.as_mut().expect("a picker with select");
-                        pk.try_candidate(c.episode, c.reward, &c.actors[..c.pursuers]).and_then(|better| {
+                        pk.try_candidate(c.episode, c.reward, &c.actors[..np.min(learners)]).and_then(|better| {
                             if better {
                                 save_expert(&c.actors)
                             } else {
@@ -368,12 +368,11 @@ fn training_env(
 }
 
 /// A candidate of `select` on its way to the selection's thread: its training episode and
-/// reward, and a copy of every learner's actor (the first `pursuers` of them play).
+/// reward, and a copy of every learner's actor (the pursuers' play).
 struct Candidate {
     episode: u32,
     reward: f64,
     actors: Vec<mmots_learn::sac::Actor>,
-    pursuers: usize,
 }
 
 /// The selection thread's count of candidates played, and its first error.
