@@ -1,5 +1,13 @@
 //! `mmots`: the command line of the multi-AUV pursuit-evasion project.
 
+/// `println!` for the command line's output: a reader that has gone (`mmots ... | head -1`)
+/// ends the command quietly, with status 0, instead of the panic `println!` gives.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::say_line(format_args!($($arg)*))
+    };
+}
+
 mod pipeline;
 mod share;
 mod sim;
@@ -43,6 +51,20 @@ enum Command {
     /// Named remotes (S3-compatible storage or a folder) for data sets and the artifact cache.
     #[command(subcommand)]
     Remote(share::RemoteCmd),
+}
+
+/// Write one line to stdout; see [`say!`].
+pub(crate) fn say_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_fmt(line).and_then(|()| out.write_all(b"\n")) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        Err(e) => {
+            eprintln!("error: writing to stdout: {e}");
+            std::process::exit(1)
+        }
+    }
 }
 
 fn main() -> std::process::ExitCode {

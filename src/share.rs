@@ -57,11 +57,11 @@ pub fn remote_cmd(c: &RemoteCmd) -> Result<()> {
                 .add(name, RemoteSpec { url: url.clone(), endpoint: endpoint.clone(), region: region.clone() })
                 .map_err(anyhow::Error::msg)?;
             remotes.write(&path)?;
-            println!("remote {name}: {url} (in {})", path.display());
+            say!("remote {name}: {url} (in {})", path.display());
         }
         RemoteCmd::List => {
             if remotes.remotes.is_empty() {
-                println!("no remotes in {}", path.display());
+                say!("no remotes in {}", path.display());
             }
             for (name, s) in &remotes.remotes {
                 let mut extra = String::new();
@@ -71,7 +71,7 @@ pub fn remote_cmd(c: &RemoteCmd) -> Result<()> {
                 if let Some(r) = &s.region {
                     extra.push_str(&format!("  region {r}"));
                 }
-                println!("{name:<16} {}{extra}", s.url);
+                say!("{name:<16} {}{extra}", s.url);
             }
         }
         RemoteCmd::Remove { name } => {
@@ -79,7 +79,7 @@ pub fn remote_cmd(c: &RemoteCmd) -> Result<()> {
                 bail!("{}: no remote named '{name}'", path.display());
             }
             remotes.write(&path)?;
-            println!("removed remote {name}");
+            say!("removed remote {name}");
         }
     }
     Ok(())
@@ -108,14 +108,7 @@ fn say(m: &datasets::Moved, r: &Remote, dry_run: bool, push: bool) {
         (false, false) => ("<-", "received", "already here", "registered", "already registered here"),
     };
     let state = if m.published { done } else { had };
-    println!(
-        "{} {dir} {}: {verb} {} file(s), {} ({} {other}); {state}",
-        m.id,
-        r.label(),
-        m.files,
-        mib(m.bytes),
-        m.present
-    );
+    say!("{} {dir} {}: {verb} {} file(s), {} ({} {other}); {state}", m.id, r.label(), m.files, mib(m.bytes), m.present);
 }
 
 /// `mmots datasets push`.
@@ -144,12 +137,12 @@ pub fn list_remote(remote: &str) -> Result<()> {
     let r = open_remote(remote)?;
     let all = datasets::list(&r)?;
     if all.is_empty() {
-        println!("no data sets on {}", r.label());
+        say!("no data sets on {}", r.label());
     }
     for l in all {
         let m = &l.manifest;
         let bytes: u64 = m.files.iter().map(|f| f.size).sum();
-        println!("{:<28} {} rows, {} episodes, {}, content {}", m.id, m.rows, m.episodes, mib(bytes), &l.content[..12]);
+        say!("{:<28} {} rows, {} episodes, {}, content {}", m.id, m.rows, m.episodes, mib(bytes), &l.content[..12]);
     }
     Ok(())
 }
@@ -194,9 +187,9 @@ pub fn export_minari(reference: &str, dir: &Path, store: &Store, reg: &Registry)
     let written = mmots_traj::minari::export(&store.blob_path(&f.sha256), dir, &m.name, m.version, &manifest, &extra)
         .with_context(|| format!("exporting {} as Minari data sets", m.id))?;
     for w in &written {
-        println!("{}: {} episodes, {} steps in {}", w.id, w.episodes, w.steps, w.dir.display());
+        say!("{}: {} episodes, {} steps in {}", w.id, w.episodes, w.steps, w.dir.display());
     }
-    println!(
+    say!(
         "load with: MINARI_DATASETS_PATH={} python -c 'import minari; d = minari.load_dataset(\"{}\"); print(d.total_episodes)'",
         dir.display(),
         written.first().map_or(String::new(), |w| w.id.clone())
@@ -240,7 +233,7 @@ pub fn import_minari(dir: &Path, store: &Store, reg: &Registry) -> Result<()> {
     })();
     let _ = std::fs::remove_dir_all(&tmp);
     let (m, new, ids) = result?;
-    println!("imported {} from {}{}", m.id, ids.join(", "), if new { "" } else { " (already registered)" });
+    say!("imported {} from {}{}", m.id, ids.join(", "), if new { "" } else { " (already registered)" });
     Ok(())
 }
 
@@ -279,7 +272,7 @@ pub fn push_plan(plan: &Plan, kinds: &mmots_pipeline::Kinds, store: &Store, r: &
         }
     }
     let verb = if dry_run { "would push" } else { "pushed" };
-    println!(
+    say!(
         "{}: {verb} {n} artifact(s), {files} file(s), {} to {}; {} already there; {missing} not in the store",
         plan.name,
         mib(bytes),
@@ -312,7 +305,7 @@ pub fn pull_plan(plan: &Plan, kinds: &mmots_pipeline::Kinds, store: &Store, r: &
     }
     let missing = ms.iter().filter(|m| m.is_none()).count();
     let verb = if dry_run { "would fetch" } else { "fetched" };
-    println!(
+    say!(
         "{}: {verb} {n} artifact(s), {files} file(s), {} from {}; {here} already here; {missing} on neither",
         plan.name,
         mib(bytes),

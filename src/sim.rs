@@ -142,7 +142,7 @@ struct RoleStats {
 /// `mmots scenario`: print the resolved scenario.
 pub fn show_scenario(a: &ScenarioArgs) -> Result<()> {
     let c = a.build()?;
-    println!("{}", serde_json::to_string_pretty(&c)?);
+    say!("{}", serde_json::to_string_pretty(&c)?);
     Ok(())
 }
 
@@ -262,7 +262,7 @@ fn print_summary(
     rows: u64,
     secs: f64,
 ) {
-    println!(
+    say!(
         "scenario {} (stage {}, {} pursuer(s), {} evader(s), {:?} dynamics), r_c = {:.1} m",
         cfg.name,
         cfg.stage,
@@ -271,8 +271,8 @@ fn print_summary(
         cfg.dynamics.mode,
         env.detection_radius()
     );
-    println!("{} episode(s) from seed {}: {} rows -> {} ({:.2} s)", a.episodes, a.seed, rows, a.out.display(), secs);
-    println!(
+    say!("{} episode(s) from seed {}: {} rows -> {} ({:.2} s)", a.episodes, a.seed, rows, a.out.display(), secs);
+    say!(
         "{:<8} {:>8} {:>14} {:>16} {:>9} {:>11} {:>9} {:>15} {:>13}",
         "role",
         "vehicles",
@@ -285,7 +285,7 @@ fn print_summary(
         "vortex ends"
     );
     for (name, s) in ["pursuer", "evader"].iter().zip(stats) {
-        println!(
+        say!(
             "{:<8} {:>8} {:>14.2} {:>16.2} {:>9} {:>11} {:>9} {:>15} {:>13}",
             name,
             s.vehicles,
@@ -306,7 +306,7 @@ fn print_summary(
     }
     let reasons: Vec<String> = by_reason.iter().map(|(k, v)| format!("{k}: {v}")).collect();
     let steps: u64 = ends.iter().map(|e| e.1 as u64).sum();
-    println!(
+    say!(
         "vehicle episode ends: {}; mean episode length {:.1} steps",
         reasons.join(", "),
         steps as f64 / ends.len() as f64

@@ -245,3 +245,27 @@ fn every_subcommand_has_help() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["vortices"].as_array().unwrap().len(), 4);
 }
+
+/// A command whose reader has gone (`mmots ... | head -1`) ends quietly: exit 0, no panic.
+/// The pipe's read end is closed before the command starts, so its first line meets a
+/// closed pipe every time.
+#[test]
+fn a_closed_stdout_ends_a_command_quietly() {
+    for args in [&["scenario", "--scenario", "simple"][..], &["datasets", "list"][..], &["--help"][..]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let dir = std::env::temp_dir().join(format!("mmots-pipe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_mmots"))
+            .current_dir(&dir)
+            .args(args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(matches!(o.status.code(), Some(0) | Some(141)), "{args:?}: {:?} {err}", o.status);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -9,12 +9,13 @@ pub enum Error {
     #[error("{0}")]
     Spec(#[from] SpecError),
     /// File-system trouble, with the path.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file or folder concerned.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (written into the message, and so not a `source`: a chain printed whole
+        /// would say it twice).
+        cause: std::io::Error,
     },
     /// A store entry, lockfile or manifest that cannot be read.
     #[error("{path}: {message}")]
@@ -74,5 +75,5 @@ fn location(file: &str, line: Option<usize>, column: Option<usize>) -> String {
 
 pub(crate) fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Error {
     let path = path.into();
-    move |source| Error::Io { path, source }
+    move |cause| Error::Io { path, cause }
 }

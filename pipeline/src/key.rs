@@ -111,15 +111,24 @@ impl KeyMaterial {
 }
 
 fn diff_values(path: &str, old: &Value, new: &Value, out: &mut Vec<String>) {
+    diff_present(path, Some(old), Some(new), out)
+}
+
+/// `diff_values` where a side may lack the field: a field left out and one written as `null`
+/// give other keys, so they are told apart (`absent`).
+fn diff_present(path: &str, old: Option<&Value>, new: Option<&Value>, out: &mut Vec<String>) {
     match (old, new) {
-        (Value::Object(a), Value::Object(b)) => {
+        (Some(Value::Object(a)), Some(Value::Object(b))) => {
             let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
             for k in keys {
                 let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
-                diff_values(&p, a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null), out);
+                diff_present(&p, a.get(k), b.get(k), out);
             }
         }
-        (a, b) if a != b => out.push(format!("{path} {a} -> {b}")),
+        (a, b) if a != b => {
+            let show = |v: Option<&Value>| v.map_or_else(|| "absent".to_string(), Value::to_string);
+            out.push(format!("{path} {} -> {}", show(a), show(b)))
+        }
         _ => {}
     }
 }

@@ -26,7 +26,9 @@ pub use lockfile::Lockfile;
 pub use plan::{plan, Instance, Plan};
 pub use progress::{reporter, Progress, StageProgress};
 pub use registry::{DatasetManifest, Registry};
-pub use run::{InstanceReport, Outcome, RunOptions, RunReport, Runner, SecondStore, StatusLine, Verdict, VerifyLine};
+pub use run::{
+    InstanceReport, KeyVerdict, Outcome, RunOptions, RunReport, Runner, SecondStore, StatusLine, Verdict, VerifyLine,
+};
 pub use spec::{Spec, SpecFile};
 pub use stage::{
     check_outputs, DatasetOut, InputArtifact, InputSpec, Kinds, OutputSpec, ParamError, Publish, StageContext,

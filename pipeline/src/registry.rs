@@ -126,7 +126,7 @@ impl Registry {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 Ok(Index { format: DATASET_FORMAT, ..Index::default() })
             }
-            Err(e) => Err(Error::Io { path: p, source: e }),
+            Err(e) => Err(Error::Io { path: p, cause: e }),
         }
     }
 
@@ -269,6 +269,34 @@ impl Registry {
         let m: DatasetManifest =
             serde_json::from_slice(&b).map_err(|e| Error::Corrupt { path: mp.clone(), message: e.to_string() })?;
         self.import_manifest(store, m, dir)
+    }
+
+    /// Import what `export` wrote: `dir` is either one data set's folder (its `manifest.json`
+    /// and files), or the folder `export` was given, whose `NAME-vN` folders are imported one
+    /// after another in name order. Each import is whole or nothing (see [`Registry::import`]);
+    /// one that fails stops the rest, and those before it stay registered.
+    pub fn import_dir(&self, store: &Store, dir: &Path) -> Result<Vec<(DatasetManifest, bool)>> {
+        if dir.join("manifest.json").is_file() {
+            return Ok(vec![self.import(store, dir)?]);
+        }
+        let entries = fs::read_dir(dir).map_err(io(dir))?;
+        let mut found = Vec::new();
+        for e in entries {
+            let p = e.map_err(io(dir))?.path();
+            if p.join("manifest.json").is_file() {
+                found.push(p);
+            }
+        }
+        if found.is_empty() {
+            return Err(Error::Corrupt {
+                path: dir.into(),
+                message: "no manifest.json here, and no folder with one (`mmots datasets export NAME DIR` writes \
+                          DIR/NAME-vN/manifest.json and the files beside it)"
+                    .into(),
+            });
+        }
+        found.sort();
+        found.iter().map(|p| self.import(store, p)).collect()
     }
 
     /// Import the data set `m` whose files are in `dir` under their names: every file's hash

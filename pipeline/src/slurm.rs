@@ -300,7 +300,7 @@ pub fn read_record(store: &Store, run: &str) -> Result<Option<RunRecord>> {
             .map(Some)
             .map_err(|e| Error::Corrupt { path: p, message: format!("not a run record: {e}") }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(Error::Io { path: p, source: e }),
+        Err(e) => Err(Error::Io { path: p, cause: e }),
     }
 }
 

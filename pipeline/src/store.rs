@@ -267,7 +267,7 @@ impl Store {
                 .map(Some)
                 .map_err(|e| Error::Corrupt { path: p, message: format!("not a manifest: {e}") }),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(Error::Io { path: p, source: e }),
+            Err(e) => Err(Error::Io { path: p, cause: e }),
         }
     }
 
@@ -340,7 +340,7 @@ impl Store {
         match fs::read(&p) {
             Ok(b) => serde_json::from_slice(&b).map_err(|e| Error::Corrupt { path: p, message: e.to_string() }),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Roots::default()),
-            Err(e) => Err(Error::Io { path: p, source: e }),
+            Err(e) => Err(Error::Io { path: p, cause: e }),
         }
     }
 

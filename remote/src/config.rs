@@ -80,7 +80,7 @@ impl Remotes {
         let text = match std::fs::read_to_string(path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Self::default()),
-            Err(e) => return Err(Error::Io { path: path.to_path_buf(), source: e }),
+            Err(e) => return Err(Error::Io { path: path.to_path_buf(), cause: e }),
         };
         let r: Remotes = serde_yaml::from_str(&text).map_err(|e| {
             let msg = e.to_string();

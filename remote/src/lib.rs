@@ -63,12 +63,13 @@ pub enum Error {
     #[error(transparent)]
     Pipeline(#[from] mmots_pipeline::Error),
     /// Local file-system trouble, with the path.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file concerned.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (written into the message, and so not a `source`: a chain printed whole
+        /// would say it twice).
+        cause: std::io::Error,
     },
 }
 
@@ -326,7 +327,7 @@ impl Remote {
             None => {}
         }
         if size <= MULTIPART_BYTES {
-            let bytes = std::fs::read(file).map_err(|source| Error::Io { path: file.to_path_buf(), source })?;
+            let bytes = std::fs::read(file).map_err(|cause| Error::Io { path: file.to_path_buf(), cause })?;
             return Ok(self.create(&rel, Bytes::from(bytes))? == Created::Written);
         }
         let p = self.path(&rel);
@@ -359,7 +360,7 @@ impl Remote {
     pub fn get_blob(&self, sha: &str, size: u64, dest: &Path) -> Result<()> {
         let rel = blob_rel(sha);
         let p = self.path(&rel);
-        let io = |source| Error::Io { path: dest.to_path_buf(), source };
+        let io = |cause| Error::Io { path: dest.to_path_buf(), cause };
         let mut f = std::fs::File::create(dest).map_err(io)?;
         let mut h = Sha256::new();
         let mut n = 0u64;

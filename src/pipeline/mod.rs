@@ -155,6 +155,11 @@ pub struct VerifyArgs {
     /// Recompute only this instance (its inputs from the store, or recomputed first).
     #[arg(long, conflicts_with = "sample")]
     pub only: Option<String>,
+    /// Recompute no instance: only every key, from the lockfile's output digests of its
+    /// inputs, against the locked one (whether a change of the code moved a key; no store is
+    /// read, no worker started in the reproducible mode).
+    #[arg(long, conflicts_with_all = ["only", "sample"])]
+    pub keys: bool,
     /// Recompute N instances drawn from the lockfile (the same N for the same --sample-seed).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub sample: Option<u32>,
@@ -296,8 +301,8 @@ pub enum DatasetsCmd {
     /// Import a folder written by export; every hash is checked first (`--format minari`: the
     /// Minari data sets of one export, rebuilt into the exported file byte for byte).
     Import {
-        /// Folder with manifest.json and the files (with --format minari: the export's folder,
-        /// or one of its data sets).
+        /// The folder export was given (every data set in it), or one data set's folder
+        /// (its manifest.json and files); with --format minari likewise.
         dir: PathBuf,
         /// folder or minari.
         #[arg(long, value_enum, default_value = "folder")]

@@ -191,10 +191,10 @@ pub(crate) fn finish(
                 Outcome::Fetched => "fetched from the remote".to_string(),
                 Outcome::NotSelected => continue,
             };
-            println!("{}  {:<40} {what}", short(&i.key), i.id);
+            say!("{}  {:<40} {what}", short(&i.key), i.id);
         }
         for (id, new) in &report.datasets {
-            println!("dataset {id}{}", if *new { " (new version)" } else { "" });
+            say!("dataset {id}{}", if *new { " (new version)" } else { "" });
         }
         let lock_note =
             if publish { format!("lockfile {}", lock.display()) } else { "no lockfile written (--only)".to_string() };
@@ -203,7 +203,7 @@ pub(crate) fn finish(
         } else {
             String::new()
         };
-        println!(
+        say!(
             "{} ran, {} cached, {from_remote}{} failed in {:.2} s; {lock_note}",
             report.ran(),
             report.cached(),
@@ -218,11 +218,7 @@ pub(crate) fn finish(
             };
             if let Publish::Print(file) = kind.publish() {
                 if let Some(f) = m.outputs.get(file) {
-                    println!(
-                        "\n{}:\n{}",
-                        i.id,
-                        std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default()
-                    );
+                    say!("\n{}:\n{}", i.id, std::fs::read_to_string(store.blob_path(&f.sha256)).unwrap_or_default());
                 }
             }
         }
@@ -369,10 +365,10 @@ pub(crate) fn run_slurm(
             if a.detach {
                 for (inst, o) in l.plan.instances.iter().zip(&outcomes) {
                     if let SlurmOutcome::Submitted(job) = o {
-                        println!("{:<40} slurm job {job}", inst.id);
+                        say!("{:<40} slurm job {job}", inst.id);
                     }
                 }
-                println!(
+                say!(
                     "{}: submitted; `mmots status {}` shows the jobs, `mmots run {} --executor slurm` waits for them and \
                      writes the lockfile, `mmots cancel {}` cancels them",
                     l.plan.name,
@@ -431,7 +427,7 @@ pub fn cancel(a: &StatusArgs) -> Result<()> {
         .map(|j| j.id)
         .collect();
     slurm::Sbatch.cancel(&live, Some(&run)).map_err(anyhow::Error::msg)?;
-    println!("cancelled {} job(s) of {run}", live.len());
+    say!("cancelled {} job(s) of {run}", live.len());
     Ok(())
 }
 
@@ -479,7 +475,7 @@ pub(crate) fn publish_reports(
         std::fs::rename(&tmp, &dest).with_context(|| format!("{}", dest.display()))?;
         let _ = std::fs::remove_dir_all(&old);
         if !quiet {
-            println!("report {id}: {}", dest.join(entry).display());
+            say!("report {id}: {}", dest.join(entry).display());
         }
     }
     Ok(())

@@ -1,7 +1,5 @@
 //! `mmots status`, `outputs`, `numeric` and `verify`.
 
-use std::io::Write;
-
 use super::*;
 
 /// Every instance of `plan`: its key where its inputs are known, cached or not, and why it
@@ -27,7 +25,7 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
     let store = Store::at(Store::resolve_root(a.places.store.as_deref()));
     let lock = Lockfile::read_optional(&Lockfile::path_for(&a.spec, a.profile.as_deref()))?;
     if let Some(note) = lock.as_ref().and_then(|l| other_machine(l, mode)) {
-        println!("{note}");
+        say!("{note}");
     }
     let lines = status_lines(&plan, &kinds, &store, lock.as_ref(), force);
     if a.json {
@@ -42,7 +40,7 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
                 "resources": {"cpus": r.cpus, "mem_mb": r.mem_mb, "time_min": r.time_min, "partition": r.partition,
                     "account": r.account, "gpus": r.gpus, "extra": r.extra},
             });
-            println!("{v}");
+            say!("{v}");
         }
         return Ok(());
     }
@@ -60,9 +58,9 @@ pub fn status(a: &StatusArgs, force: &BTreeSet<String>) -> Result<()> {
             .filter(|(_, active)| !l.cached || *active)
             .map(|(j, _)| format!("  [slurm job {j}]"))
             .unwrap_or_default();
-        println!("{}  {:<40} {state}{job}", short(&l.key), l.id);
+        say!("{}  {:<40} {state}{job}", short(&l.key), l.id);
     }
-    println!("{} instance(s): {} cached, {would} would run", lines.len(), lines.len() - would);
+    say!("{} instance(s): {} cached, {would} would run", lines.len(), lines.len() - would);
     Ok(())
 }
 
@@ -118,13 +116,16 @@ pub fn numeric(a: &NumericArg) -> Result<()> {
     let mode = a.mode()?;
     let (env, key) = worker_numeric(mode)?;
     let out = serde_json::json!({"environment": env, "key": key});
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    say!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }
 
 /// `mmots verify`: recompute instances into a scratch store and compare with the lockfile.
 pub fn verify(a: &VerifyArgs) -> Result<()> {
     let mode = a.numeric.mode()?;
+    if a.keys {
+        return verify_keys(a, mode);
+    }
     let env = worker_numeric(mode)?.0;
     let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, Some(&env))?;
     let lock_path = Lockfile::path_for(&a.spec, a.profile.as_deref());
@@ -195,9 +196,9 @@ pub fn verify(a: &VerifyArgs) -> Result<()> {
             bad.push(l.id.as_str());
         }
         let why = if l.selected { "" } else { " (an input, recomputed)" };
-        println!("{:<40} {what}{why}", l.id);
+        say!("{:<40} {what}{why}", l.id);
     }
-    println!(
+    say!(
         "{} instance(s) recomputed ({} asked for) in {:.2} s (numeric mode {mode}): {} same, {} not; lockfile {}",
         lines.len(),
         lines.iter().filter(|l| l.selected).count(),
@@ -208,6 +209,53 @@ pub fn verify(a: &VerifyArgs) -> Result<()> {
     );
     if let Some(first) = bad.first() {
         bail!("{} instance(s) do not reproduce the lockfile; the first: {first}", bad.len());
+    }
+    Ok(())
+}
+
+/// `mmots verify --keys`: every key recomputed from the lockfile alone, against the locked one.
+fn verify_keys(a: &VerifyArgs, mode: Mode) -> Result<()> {
+    let (plan, kinds) = load(&a.spec, a.profile.as_deref(), mode, None)?;
+    let lock_path = Lockfile::path_for(&a.spec, a.profile.as_deref());
+    let lock = Lockfile::read(&lock_path)
+        .with_context(|| format!("no lockfile to verify against: run `mmots run {}` first", a.spec.display()))?;
+    let store = Store::at(Store::resolve_root(a.places.store.as_deref()));
+    let progress = reporter(true);
+    let runner = Runner {
+        plan: &plan,
+        kinds: &kinds,
+        store: &store,
+        registry: None,
+        progress: progress.as_ref(),
+        cancel: &CANCEL,
+        remote: None,
+    };
+    let lines = runner.verify_keys(&lock);
+    let mut bad = Vec::new();
+    for (id, v) in &lines {
+        let what = match v {
+            mmots_pipeline::KeyVerdict::Same => "same key".to_string(),
+            mmots_pipeline::KeyVerdict::Changed(why) if why.is_empty() => {
+                "KEY CHANGED: the same material, encoded otherwise".to_string()
+            }
+            mmots_pipeline::KeyVerdict::Changed(why) => format!("KEY CHANGED: {}", why.join("; ")),
+            mmots_pipeline::KeyVerdict::NotLocked(u) if u == id => "NOT LOCKED: not in the lockfile".to_string(),
+            mmots_pipeline::KeyVerdict::NotLocked(u) => format!("NOT LOCKED: its input {u} is not in the lockfile"),
+        };
+        if *v != mmots_pipeline::KeyVerdict::Same {
+            bad.push(id.as_str());
+        }
+        say!("{id:<40} {what}");
+    }
+    say!(
+        "{} key(s) recomputed from the lockfile (numeric mode {mode}): {} the same, {} not; lockfile {}",
+        lines.len(),
+        lines.len() - bad.len(),
+        bad.len(),
+        lock_path.display()
+    );
+    if let Some(first) = bad.first() {
+        bail!("{} key(s) are not the locked ones; the first: {first}", bad.len());
     }
     Ok(())
 }
@@ -227,7 +275,6 @@ pub fn outputs(a: &StatusArgs) -> Result<()> {
     let now: std::collections::HashMap<&str, &mmots_pipeline::StatusLine> =
         now.iter().map(|l| (l.id.as_str(), l)).collect();
     let mut marked = BTreeSet::new();
-    let mut out = std::io::stdout().lock();
     for i in &lock.instances {
         let current = match now.get(i.id.as_str()) {
             None => Some("  [not in the spec now]"),
@@ -240,12 +287,7 @@ pub fn outputs(a: &StatusArgs) -> Result<()> {
             if !mark.is_empty() {
                 marked.insert(i.id.as_str());
             }
-            let line = writeln!(out, "{:<40} {:<16} {:>10}  {}{mark}", i.id, name, f.size, p.display());
-            // A reader that stops early (`| head`) is not an error.
-            if matches!(&line, Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe) {
-                return Ok(());
-            }
-            line?;
+            say!("{:<40} {:<16} {:>10}  {}{mark}", i.id, name, f.size, p.display());
         }
     }
     if !marked.is_empty() {

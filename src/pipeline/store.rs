@@ -9,14 +9,9 @@ pub fn store_cmd(c: &StoreCmd) -> Result<()> {
             let s = p.store()?;
             let r = s.verify()?;
             for (path, why) in &r.quarantined {
-                println!("quarantined {}: {why}", path.display());
+                say!("quarantined {}: {why}", path.display());
             }
-            println!(
-                "{} blob(s) and {} manifest(s) checked, {} quarantined",
-                r.blobs,
-                r.manifests,
-                r.quarantined.len()
-            );
+            say!("{} blob(s) and {} manifest(s) checked, {} quarantined", r.blobs, r.manifests, r.quarantined.len());
             Ok(())
         }
         StoreCmd::Push(m) | StoreCmd::Pull(m) => {
@@ -32,9 +27,13 @@ pub fn store_cmd(c: &StoreCmd) -> Result<()> {
         StoreCmd::Gc(p) => {
             let s = p.store()?;
             let r = mmots_pipeline::gc::gc(&s, &BTreeSet::new(), &BTreeSet::new())?;
-            println!(
+            say!(
                 "kept {} manifest(s) and {} blob(s); removed {} manifest(s) and {} blob(s), {} bytes",
-                r.manifests_kept, r.blobs_kept, r.manifests_removed, r.blobs_removed, r.bytes_freed
+                r.manifests_kept,
+                r.blobs_kept,
+                r.manifests_removed,
+                r.blobs_removed,
+                r.bytes_freed
             );
             Ok(())
         }
@@ -49,15 +48,12 @@ pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
             let reg = p.registry()?;
             for (name, versions) in reg.list()? {
                 let m = reg.show(&name, None)?;
-                println!(
-                    "{name:<24} versions {:?}  latest {}: {} rows, {} episodes",
-                    versions, m.id, m.rows, m.episodes
-                );
+                say!("{name:<24} versions {:?}  latest {}: {} rows, {} episodes", versions, m.id, m.rows, m.episodes);
             }
         }
         DatasetsCmd::Show { name, places } => {
             let (n, v) = parse_ref(name);
-            println!("{}", serde_json::to_string_pretty(&places.registry()?.show(&n, v)?)?);
+            say!("{}", serde_json::to_string_pretty(&places.registry()?.show(&n, v)?)?);
         }
         DatasetsCmd::Verify { name, places } => {
             let (n, v) = parse_ref(name);
@@ -67,7 +63,7 @@ pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
             if !problems.is_empty() {
                 bail!("{}: {}", m.id, problems.join("; "));
             }
-            println!("{}: {} file(s) verified", m.id, m.files.len());
+            say!("{}: {} file(s) verified", m.id, m.files.len());
         }
         DatasetsCmd::Push { name, remote, as_, dry_run, places } => {
             crate::share::push(name, remote, as_.as_deref(), *dry_run, &places.store()?, &places.registry()?)?
@@ -81,14 +77,15 @@ pub fn datasets_cmd(c: &DatasetsCmd) -> Result<()> {
         DatasetsCmd::Export { name, dir, format: crate::share::Format::Folder, places } => {
             let (n, v) = parse_ref(name);
             let out = places.registry()?.export(&places.store()?, &n, v, dir)?;
-            println!("exported to {}", out.display());
+            say!("exported to {}", out.display());
         }
         DatasetsCmd::Import { dir, format: crate::share::Format::Minari, places } => {
             crate::share::import_minari(dir, &places.store()?, &places.registry()?)?
         }
         DatasetsCmd::Import { dir, format: crate::share::Format::Folder, places } => {
-            let (m, new) = places.registry()?.import(&places.store()?, dir)?;
-            println!("imported {}{}", m.id, if new { "" } else { " (already registered)" });
+            for (m, new) in places.registry()?.import_dir(&places.store()?, dir)? {
+                say!("imported {}{}", m.id, if new { "" } else { " (already registered)" });
+            }
         }
     }
     Ok(())

@@ -27,7 +27,7 @@ use crate::store::{Manifest, Store};
 use keys::{dependencies, inputs_of, missing_inputs, owned_inputs};
 pub use keys::{key_if_stored, manifests_by, material, planned_keys, stored_manifests};
 pub use status::StatusLine;
-pub use verify::{Verdict, VerifyLine};
+pub use verify::{KeyVerdict, Verdict, VerifyLine};
 
 /// Options of a run.
 #[derive(Debug, Clone, Default)]

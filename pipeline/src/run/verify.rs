@@ -175,3 +175,63 @@ impl Runner<'_> {
         Ok(out)
     }
 }
+
+/// What `verify --keys` found for one instance: its key recomputed from the lockfile alone.
+#[derive(Debug, Clone, PartialEq)]
+pub enum KeyVerdict {
+    /// The key the code gives now, from the locked output digests of its inputs, is the locked
+    /// one.
+    Same,
+    /// Another key: what changed in its material (empty: only its encoding, e.g. a field
+    /// written as `null` that was left out before).
+    Changed(Vec<String>),
+    /// An input is not in the lockfile, so its key cannot be computed from it.
+    NotLocked(String),
+}
+
+impl Runner<'_> {
+    /// Every instance's key as the code gives it now from its inputs' locked output digests,
+    /// against the locked key: whether a change of the code moved a key, with nothing computed
+    /// and no store read. An instance of the plan that the lockfile lacks is
+    /// [`KeyVerdict::NotLocked`], naming itself.
+    pub fn verify_keys(&self, lock: &Lockfile) -> Vec<(String, KeyVerdict)> {
+        let locked: Vec<Option<&LockedInstance>> = self.plan.instances.iter().map(|i| lock.get(&i.id)).collect();
+        // The manifests an input's digest comes from, as the lockfile has them.
+        let manifests: Vec<Option<Manifest>> = locked
+            .iter()
+            .zip(&self.plan.instances)
+            .map(|(l, inst)| {
+                l.map(|l| Manifest {
+                    format: crate::store::MANIFEST_FORMAT,
+                    key: l.key.clone(),
+                    instance: inst.id.clone(),
+                    outputs: l.outputs.clone(),
+                    output_digest: l.output_digest.clone(),
+                    datasets: Vec::new(),
+                    material: l.material.clone(),
+                    environment: None,
+                })
+            })
+            .collect();
+        let mut out = Vec::with_capacity(locked.len());
+        for (i, inst) in self.plan.instances.iter().enumerate() {
+            let verdict = match (locked[i], inputs_of(inst, &manifests)) {
+                (None, _) => KeyVerdict::NotLocked(inst.id.clone()),
+                (Some(_), None) => {
+                    let u = missing_inputs(inst, &manifests).next().expect("an input is missing");
+                    KeyVerdict::NotLocked(self.plan.instances[u].id.clone())
+                }
+                (Some(want), Some(inputs)) => {
+                    let mat = material(self.plan, inst, self.kinds, &inputs);
+                    if mat.key() == want.key {
+                        KeyVerdict::Same
+                    } else {
+                        KeyVerdict::Changed(mat.diff(&want.material))
+                    }
+                }
+            };
+            out.push((inst.id.clone(), verdict));
+        }
+        out
+    }
+}
