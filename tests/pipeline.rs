@@ -112,6 +112,18 @@ fn datasets_round_trip_through_export_and_import() {
     assert!(ws
         .ok(&["datasets", "verify", "smoke-scripted@1", "--store", "other", "--registry", "reg2"])
         .contains("verified"));
+    // The folder `export` was given imports too (each NAME-vN in it), and a folder without a
+    // manifest is refused by name, the OS error said once.
+    let out = ws.ok(&["datasets", "import", "exp", "--store", "fourth", "--registry", "reg4"]);
+    assert!(out.contains("imported smoke-scripted@1"), "{out}");
+    std::fs::create_dir_all(ws.path("empty")).unwrap();
+    let o = ws.run(&["datasets", "import", "empty", "--store", "fifth", "--registry", "reg5"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("empty") && err.contains("no manifest.json"), "{err}");
+    let o = ws.run(&["datasets", "import", "missing", "--store", "fifth", "--registry", "reg5"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.matches("os error 2").count() == 1, "{err}");
+    assert!(!ws.path("reg5/index.json").exists());
     // A tampered copy is refused and nothing is registered.
     let mut bytes = std::fs::read(exported.join("data.parquet")).unwrap();
     let mid = bytes.len() / 2;
@@ -294,7 +306,7 @@ fn malformed_specs_give_one_clear_error_and_leave_the_store_untouched() {
         ("cycle", format!("{base}  a:\n    kind: summary\n    inputs: {{evals: b}}\n  b:\n    kind: evaluate\n    inputs: {{scenario: a}}\n    params: {{episodes: 1}}\n"), "bad.yaml:12: stages.a.inputs: cycle: b -> a -> b"),
         ("unknown param", base.replace("{episodes: 2}", "{episodes: 2, episdoes: 3}"), "stages.data.params: unknown field `episdoes`"),
         ("out-of-range param", base.replace("{episodes: 2}", "{episodes: 0}"), "bad.yaml:9: stages.data.params.episodes: expected 1..=1000000, found 0"),
-        ("bad policy", base.replace("{episodes: 2}", "{episodes: 2, policy: clever}"), "unknown variant `clever`, expected one of `scripted`, `random`, `expert`, `suboptimal`"),
+        ("bad policy", base.replace("{episodes: 2}", "{episodes: 2, policy: clever}"), "unknown policy `clever`, expected one of `scripted`, `random`, `expert`, `suboptimal`, `maidt`, `bc`, `cql`"),
         ("unknown scenario", base.replace("{base: simple}", "{base: simpel}"), "stages.scenario.params.base: unknown scenario 'simpel' (known: table-i, simple, complex)"),
         ("bad scenario override", base.replace("{base: simple}", "{base: simple, overrides: {dt: -1}}"), "stages.scenario.params.overrides.dt: expected 0 < dt <= 10 s, found -1"),
         ("unknown scenario key", base.replace("{base: simple}", "{base: simple, overrides: {dtt: 1}}"), "unknown field `dtt`"),

@@ -32,6 +32,8 @@ pub const SEED_OFFSET: u64 = 1_000_000;
 pub struct EvaluateKind {
     /// Opens the `model` input.
     pub loader: Option<Arc<dyn crate::policy::ModelLoader>>,
+    /// The trained policies' names a `model` input may hold.
+    pub trained: Vec<&'static str>,
 }
 
 /// Games an evaluation plays side by side.
@@ -50,7 +52,7 @@ impl Policy for Idle {
 /// the pursuers' policy in tables.
 type Parsed = (Game, u64, Option<FilterConfig>, Option<String>);
 
-fn parse(params: &Value) -> Result<Parsed, ParamError> {
+fn parse(params: &Value, trained: &[&str]) -> Result<Parsed, ParamError> {
     let (rest, off) = take(params, "seed_offset")?;
     let (rest, name) = take(&rest, "label")?;
     let name = match name {
@@ -62,7 +64,7 @@ fn parse(params: &Value) -> Result<Parsed, ParamError> {
     };
     let (rest, filter) = take(&rest, "filter")?;
     let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
-    game.check()?;
+    game.check(trained)?;
     let off = match off {
         None | Some(Value::Null) => SEED_OFFSET,
         Some(v) => v
@@ -119,7 +121,7 @@ impl StageKind for EvaluateKind {
         ]
     }
     fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
-        let (game, off, filter, name) = parse(params)?;
+        let (game, off, filter, name) = parse(params, &self.trained)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["seed_offset"] = json!(off);
         if let Some(n) = name {
@@ -142,7 +144,7 @@ impl StageKind for EvaluateKind {
         params["episodes"].as_u64().unwrap_or(1)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
-        let (game, off, filter, name) = parse(ctx.params)?;
+        let (game, off, filter, name) = parse(ctx.params, &self.trained)?;
         let policy_label = label(&game, &filter, &name);
         let cfg = game.apply(read_scenario(ctx)?)?;
         let env = Env::new(cfg.clone()).map_err(|e| e.to_string())?;

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub struct Game {
     /// Episodes to play.
     pub episodes: u32,
-    /// Policy of the pursuers: scripted, random, expert or suboptimal (the last two need a
+    /// Policy of the pursuers: scripted, random, or a trained policy's name (which needs a
     /// `model` input).
     #[serde(default = "scripted")]
     pub policy: PolicyChoice,
@@ -40,8 +40,13 @@ fn scripted() -> PolicyChoice {
 }
 
 impl Game {
-    /// Check ranges; errors name the key below `params`.
-    pub fn check(&self) -> Result<(), ParamError> {
+    /// Check ranges, and that each trained policy is one of `trained` (the names the kind's
+    /// loader resolves); errors name the key below `params`.
+    pub fn check(&self, trained: &[&str]) -> Result<(), ParamError> {
+        self.policy.check(trained).map_err(|m| ParamError::new("policy", m))?;
+        if let Some(e) = self.evader_policy {
+            e.check(trained).map_err(|m| ParamError::new("evader_policy", m))?;
+        }
         if !(1..=1_000_000).contains(&self.episodes) {
             return Err(ParamError::new("episodes", format!("expected 1..=1000000, found {}", self.episodes)));
         }

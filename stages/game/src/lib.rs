@@ -17,17 +17,21 @@ pub mod table;
 /// The code identity of this crate's kinds (part of their keys only).
 pub const CODE: &str = concat!("mmots-game ", env!("CARGO_PKG_VERSION"));
 
-/// The kinds of this crate as the planning process has them: rollouts and evaluations of
-/// trained policies are isolated (they run in the worker, whose kinds have a loader).
-pub fn kinds() -> mmots_pipeline::Kinds {
-    with_loader(None)
+/// The kinds of this crate as the planning process has them, with the trained policies'
+/// names `trained` (`mmots_kinds::trained_policies`): rollouts and evaluations of trained
+/// policies are isolated (they run in the worker, whose kinds have a loader).
+pub fn kinds(trained: &[&'static str]) -> mmots_pipeline::Kinds {
+    with_loader(None, trained)
 }
 
-/// The kinds of this crate, trained policies opened by `loader`.
-pub fn with_loader(loader: Option<std::sync::Arc<dyn policy::ModelLoader>>) -> mmots_pipeline::Kinds {
+/// The kinds of this crate, the trained policies `trained` opened by `loader`.
+pub fn with_loader(
+    loader: Option<std::sync::Arc<dyn policy::ModelLoader>>,
+    trained: &[&'static str],
+) -> mmots_pipeline::Kinds {
     mmots_pipeline::Kinds::new()
         .with(scenario::ScenarioKind)
-        .with(rollout::RolloutKind { loader: loader.clone() })
-        .with(evaluate::EvaluateKind { loader })
+        .with(rollout::RolloutKind { loader: loader.clone(), trained: trained.to_vec() })
+        .with(evaluate::EvaluateKind { loader, trained: trained.to_vec() })
         .with(summary::SummaryKind)
 }

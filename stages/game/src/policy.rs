@@ -1,6 +1,6 @@
 //! Which policy drives each vehicle of a rollout or an evaluation: a built-in one, or a
-//! trained one from the stage's `model` input (a MAISAC run's expert or suboptimal checkpoint,
-//! or an offline stage's MAIDT, BC or CQL model). Trained policies act through libtorch, which
+//! trained one from the stage's `model` input, by the name its loader resolves (a MAISAC run's
+//! expert or suboptimal checkpoint, an offline learner's model). Trained policies act through libtorch, which
 //! this crate does not link: a [`ModelLoader`] given to the kind (by the training crate, in the
 //! worker process) opens them, and without one the kind marks such instances isolated, to run
 //! in the worker.
@@ -51,43 +51,88 @@ impl std::fmt::Debug for PolicySet {
     }
 }
 
-/// A policy for one role.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// A policy for one role: a built-in one, or a trained one by the name its loader resolves
+/// (`expert` and `suboptimal` for a MAISAC run's checkpoints, an offline learner's name for
+/// its models). This crate names no learner: which names exist is the kinds' business
+/// (`mmots_kinds::trained_policies`), and a stage refuses a name its kind was not given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PolicyChoice {
     /// The scripted pursuer or evader.
     Scripted,
     /// Uniform random commands.
     Random,
-    /// The best checkpoint of the `model` input (highest total pursuer reward).
-    Expert,
-    /// The early checkpoint of the `model` input.
-    Suboptimal,
-    /// The Decision Transformers of an `offline` model input with `algo: maidt`.
-    Maidt,
-    /// The behaviour-cloning networks of an `offline` model input.
-    Bc,
-    /// The CQL actors of an `offline` model input.
-    Cql,
+    /// A trained policy of the `model` input, by name.
+    Trained(&'static str),
+}
+
+/// Each distinct name once, for the life of the process (a handful of names in all).
+fn intern(name: &str) -> &'static str {
+    use std::collections::BTreeSet;
+    use std::sync::{Mutex, OnceLock};
+    static NAMES: OnceLock<Mutex<BTreeSet<&'static str>>> = OnceLock::new();
+    let mut names = NAMES.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(n) = names.get(name) {
+        return n;
+    }
+    let n: &'static str = Box::leak(name.to_owned().into_boxed_str());
+    names.insert(n);
+    n
 }
 
 impl PolicyChoice {
+    /// The built-in policies' names.
+    pub const BUILTIN: [&'static str; 2] = ["scripted", "random"];
+
+    /// The policy of this name: a built-in one, else a trained one.
+    pub fn parse(name: &str) -> Self {
+        match name {
+            "scripted" => PolicyChoice::Scripted,
+            "random" => PolicyChoice::Random,
+            other => PolicyChoice::Trained(intern(other)),
+        }
+    }
+
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {
             PolicyChoice::Scripted => "scripted",
             PolicyChoice::Random => "random",
-            PolicyChoice::Expert => "expert",
-            PolicyChoice::Suboptimal => "suboptimal",
-            PolicyChoice::Maidt => "maidt",
-            PolicyChoice::Bc => "bc",
-            PolicyChoice::Cql => "cql",
+            PolicyChoice::Trained(n) => n,
         }
     }
 
     /// Whether it needs a trained model.
     pub fn needs_model(self) -> bool {
-        !matches!(self, PolicyChoice::Scripted | PolicyChoice::Random)
+        matches!(self, PolicyChoice::Trained(_))
+    }
+
+    /// `Err` with the names there are, when `trained` has no policy of this name.
+    pub fn check(self, trained: &[&str]) -> Result<(), String> {
+        match self {
+            PolicyChoice::Trained(n) if !trained.contains(&n) => {
+                let all: Vec<String> = Self::BUILTIN.iter().chain(trained.iter()).map(|n| format!("`{n}`")).collect();
+                Err(format!("unknown policy `{n}`, expected one of {}", all.join(", ")))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Serialize for PolicyChoice {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for PolicyChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            return Err(serde::de::Error::custom(format!(
+                "expected a policy name of letters, digits, '-' or '_', found {name:?}"
+            )));
+        }
+        Ok(PolicyChoice::parse(&name))
     }
 }
 
@@ -161,7 +206,7 @@ pub fn policy_seed(s: u64, i: usize) -> u64 {
 /// The inputs a game stage's resolved params need: `scenario`, and `model` when a role plays
 /// a trained policy.
 pub fn required_inputs(params: &serde_json::Value) -> Vec<&'static str> {
-    let trained = |v: &serde_json::Value| matches!(v.as_str(), Some("expert" | "suboptimal" | "maidt" | "bc" | "cql"));
+    let trained = |v: &serde_json::Value| v.as_str().is_some_and(|n| PolicyChoice::parse(n).needs_model());
     let evader = if params["evader_policy"].is_null() { &params["policy"] } else { &params["evader_policy"] };
     if trained(&params["policy"]) || trained(evader) {
         vec!["scenario", "model"]

@@ -159,6 +159,8 @@ pub(crate) fn take(params: &Value, key: &str) -> Result<(Value, Option<Value>), 
 pub struct RolloutKind {
     /// Opens the `model` input.
     pub loader: Option<std::sync::Arc<dyn ModelLoader>>,
+    /// The trained policies' names a `model` input may hold.
+    pub trained: Vec<&'static str>,
 }
 
 /// The policies of a game, with the `model` input when it has one.
@@ -181,10 +183,10 @@ pub(crate) fn policy_set(
     Ok(PolicySet { pursuer: game.policy, evader: game.evader(), model })
 }
 
-fn parse(params: &Value) -> Result<(Game, Option<String>), ParamError> {
+fn parse(params: &Value, trained: &[&str]) -> Result<(Game, Option<String>), ParamError> {
     let (rest, dataset) = take(params, "dataset")?;
     let game: Game = serde_json::from_value(rest).map_err(ParamError::from_serde)?;
-    game.check()?;
+    game.check(trained)?;
     let dataset = match dataset {
         None | Some(Value::Null) => None,
         Some(Value::String(s))
@@ -229,7 +231,7 @@ impl StageKind for RolloutKind {
         ]
     }
     fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
-        let (game, dataset) = parse(params)?;
+        let (game, dataset) = parse(params, &self.trained)?;
         let mut v = serde_json::to_value(&game).expect("serialisable");
         v["dataset"] = json!(dataset);
         Ok(v)
@@ -248,7 +250,7 @@ impl StageKind for RolloutKind {
         params["episodes"].as_u64().unwrap_or(1)
     }
     fn run(&self, ctx: &StageContext<'_>) -> Result<StageOutput, StageError> {
-        let (game, dataset) = parse(ctx.params)?;
+        let (game, dataset) = parse(ctx.params, &self.trained)?;
         let cfg = game.apply(read_scenario(ctx)?)?;
         let mut rows_by_ep = 0u64;
         let set = policy_set(ctx, &game, self.loader.as_deref())?;

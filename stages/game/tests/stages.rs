@@ -33,7 +33,7 @@ sweeps:
 ";
 
 fn kinds() -> Kinds {
-    mmots_game::kinds()
+    mmots_game::kinds(&["expert", "suboptimal", "maidt", "bc", "cql"])
 }
 
 fn run(dir: &std::path::Path) -> (RunReport, Store) {

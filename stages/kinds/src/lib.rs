@@ -13,15 +13,49 @@ pub mod offline;
 /// them, `mmots-train`, which shares this crate's (the workspace's) version.
 pub const CODE: &str = concat!("mmots-train ", env!("CARGO_PKG_VERSION"));
 
-/// Every stage kind of the game and the trainings, as the planning process has them: the
-/// trainings, and rollouts and evaluations of trained policies, are isolated (they run in
-/// the worker).
+use std::sync::Arc;
+
+use mmots_game::policy::ModelLoader;
+
+/// The trained policies a game stage may play, by the name its `model` input's loader
+/// resolves: a MAISAC run's checkpoints, then every offline learner of `learners`.
+pub fn trained_policies(learners: &[&'static offline::Contract]) -> Vec<&'static str> {
+    maisac::POLICIES.iter().copied().chain(learners.iter().map(|c| c.name)).collect()
+}
+
+/// What the worker adds to the contracts: the trainings' `run`s and the loader of trained
+/// policies (both on libtorch, `mmots_train`'s).
+pub struct Runs {
+    /// `maisac`.
+    pub maisac: maisac::Run<maisac::MaisacParams>,
+    /// `ippo`.
+    pub ippo: maisac::Run<maisac::IppoParams>,
+    /// `offline`.
+    pub offline: maisac::Run<offline::OfflineParams>,
+    /// `distill`.
+    pub distill: maisac::Run<distill::DistillParams>,
+    /// Opens the trained policies of a `model` input.
+    pub loader: Arc<dyn ModelLoader>,
+    /// The offline learners the worker trains ([`offline::LEARNERS`], or more).
+    pub learners: Vec<&'static offline::Contract>,
+}
+
+/// Every stage kind of the game and the trainings, registered once. Without `runs` (the
+/// planning process) the trainings, and rollouts and evaluations of trained policies, are
+/// isolated: they run in the worker, whose kinds are these with `runs`.
+pub fn kinds(runs: Option<Runs>) -> mmots_pipeline::Kinds {
+    let learners = runs.as_ref().map_or_else(|| offline::LEARNERS.to_vec(), |r| r.learners.clone());
+    let names = trained_policies(&learners);
+    mmots_game::with_loader(runs.as_ref().map(|r| r.loader.clone()), &names)
+        .with(maisac::MaisacKind { run: runs.as_ref().map(|r| r.maisac) })
+        .with(distill::DistillKind { run: runs.as_ref().map(|r| r.distill) })
+        .with(maisac::IppoKind { run: runs.as_ref().map(|r| r.ippo) })
+        .with(offline::OfflineKind::new(runs.as_ref().map(|r| r.offline), learners))
+}
+
+/// Every stage kind as the planning process has them ([`kinds`] without the `run`s).
 pub fn contracts() -> mmots_pipeline::Kinds {
-    mmots_game::kinds()
-        .with(maisac::MaisacKind::default())
-        .with(distill::DistillKind::default())
-        .with(maisac::IppoKind::default())
-        .with(offline::OfflineKind::default())
+    kinds(None)
 }
 
 #[cfg(test)]

@@ -26,6 +26,13 @@ pub const HISTORY: OutputSpec = OutputSpec::file("history.csv");
 /// The model card: the trained vehicles, their observation sizes, the expert's and the
 /// suboptimal checkpoint's episodes and rewards.
 pub const MODEL_CARD: OutputSpec = OutputSpec::file("model.json");
+/// The policies a MAISAC run's model holds: its expert and its suboptimal checkpoint.
+pub const POLICIES: [&str; 2] = ["expert", "suboptimal"];
+/// The expert checkpoint's policy.
+pub const EXPERT_POLICY: mmots_game::policy::PolicyChoice = mmots_game::policy::PolicyChoice::Trained(POLICIES[0]);
+/// The suboptimal checkpoint's policy.
+pub const SUBOPTIMAL_POLICY: mmots_game::policy::PolicyChoice = mmots_game::policy::PolicyChoice::Trained(POLICIES[1]);
+
 /// The expert's actor, one file a trained vehicle (none with `stop: suboptimal`).
 pub const EXPERT: OutputSpec = OutputSpec::optional("expert-*.safetensors");
 /// The suboptimal checkpoint's actor, one file a trained vehicle.

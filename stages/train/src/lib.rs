@@ -14,15 +14,15 @@ mod resume;
 
 use std::sync::Arc;
 
-use mmots_kinds::distill::DistillKind;
-use mmots_kinds::maisac::{IppoKind, MaisacKind};
-use mmots_kinds::offline::OfflineKind;
-
-/// Every kind of the game and the trainings with its implementation: what the worker runs.
+/// Every kind of the game and the trainings with its implementation: what the worker runs,
+/// with the offline learners of [`learners::all`].
 pub fn kinds() -> mmots_pipeline::Kinds {
-    mmots_game::with_loader(Some(Arc::new(policy::Loader)))
-        .with(MaisacKind { run: Some(maisac::run_maisac) })
-        .with(IppoKind { run: Some(maisac::run_ippo) })
-        .with(OfflineKind { run: Some(offline::run_offline) })
-        .with(DistillKind { run: Some(distill::run_distill) })
+    mmots_kinds::kinds(Some(mmots_kinds::Runs {
+        maisac: maisac::run_maisac,
+        ippo: maisac::run_ippo,
+        offline: offline::run_offline,
+        distill: distill::run_distill,
+        loader: Arc::new(policy::Loader),
+        learners: learners::all().iter().map(|r| r.contract).collect(),
+    }))
 }

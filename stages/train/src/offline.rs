@@ -179,7 +179,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
     let out = ctx.out_dir;
     let algo = p.algo();
     let steps = p.steps();
-    let settings = Settings::from_params(p, vd.scenario.max_steps as i64);
+    let settings = Settings::from_params(p, vd.scenario.max_steps as i64)?;
     // `select`: the games first (a bad `selection` input fails before any training), and a
     // clean folder for the candidates, one sub-folder per step.
     let games = match p.select() {
@@ -197,10 +197,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             return Err(format!("{name} has no step in the data set").into());
         }
     }
-    let target_returns = match p {
-        OfflineParams::Maidt(m) => vd.data.iter().map(|d| m.target_return.unwrap_or_else(|| d.best_return())).collect(),
-        _ => Vec::new(),
-    };
+    let target_returns = settings.learner().target_returns(&vd.data);
     let mut card = OfflineCard {
         settings: settings.clone(),
         agents: vd.agents.clone(),
@@ -374,7 +371,7 @@ fn play_candidate(
 ) -> Result<crate::pick::Scored, String> {
     let algo = card.settings.algo();
     // The kind allows `select` for MAIDT only.
-    let policy = mmots_game::policy::PolicyChoice::Maidt;
+    let policy = algo.policy();
     let file = |name: &str| format!("{}-{name}.safetensors", algo.name());
     let files = card.agents.iter().map(|(n, _)| (file(n), dir.join(file(n)))).collect();
     let model = crate::policy::Model::offline(card.clone(), ctx.instance, files);

@@ -42,21 +42,24 @@ impl TrainedModel for Model {
         obs_dim: usize,
     ) -> Result<Box<dyn Policy + Send>, String> {
         let t = self.pick(role, k, obs_dim)?;
+        let offline = |c: &OfflineCard| which == c.settings.algo().policy();
         match (&self.card, Algo::of(which)) {
-            (Card::Maisac(c), None) if which == PolicyChoice::Expert && c.expert.is_none() => Err(format!(
-                "policy 'expert' needs a whole training; model {} stopped at its suboptimal checkpoint \
+            (Card::Maisac(c), None) if which == mmots_kinds::maisac::EXPERT_POLICY && c.expert.is_none() => {
+                Err(format!(
+                    "policy 'expert' needs a whole training; model {} stopped at its suboptimal checkpoint \
                  (`stop: suboptimal`) and has no expert",
-                self.instance
-            )),
+                    self.instance
+                ))
+            }
             (Card::Maisac(c), None) => {
                 let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
-                let hidden = c.actor_hidden(which == PolicyChoice::Expert, role);
+                let hidden = c.actor_hidden(which == mmots_kinds::maisac::EXPERT_POLICY, role);
                 let actor =
                     Actor::load(self.path(&file)?, obs_dim as i64, 2, hidden).map_err(|e| format!("{file}: {e}"))?;
                 Ok(Box::new(SacPolicy::new(actor)))
             }
-            (Card::Offline(c), Some(algo)) if algo == c.settings.algo() => {
-                let file = format!("{}-{}.safetensors", algo.name(), c.agents[t].0);
+            (Card::Offline(c), _) if offline(c) => {
+                let file = format!("{}-{}.safetensors", c.settings.algo().name(), c.agents[t].0);
                 let target = c.target_returns.get(t).copied();
                 c.settings.learner().policy(self.path(&file)?, obs_dim, c.norms[t].clone(), target, &self.dts)
             }
@@ -84,8 +87,8 @@ impl TrainedModel for Model {
     fn training(&self, which: PolicyChoice) -> Option<(u32, f64)> {
         let card = self.maisac()?;
         match which {
-            PolicyChoice::Expert => card.expert,
-            PolicyChoice::Suboptimal => Some(card.suboptimal),
+            w if w == mmots_kinds::maisac::EXPERT_POLICY => card.expert,
+            w if w == mmots_kinds::maisac::SUBOPTIMAL_POLICY => Some(card.suboptimal),
             _ => None,
         }
     }
