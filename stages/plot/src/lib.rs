@@ -3,6 +3,7 @@
 //! Text uses DejaVu Sans, bundled with the project, so no system font is needed; the output
 //! is PNG or SVG by the file's extension.
 
+pub mod bars;
 pub mod lines;
 
 use std::path::{Path, PathBuf};

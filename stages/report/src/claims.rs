@@ -3,20 +3,7 @@
 
 use std::fmt::Write;
 
-use crate::table::EvalRow;
-
-/// What the sections measured, for the comparison.
-#[derive(Debug, Default)]
-pub(crate) struct Facts {
-    /// (training, mean of the first window, mean of the last quarter, mean over the curve).
-    pub learning: Vec<(String, f64, f64, f64)>,
-    /// (axis, (value, final reward)) in order of value.
-    pub sweeps: Vec<(String, Vec<(f64, f64)>)>,
-    /// (model, vehicle, first loss, last loss).
-    pub losses: Vec<(String, String, f64, f64)>,
-    /// The evaluation table.
-    pub evals: Vec<EvalRow>,
-}
+use crate::facts::Facts;
 
 fn trend(ys: &[f64]) -> &'static str {
     let (first, last) = (ys[0], ys[ys.len() - 1]);

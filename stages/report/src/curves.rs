@@ -5,11 +5,11 @@ use std::fmt::Write;
 use std::path::Path;
 
 use mmots_pipeline::{InputArtifact, StageError};
-use mmots_plot::lines::{draw_lines, Chart, Series};
+use mmots_plot::lines::{chunked, draw_lines, draw_panels, Chart, Series};
 use mmots_plot::{draw_tracks, Track};
 use mmots_sim::{Role, ScenarioConfig};
 
-use crate::claims::Facts;
+use crate::facts::Facts;
 use crate::{both, source, split_instance, Figure};
 
 /// A `history.csv`: per episode, the episode, the reward per pursuer and the pursuers'
@@ -151,7 +151,7 @@ pub(crate) fn learning(
     let sources: Vec<_> = arts.iter().map(source).collect();
     let chart =
         Chart { title: "Training reward per pursuer", x: "episode", y: "total reward per pursuer", log_y: false };
-    both(out, "learning", |p| draw_lines(p, &chart, &series).map_err(|e| StageError::new(e.to_string())))?;
+    both(out, "learning", |p| draw_panels(p, &chart, &chunked(&series)).map_err(|e| StageError::new(e.to_string())))?;
     let _ = writeln!(md, "![learning curves](learning.png)\n");
     figures.push(Figure {
         name: "learning".into(),
@@ -165,7 +165,9 @@ pub(crate) fn learning(
             y: "captures per episode",
             log_y: false,
         };
-        both(out, "captures", |p| draw_lines(p, &chart, &capture_series).map_err(|e| StageError::new(e.to_string())))?;
+        both(out, "captures", |p| {
+            draw_panels(p, &chart, &chunked(&capture_series)).map_err(|e| StageError::new(e.to_string()))
+        })?;
         let _ = writeln!(md, "![captures per training episode](captures.png)\n");
         figures.push(Figure {
             name: "captures".into(),
@@ -224,7 +226,8 @@ pub(crate) fn losses(
     md: &mut String,
     facts: &mut Facts,
 ) -> Result<(), StageError> {
-    let mut series = Vec::new();
+    // One panel per model, a line per vehicle.
+    let mut panels: Vec<(String, Vec<Series>)> = Vec::new();
     let _ = writeln!(md, "## Training losses\n");
     let _ = writeln!(md, "| model | vehicle | first | last |\n|---|---|---|---|");
     for a in arts {
@@ -234,18 +237,23 @@ pub(crate) fn losses(
         let header: Vec<&str> = lines.next().unwrap_or("step").split(',').collect();
         let rows: Vec<Vec<f64>> =
             lines.map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap_or(f64::NAN)).collect()).collect();
+        let mut series = Vec::new();
         for (c, name) in header.iter().enumerate().skip(1) {
             let pts: Vec<(f64, f64)> = rows.iter().filter_map(|r| Some((*r.first()?, *r.get(c)?))).collect();
             if let (Some(f), Some(l)) = (pts.first(), pts.last()) {
                 let _ = writeln!(md, "| {} | {name} | {:.4} | {:.4} |", a.instance, f.1, l.1);
                 facts.losses.push((a.instance.clone(), name.to_string(), f.1, l.1));
             }
-            series.push(Series { label: format!("{} {name}", a.instance), points: pts, ..Series::default() });
+            series.push(Series { label: name.to_string(), points: pts, ..Series::default() });
+        }
+        for (k, part) in chunked(&series).into_iter().enumerate() {
+            let title = if k == 0 { a.instance.clone() } else { format!("{} ({})", a.instance, part.0) };
+            panels.push((title, part.1));
         }
     }
     md.push('\n');
     let chart = Chart { title: "Training loss per vehicle", x: "update", y: "loss", log_y: true };
-    both(out, "loss", |p| draw_lines(p, &chart, &series).map_err(|e| StageError::new(e.to_string())))?;
+    both(out, "loss", |p| draw_panels(p, &chart, &panels).map_err(|e| StageError::new(e.to_string())))?;
     let _ = writeln!(md, "![losses](loss.png)\n");
     figures.push(Figure {
         name: "loss".into(),

@@ -10,6 +10,7 @@
 
 mod claims;
 mod curves;
+mod facts;
 mod table;
 
 use std::fmt::Write;
@@ -27,7 +28,8 @@ pub const FIGURES: [OutputSpec; 3] =
     [OutputSpec::optional("*.svg"), OutputSpec::optional("*.png"), OutputSpec::optional("*.csv")];
 static OUTPUTS: [OutputSpec; 4] = [REPORT_MD, FIGURES[0], FIGURES[1], FIGURES[2]];
 
-pub use table::{iqm, stratified_bootstrap_iqm, EvalRow};
+pub use facts::EvalRow;
+pub use table::{iqm, stratified_bootstrap_iqm, stratified_bootstrap_mean};
 
 /// Parameters of a report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -113,7 +115,9 @@ impl StageKind for ReportKind {
         // 5: the table of what the reward is made of; the training curve's captures.
         // 6: its inputs' keys, which report.md names, join its key (`input_keys`); the keys it
         //    names are of key format 2.
-        6
+        // 7: Fig 13 as grouped bars (a panel per game and condition, symmetric-log axis, mean
+        //    intervals); at most six lines a panel, legends beside the plots.
+        7
     }
     fn code(&self) -> &'static str {
         CODE
@@ -138,7 +142,7 @@ impl StageKind for ReportKind {
         let get = |n: &str| ctx.inputs.get(n).cloned().unwrap_or_default();
         let mut figures = Vec::new();
         let mut sections = String::new();
-        let mut facts = claims::Facts::default();
+        let mut facts = facts::Facts::default();
         let histories = get("histories");
         if !histories.is_empty() {
             curves::learning(out, &histories, p.smooth, &mut figures, &mut sections, &mut facts)?;

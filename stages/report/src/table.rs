@@ -7,52 +7,30 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
+use mmots_kinds::offline::Algo;
 use mmots_pipeline::{InputArtifact, StageError};
-use mmots_plot::lines::{draw_lines, Chart, Series};
+use mmots_plot::bars::{draw_bars, BarChart, BarPanel, BarSeries};
+use mmots_plot::lines::MAX_SERIES;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::claims::Facts;
+use crate::facts::{EvalRow, Facts};
 use crate::{both, source, Figure};
-
-/// One row of the table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EvalRow {
-    /// Scenario name.
-    pub scenario: String,
-    /// Pursuer policy (with " + filter" when filtered).
-    pub policy: String,
-    /// Number of pursuers.
-    pub pursuers: u32,
-    /// Episodes.
-    pub episodes: usize,
-    /// Mean total pursuer reward.
-    pub mean: f64,
-    /// Its variance (n - 1).
-    pub var: f64,
-    /// Interquartile mean.
-    pub iqm: f64,
-    /// 95 % interval of the interquartile mean.
-    pub ci: (f64, f64),
-    /// Share of episodes with a capture.
-    pub capture_rate: f64,
-    /// Collisions per episode.
-    pub collisions: f64,
-    /// 95 % Wilson interval of the capture rate.
-    pub capture_ci: (f64, f64),
-    /// Ends by contact (collision, boundary, vortex core), all pursuers, per episode.
-    pub contact_ends: f64,
-    /// Mean per episode of the pursuers' weighted reward terms [r_C, r_E1, r_E2, r_T].
-    pub terms: [f64; 4],
-    /// Mean per episode of the pursuers' steps with the collision and the vortex penalty.
-    pub penalty_steps: [f64; 2],
-}
 
 pub use mmots_traj::stats::{iqm, wilson};
 
 /// The 95 % percentile interval of the IQM over `reps` stratified resamples: each stratum is
 /// resampled with replacement on its own, and the IQM taken over their union.
 pub fn stratified_bootstrap_iqm(strata: &[Vec<f64>], reps: usize, seed: u64) -> (f64, f64) {
+    stratified_bootstrap(strata, reps, seed, iqm)
+}
+
+/// The 95 % percentile interval of the mean, resampled as [`stratified_bootstrap_iqm`].
+pub fn stratified_bootstrap_mean(strata: &[Vec<f64>], reps: usize, seed: u64) -> (f64, f64) {
+    stratified_bootstrap(strata, reps, seed, |v| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn stratified_bootstrap(strata: &[Vec<f64>], reps: usize, seed: u64, stat: impl Fn(&[f64]) -> f64) -> (f64, f64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut stats = Vec::with_capacity(reps);
     let mut buf = Vec::new();
@@ -63,7 +41,7 @@ pub fn stratified_bootstrap_iqm(strata: &[Vec<f64>], reps: usize, seed: u64) -> 
                 buf.push(s[rng.random_range(0..s.len())]);
             }
         }
-        stats.push(iqm(&buf));
+        stats.push(stat(&buf));
     }
     stats.sort_by(f64::total_cmp);
     let at = |q: f64| stats[((q * (reps - 1) as f64).round() as usize).min(reps - 1)];
@@ -121,6 +99,8 @@ pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<E
         let mean = all.iter().sum::<f64>() / n as f64;
         let var = if n > 1 { all.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
         let ci = stratified_bootstrap_iqm(&strata, reps, seed.wrapping_add(k as u64));
+        // Its own stream, so that the IQM's interval keeps its draws.
+        let mean_ci = stratified_bootstrap_mean(&strata, reps, seed.wrapping_add(k as u64) ^ 0x6d65_616e);
         rows.push(EvalRow {
             scenario,
             policy,
@@ -130,6 +110,7 @@ pub fn summarise(arts: &[InputArtifact], reps: usize, seed: u64) -> Result<Vec<E
             var,
             iqm: iqm(&all),
             ci,
+            mean_ci,
             capture_rate: caps / n as f64,
             collisions: cols / n as f64,
             capture_ci: wilson(caps, n),
@@ -226,42 +207,90 @@ pub(crate) fn evaluations(
     }
     md.push('\n');
     std::fs::write(out.join("eval.csv"), csv).map_err(|e| e.to_string())?;
-    // Fig 13: reward against pursuers, one line per scenario and policy (bars: one standard deviation).
-    // Only the offline learners, as in the paper (every policy stays in the table).
-    let offline = |p: &str| ["maidt", "bc", "cql"].iter().any(|a| p == *a || p.starts_with(&format!("{a} ")));
-    let mut lines: BTreeMap<String, Vec<&EvalRow>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| offline(&r.policy)) {
-        lines.entry(format!("{} ({})", r.policy, r.scenario)).or_default().push(r);
-    }
-    let series: Vec<Series> = lines
-        .iter()
-        .filter(|(_, v)| v.len() > 1)
-        .map(|(label, v)| Series {
-            label: label.clone(),
-            points: v.iter().map(|r| (r.pursuers as f64, r.mean)).collect(),
-            band: v.iter().map(|r| (r.pursuers as f64, r.mean - r.var.sqrt(), r.mean + r.var.sqrt())).collect(),
-            markers: true,
-        })
-        .collect();
-    if !series.is_empty() {
-        let chart = Chart {
-            title: "MAIDT, BC and CQL: total pursuer reward against the number of pursuers",
-            x: "pursuers",
-            y: "mean total reward",
-            log_y: false,
+    fig13(out, arts, &rows, figures, md)?;
+    facts.evals = rows;
+    Ok(())
+}
+
+/// The offline learner a policy label names (`"maidt (expert data) + filter"` -> maidt).
+fn learner_of(policy: &str) -> Option<&'static str> {
+    Algo::all().map(Algo::name).find(|a| policy == *a || policy.starts_with(&format!("{a} ")))
+}
+
+/// Fig 13 as the paper draws it: per number of pursuers a bar per offline learner, its mean
+/// with the 95 % bootstrap interval; one panel per game (scenario) and per condition (alone,
+/// through the filter); a symmetric-log axis, on which +900 and -200 000 are both read.
+fn fig13(
+    out: &Path,
+    arts: &[InputArtifact],
+    rows: &[EvalRow],
+    figures: &mut Vec<Figure>,
+    md: &mut String,
+) -> Result<(), StageError> {
+    // (scenario, filtered) -> policy -> pursuers -> row.
+    type Cells<'a> = BTreeMap<String, BTreeMap<u32, &'a EvalRow>>;
+    let mut panels: BTreeMap<(String, bool), Cells<'_>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| learner_of(&r.policy).is_some()) {
+        let (policy, filtered) = match r.policy.strip_suffix(" + filter") {
+            Some(p) => (p.to_string(), true),
+            None => (r.policy.clone(), false),
         };
-        both(out, "reward-vs-pursuers", |p| {
-            draw_lines(p, &chart, &series).map_err(|e| StageError::new(e.to_string()))
-        })?;
-        let _ = writeln!(md, "![reward against pursuers](reward-vs-pursuers.png)\n");
-        figures.push(Figure {
-            name: "reward-vs-pursuers".into(),
-            caption: "MAIDT, BC and CQL, mean total reward with 1 to 4 pursuers, bars one standard deviation (Fig 13)"
-                .into(),
-            sources: arts.iter().map(source).collect(),
+        panels.entry((r.scenario.clone(), filtered)).or_default().entry(policy).or_default().insert(r.pursuers, r);
+    }
+    // A panel whose learners each have a single cell says nothing about the number of pursuers.
+    panels.retain(|_, cells| cells.values().any(|c| c.len() > 1));
+    if panels.is_empty() {
+        return Ok(());
+    }
+    // A row per game, alone on the left and through the filter on the right (blank where a
+    // game has no such panel).
+    let scenarios: std::collections::BTreeSet<&String> = panels.keys().map(|(s, _)| s).collect();
+    let mut drawn = Vec::new();
+    for (scenario, filtered) in scenarios.iter().flat_map(|s| [((*s).clone(), false), ((*s).clone(), true)]) {
+        let Some(cells) = panels.get(&(scenario.clone(), filtered)) else {
+            drawn.push(BarPanel::default());
+            continue;
+        };
+        let counts: Vec<u32> = {
+            let mut v: Vec<u32> = cells.values().flat_map(|c| c.keys().copied()).collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        // At most six bars a group: the learners in their registry's order, then by label.
+        let mut policies: Vec<&String> = cells.keys().collect();
+        policies.sort_by_key(|p| (Algo::all().position(|a| Some(a.name()) == learner_of(p)), p.to_string()));
+        let series = policies
+            .into_iter()
+            .take(MAX_SERIES)
+            .map(|p| BarSeries {
+                label: p.clone(),
+                values: counts.iter().map(|n| cells[p].get(n).map(|r| (r.mean, r.mean_ci.0, r.mean_ci.1))).collect(),
+            })
+            .collect();
+        let condition = if filtered { "through the safety filter" } else { "alone" };
+        drawn.push(BarPanel {
+            title: format!("{scenario}, {condition}"),
+            groups: counts.iter().map(|n| n.to_string()).collect(),
+            series,
         });
     }
-    facts.evals = rows;
+    let chart = BarChart {
+        title: "Fig 13: mean total pursuer reward of the offline learners (95 % bootstrap interval)",
+        x: "pursuers",
+        y: "mean total reward (symmetric log)",
+        symlog: Some(100.0),
+        columns: 2,
+    };
+    both(out, "reward-vs-pursuers", |p| draw_bars(p, &chart, &drawn).map_err(|e| StageError::new(e.to_string())))?;
+    let _ = writeln!(md, "![reward against pursuers](reward-vs-pursuers.png)\n");
+    figures.push(Figure {
+        name: "reward-vs-pursuers".into(),
+        caption: "the offline learners' mean total reward with 1 to 4 pursuers, a panel per game and condition, \
+                  95 % bootstrap intervals, symmetric-log axis (Fig 13)"
+            .into(),
+        sources: arts.iter().map(source).collect(),
+    });
     Ok(())
 }
 
