@@ -41,11 +41,11 @@ stages:
     like: train
     params: {stop: suboptimal}
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
-  # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
-  # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
+  # the safety filter into the expert"; experiments/studies/distillation/distill.yaml's rule chose it; the barrier
+  # term at weight 1, "A barrier term in the fit", by experiments/studies/distillation/distill-draws.yaml's rule;
   # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
-  # experiments/distill-rounds12.yaml's (12 against 8)):
+  # experiments/studies/distillation/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/studies/distillation/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill

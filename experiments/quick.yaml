@@ -1,53 +1,13 @@
-# The whole MMOTS chain at a scale for a 2-core machine, in the reproducible numeric mode (the
-# default; README says how long it takes cold):
-#   stage 1: MAISAC trains one SAC per pursuer (2 pursuers; 8 games side by side, 6 of them
-#   stage-1 games where each pursuer chases its own slow scripted evader and 2 the stage-2
-#   game with both on one evader; one update of each pursuer per 16 game steps, 3200 episodes
-#   of 500 steps); the expert is the candidate checkpoint that scores best in stage-2 games,
-#   25 with each of 1 to 4 pursuers (`select`; 10 before experiments/selection-size.yaml's rule
-#   chose 25), the suboptimal one the checkpoint 5 % into
-#   training (episode 159: at 20 % it already played as well as the scripted pursuers,
-#   docs/model.md "The suboptimal checkpoint"); each rolls out a data set of 40 games with 2 pursuers and 1 evader;
-#   stage 2: MAIDT (a Decision Transformer per pursuer), BC and CQL learn from the data sets;
-#   everything is evaluated with 1 to 4 pursuers (pursuer k uses the model of trained pursuer
-#   k mod 2) against the scripted evader in 50 games a cell (the capture rates' Wilson
-#   intervals are in the report), in the simple and the complex scenario, with the safety
-#   filter, and in 2000-step games where the evader respawns after each capture (`long`;
-#   MAIDT, BC and CQL there with and without the filter).
-# The training levers (docs/model.md, "Training levers"; experiments/levers.yaml measures
-# them one at a time; experiments/safety.yaml the vortex observation and what followed it):
-# every vehicle observes eq 14, 15 more entries and the nearest vortex's danger region
-# (`observation: extended-vortex`); the training game pays the approach term 20x (delta_E1 20) and the penalties
-# 0.1x (delta_C = delta_T = 0.1), spawns the evader 40 m (not 100 m) away, and adds
-# potential-based shaping on clearance and current (`shaping`, current 1000), and pays 10 times
-# the squared correction the CBF-QP safety filter would make to its command (`shield`,
-# experiments/shield-weight.yaml; the game plays its own command). After the training, the
-# expert's pursuer actors are taught the safety filter by DAgger (`distill`,
-# experiments/distill.yaml's rule chose it; the rows the filter corrected enter its fit 10
-# times, experiments/distill-weight.yaml's rule; each round adds 20 games with each of 2-4
-# pursuers that start 8-25 m apart, experiments/distill-near.yaml's rule; the fit adds a
-# barrier term, experiments/distill-draws.yaml's rule; 12 rounds, experiments/
-# distill-rounds8-draws.yaml's and distill-rounds12.yaml's rules): the expert of the data
-# sets, the evaluations and the report is that student, played by its own mean action with
-# no filter, and `eval-expert-undistilled` keeps the expert before it. Evaluations, data sets and
-# returns-to-go keep Table I's reward. MAIDT is smaller than the paper's (K 10, width 64, 2
-# blocks, the exact GELU rather than GPT-2's tanh one, for time; 6000 steps at lr 1e-3, the
-# count experiments/maidt-steps.yaml chose on validation games); each MAIDT writes the
-# candidate of steps 1000, 2000, ..., 6000 that captures most often in the selection games, 10
-# with each of 1 to 4 pursuers (`select`, score: capture, the rule maidt-steps.yaml chose the
-# count by, now per training). CQL trains at hidden 64 in its Lagrangian form with gap 5 and
-# its critics at lr 1e-4 (the rate experiments/cql-target.yaml's rule chose); its actor at lr
-# 1e-3 starts with 2000 steps of BC's squared error on the data's actions (`bc_start`,
-# `bc_fit: mse`) and then follows the critics with BC's squared error kept beside them
-# (`bc_lambda: 0.25`, TD3+BC's form: experiments/cql-bc.yaml's rule chose 1 over 2.5 and
-# none, experiments/cql-bc-lower.yaml's 0.25 over 0.5 and 1), 4000 steps in all
-# (experiments/cql-mse.yaml's rule chose the warm start, and experiments/cql-mixed.yaml's the
-# budget on the 12-round expert's data: the first at which its loss is level over the last
-# fifth; 3000 steps before, 8000 steps of an actor at 3e-5 with no warm start before that). The `report` stage draws Figs 8
-# (losses), 9-12 (trajectories of MAIDT with 4 pursuers in simple and complex, expert and
-# suboptimal data), 13 (1 to 4 pursuers) and the training curves; `mmots run` copies it to
-# reports/quick/. The `paper` profile has Table I's scale and none of the levers (`distill`
-# passes the model through).
+# The main job: the whole MMOTS chain at a 2-core machine's scale. Stage 1: MAISAC trains 2
+# pursuers (8 games side by side, 3200 episodes of 500 steps); the expert is the candidate that
+# plays best in 25 stage-2 games a cell, then taught the safety filter by DAgger (`distill`);
+# the expert and a checkpoint 5 % into training each roll out a 40-game data set. Stage 2:
+# MAIDT, BC and CQL learn from them. Everything is evaluated in 50 games with 1-4 pursuers in
+# the simple and complex scenarios, alone and through the filter, and in 2000-step games; the
+# report (reports/quick/) draws Figs 8-13 and the training curves. The settings that depart
+# from the paper, each a switch, and the study that chose each: docs/model.md, "The quick
+# profile's departures from the paper". The `paper` profile has Table I's scale and none of
+# them.
 name: quick
 seed: 0
 stages:
@@ -91,11 +51,11 @@ stages:
     like: train
     params: {stop: suboptimal}
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
-  # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
-  # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
+  # the safety filter into the expert"; experiments/studies/distillation/distill.yaml's rule chose it; the barrier
+  # term at weight 1, "A barrier term in the fit", by experiments/studies/distillation/distill-draws.yaml's rule;
   # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
-  # experiments/distill-rounds12.yaml's (12 against 8)):
+  # experiments/studies/distillation/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/studies/distillation/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill

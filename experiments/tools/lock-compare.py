@@ -1,7 +1,7 @@
 """Compare two lockfiles of one spec instance by instance (id): whether the keys are the same,
 whether the output digests are, and which output files differ.
 
-    python3 experiments/lock-compare.py A.lock B.lock
+    scripts/py experiments/tools/lock-compare.py A.lock B.lock
 """
 import json
 import sys

@@ -1,6 +1,6 @@
 """What each pursuer penalty step of eq 18 was near: a wall, an obstacle, a teammate, the evader.
 
-Usage: python experiments/penalty-causes.py DATA.parquet [...]  (a rollout's `data.parquet`;
+Usage: scripts/py experiments/tools/penalty-causes.py DATA.parquet [...]  (a rollout's `data.parquet`;
 `mmots outputs SPEC` names it; the libtorch venv of scripts/env.sh has pyarrow:
 ~/.cache/mmots/torch-2.13.0/bin/python). For every pursuer row with r_C < 0 it tests, from the
 positions after that step and the scenario in the file's metadata, which hazards are within

@@ -4,7 +4,7 @@ a rollout's `data.parquet` read into columns, its scenario, and where the evader
 
 Imported by far-pursuers.py, far-probe.py, penalty-causes.py, worst-stretches.py,
 cell-games.py, data-penalties.py, draw-captures.py, paired-diff.py and pooled.py (run them as
-`python experiments/NAME.py`, which puts this folder on the import path).
+`scripts/py SCRIPT.py`, which puts this folder on the import path).
 """
 
 import json

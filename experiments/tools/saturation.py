@@ -3,7 +3,7 @@
 / 2: `from_command` with the pursuer limits v 0..3 m/s and w_max 2 rad/s that `mmots scenario`
 prints). The figure the comment on `ACT_EDGE` in stages/learn/src/sac.rs quotes.
 
-    python3 experiments/saturation.py DATA.parquet   (needs pyarrow, e.g. scripts/env.sh's venv)
+    scripts/py experiments/tools/saturation.py DATA.parquet   (needs pyarrow, e.g. scripts/env.sh's venv)
 """
 import sys
 

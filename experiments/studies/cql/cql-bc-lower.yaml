@@ -1,4 +1,4 @@
-# A smaller behaviour term for CQL (issue 13, criterion 4 for CQL). experiments/cql-bc.yaml's
+# A smaller behaviour term for CQL (issue 13, criterion 4 for CQL). experiments/studies/cql/cql-bc.yaml's
 # rule gave quick.yaml's CQL BC's squared error beside its critics (`bc_lambda: 1`): it
 # captures in 0.54-0.90 on its validation games where the CQL before captured in 0.02-0.48,
 # but no variant met criterion 4 there (the filter added +0.20 and +0.24 with 1 pursuer to
@@ -10,7 +10,7 @@
 #   `cql-bc05`: `bc_lambda: 0.5`;
 #   `cql-bc025`: `bc_lambda: 0.25`.
 # The rule, written and committed before the run:
-# 1. A variant whose loss is not level at 4000 (`python3 experiments/loss-level.py LOSS.csv
+# 1. A variant whose loss is not level at 4000 (`scripts/py experiments/studies/cql/loss-level.py LOSS.csv
 #    4000`, criterion 3) is out. (In cql-bc.yaml the term moved the critics' loss by less
 #    than 7 % up to step 6000, so the budget is not searched again.)
 # 2. Each variant left and quick.yaml's own CQL (`cql-expert`, its key) are played in 50 games a
@@ -32,7 +32,7 @@
 # CQL is now `bc_lambda: 0.25`. The three sums are within one standard error of a cell's rate
 # (about 0.07) of each other, and the filter's gains differ by 0.06 at most from cell to
 # cell: the rule's choice, not a measured difference in skill.
-# `mmots run experiments/cql-bc-lower.yaml`; `mmots outputs experiments/cql-bc-lower.yaml` names
+# `mmots run experiments/studies/cql/cql-bc-lower.yaml`; `mmots outputs experiments/studies/cql/cql-bc-lower.yaml` names
 # the loss.csv and summary files.
 name: cql-bc-lower
 seed: 0
@@ -65,11 +65,11 @@ stages:
       suboptimal_at: 0.05
       select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
-  # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
-  # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
+  # the safety filter into the expert"; experiments/studies/distillation/distill.yaml's rule chose it; the barrier
+  # term at weight 1, "A barrier term in the fit", by experiments/studies/distillation/distill-draws.yaml's rule;
   # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
-  # experiments/distill-rounds12.yaml's (12 against 8)):
+  # experiments/studies/distillation/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/studies/distillation/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill

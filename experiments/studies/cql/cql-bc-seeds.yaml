@@ -1,13 +1,13 @@
 # quick.yaml's CQL (4000 steps, the actor at 1e-3 after 2000 warm steps by BC's squared error,
 # then the critics' term with BC's squared error kept, `bc_lambda: 0.25`: experiments/
 # cql-bc-lower.yaml's choice, made on seed 0's data and validation games; `cql-bc1` the
-# `bc_lambda: 1` of experiments/cql-bc.yaml's choice before it) on the expert data of the three seeds of
+# `bc_lambda: 1` of experiments/studies/cql/cql-bc.yaml's choice before it) on the expert data of the three seeds of
 # experiments/quick-seeds.yaml (the same keys: from its cache; seed 0's are the main job's),
 # evaluated as quick.yaml evaluates it: 50 stage-2 games a cell with 1 to 4 pursuers on the
 # evaluation seeds, with and without the safety filter. It decides nothing; it says whether the
 # choice holds on data it was not made on: the loss's level at 4000 steps (`python3
-# experiments/loss-level.py LOSS.csv 4000` on each `cql-expert` loss.csv), the capture rates
-# and criterion 4 (`mmots outputs experiments/cql-bc-seeds.yaml` names them).
+# experiments/studies/cql/loss-level.py LOSS.csv 4000` on each `cql-expert` loss.csv), the capture rates
+# and criterion 4 (`mmots outputs experiments/studies/cql/cql-bc-seeds.yaml` names them).
 # Result of the first run, `bc_lambda: 1` (2026-12-22, 2 min 34 s; seed 0's instances from the
 # main job's cache; now `cql-bc1`): capture rates
 # with 1 / 2 / 3 / 4 pursuers, unfiltered, then through the filter:
@@ -71,7 +71,7 @@ stages:
     kind: offline
     inputs: {data: expert-data}
     params: {algo: cql, steps: 4000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, bc_lambda: 0.25, roles: [pursuer]}
-  # quick.yaml's CQL of experiments/cql-bc.yaml's rule, before cql-bc-lower.yaml's (the same
+  # quick.yaml's CQL of experiments/studies/cql/cql-bc.yaml's rule, before cql-bc-lower.yaml's (the same
   # keys as this spec's first run's `cql-expert`).
   cql-bc1:
     kind: offline

@@ -1,5 +1,5 @@
 # CQL with a behaviour term throughout (issue 13, criterion 4 for CQL). quick.yaml's CQL (4000
-# steps on the 12-round expert's data, experiments/cql-mixed.yaml's budget) meets criterion 4 on
+# steps on the 12-round expert's data, experiments/studies/cql/cql-mixed.yaml's budget) meets criterion 4 on
 # the evaluation seeds by a margin of 0.01 and fails it on cql-mixed.yaml's validation games
 # (the filter adds +0.34 with 3 pursuers), because it ends 0.98-2.56 games in contact with a
 # hazard where BC ends 0.12-0.22: once its actor follows the critics after the 2000-step warm
@@ -16,7 +16,7 @@
 # every budget.
 # The rule, written and committed before the run:
 # 1. A variant's budget N is the smallest N (in 1000s, from 3000 to 12 000) at which
-#    `python3 experiments/loss-level.py LOSS.csv 3000,4000,...,12000` says "level"; a variant
+#    `scripts/py experiments/studies/cql/loss-level.py LOSS.csv 3000,4000,...,12000` says "level"; a variant
 #    with none is out.
 # 2. Each variant left is trained N steps and played in 50 games a cell with 1 to 4 pursuers
 #    on a twenty-sixth set of games no model has played (`seed_offset: 29000000`), without and
@@ -42,7 +42,7 @@
 # 0.98-2.48 (quick's own) to 0.34-0.66. At 12 000 steps (not level, so not a budget) the term
 # gives 0.72 / 0.86 / 0.98 / 1.00 with `bc_lambda: 1` and the filter adds 0.00 / 0.06 / 0.02 /
 # 0.00 (docs/model.md, the quick profile's CQL bullet).
-# `mmots run experiments/cql-bc.yaml`; `mmots outputs experiments/cql-bc.yaml` names the
+# `mmots run experiments/studies/cql/cql-bc.yaml`; `mmots outputs experiments/studies/cql/cql-bc.yaml` names the
 # loss.csv and summary files.
 name: cql-bc
 seed: 0
@@ -75,11 +75,11 @@ stages:
       suboptimal_at: 0.05
       select: {every: 160, episodes: 25, pursuers: [1, 2, 3, 4], max_steps: 1000}
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
-  # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
-  # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
+  # the safety filter into the expert"; experiments/studies/distillation/distill.yaml's rule chose it; the barrier
+  # term at weight 1, "A barrier term in the fit", by experiments/studies/distillation/distill-draws.yaml's rule;
   # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
-  # experiments/distill-rounds12.yaml's (12 against 8)):
+  # experiments/studies/distillation/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/studies/distillation/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill

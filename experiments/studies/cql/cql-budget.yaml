@@ -7,7 +7,7 @@
 # stage-2 games with 1 to 4 pursuers on the evaluation seeds; and CQL with 12 000 steps, at the
 # quick profile's settings and with the actor at 1e-4, played in 50 games a cell on the
 # validation games (the selection seeds). `mmots run
-# experiments/cql-budget.yaml`; `mmots outputs experiments/cql-budget.yaml` gives the loss.csv
+# experiments/studies/cql/cql-budget.yaml`; `mmots outputs experiments/studies/cql/cql-budget.yaml` gives the loss.csv
 # files and the summary.
 name: cql-budget
 seed: 0

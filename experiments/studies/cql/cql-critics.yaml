@@ -2,16 +2,16 @@
 # 1e-4, actor at 1e-3 after 2000 warm steps by BC's squared error, 3000 steps) is level by
 # loss-level.py on seed 0's data only, and the same CQL run 12 000 steps is level at no budget on
 # all three seeds' data; with its critics at 3e-5 it is level at every budget from 3000 to 6000
-# on all three (experiments/cql-seeds.yaml, `cql-q3e5-12000`). This spec plays that variant at
+# on all three (experiments/studies/cql/cql-seeds.yaml, `cql-q3e5-12000`). This spec plays that variant at
 # its budget against quick's CQL on the validation games of seed 0 (the selection seeds,
 # `seed_offset: 2000000`; 50 games a cell with 1 to 4 pursuers), quick.yaml's expert data.
 # The rule, written before the run:
 # 1. N is the smallest budget (in 1000s, above the 2000 warm steps) at which loss-level.py says
 #    "level" for `cql-q3e5-12000` on all three seeds' data: 3000 (read before this spec was
-#    written, from experiments/cql-seeds.yaml's loss.csv files).
+#    written, from experiments/studies/cql/cql-seeds.yaml's loss.csv files).
 # 2. `cql-q3e5-3000` is trained N steps and played on the validation games.
 # 3. quick.yaml's CQL takes it if its capture rate summed over the four cells is higher than
-#    quick's CQL's on the same games (1.50, experiments/cql-mse.yaml); otherwise quick.yaml's CQL
+#    quick's CQL's on the same games (1.50, experiments/studies/cql/cql-mse.yaml); otherwise quick.yaml's CQL
 #    stays. The evaluation seeds decide nothing.
 # Result: 0.04 / 0.18 / 0.24 / 0.28 (0.74) against 1.50, so quick's CQL stayed.
 # A second rule for the same critics, written after that result and before this one's run (so
@@ -23,7 +23,7 @@
 # 3. quick.yaml's CQL takes it if its summed capture is higher than 1.50; otherwise it stays.
 # Result: 0.10 / 0.24 / 0.32 / 0.56 (1.22), with 0.80-2.64 contact ends a game, against 1.50:
 # not adopted either (6000 steps took 319 s here, beside a build).
-# `mmots run experiments/cql-critics.yaml`; `mmots outputs experiments/cql-critics.yaml` names
+# `mmots run experiments/studies/cql/cql-critics.yaml`; `mmots outputs experiments/studies/cql/cql-critics.yaml` names
 # the summary.
 name: cql-critics
 seed: 0

@@ -8,8 +8,8 @@
 # loss.csv says the criterion at every budget up to 12 000. The training and the expert data
 # set are quick.yaml's (the same keys: from its cache). Each CQL is played in 50 games a cell
 # with 1 to 4 pursuers on the validation games (the selection seeds, `seed_offset: 2000000`),
-# not the evaluation's. `mmots run experiments/cql-lagrange.yaml`; `mmots outputs
-# experiments/cql-lagrange.yaml` gives the loss.csv files and the summary.
+# not the evaluation's. `mmots run experiments/studies/cql/cql-lagrange.yaml`; `mmots outputs
+# experiments/studies/cql/cql-lagrange.yaml` gives the loss.csv files and the summary.
 # The rule, written before the run: the movement over the last fifth of a budget N is the
 # change between the loss at 0.8 N and at N, and the least-squares line's over (0.8 N, N],
 # each relative, for both vehicles; if both are below 10 % at some N (in 1000s, from 2000) for

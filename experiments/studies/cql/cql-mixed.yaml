@@ -2,7 +2,7 @@
 # 12-round expert, quick.yaml's CQL (3000 steps on the expert data) is not level by
 # loss-level.py (the least-squares lines over its last fifth fall by 10.2 % and 12.7 %), and
 # the safety filter adds 0.18 and 0.20 to its capture rate with 3 and 4 pursuers, because it
-# ends 2.1-2.3 games in contact where BC ends 0.1-0.2. `experiments/data-penalties.py` says why
+# ends 2.1-2.3 games in contact where BC ends 0.1-0.2. `experiments/studies/cql/data-penalties.py` says why
 # a critic of the expert data cannot know what a hazard costs: 0.29 % of seed 0's expert rows
 # pay a collision penalty and none a current penalty; the suboptimal data set has 2.66 %.
 # CQL is meant for data of mixed quality (D4RL's "medium-expert" sets are two such sets
@@ -18,7 +18,7 @@
 # every budget.
 # The rule, written and committed before the run:
 # 1. A variant's budget N is the smallest N (in 1000s, from 3000 to 12 000, above its
-#    `bc_start`) at which `python3 experiments/loss-level.py LOSS.csv 3000,4000,...,12000`
+#    `bc_start`) at which `scripts/py experiments/studies/cql/loss-level.py LOSS.csv 3000,4000,...,12000`
 #    says "level"; a variant with none is out.
 # 2. Each variant left is trained N steps and played in 50 games a cell with 1 to 4 pursuers
 #    on a twenty-fifth set of games no model has played (`seed_offset: 28000000`), without
@@ -42,7 +42,7 @@
 # 3 pursuers). The mixed data's CQL at 12 000 steps captures in 0.16 / 0.28 / 0.56 / 0.42,
 # with 0.66-2.00 contact ends a game against 0.78-1.24 for the expert data's: the mixed data
 # do not teach it to avoid hazards (docs/model.md, "The quick profile", CQL).
-# `mmots run experiments/cql-mixed.yaml`; `mmots outputs experiments/cql-mixed.yaml` names the
+# `mmots run experiments/studies/cql/cql-mixed.yaml`; `mmots outputs experiments/studies/cql/cql-mixed.yaml` names the
 # loss.csv and summary files.
 name: cql-mixed
 seed: 0
@@ -81,11 +81,11 @@ stages:
     like: train
     params: {stop: suboptimal}
   # The expert's pursuer actors taught the safety filter by DAgger (docs/model.md, "Distilling
-  # the safety filter into the expert"; experiments/distill.yaml's rule chose it; the barrier
-  # term at weight 1, "A barrier term in the fit", by experiments/distill-draws.yaml's rule;
+  # the safety filter into the expert"; experiments/studies/distillation/distill.yaml's rule chose it; the barrier
+  # term at weight 1, "A barrier term in the fit", by experiments/studies/distillation/distill-draws.yaml's rule;
   # 12 DAgger rounds, "More DAgger rounds, with the barrier term", by
-  # experiments/distill-rounds8-draws.yaml's rule (8 against 5) and then
-  # experiments/distill-rounds12.yaml's (12 against 8)):
+  # experiments/studies/distillation/distill-rounds8-draws.yaml's rule (8 against 5) and then
+  # experiments/studies/distillation/distill-rounds12.yaml's (12 against 8)):
   # the expert that the data sets, the evaluations and the report call `expert` is this one.
   distill:
     kind: distill

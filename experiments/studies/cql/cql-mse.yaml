@@ -1,6 +1,6 @@
 # CQL's actor, warm-started by BC's squared error (issue 13, criteria 3 and 4). quick.yaml's
 # CQL captures in 0.08 / 0.12 / 0.18 / 0.20 of the validation games with 1-4 pursuers while BC,
-# on the same expert data, captures in 0.86-1.00 of the main job's. experiments/cql-warm.yaml
+# on the same expert data, captures in 0.86-1.00 of the main job's. experiments/studies/cql/cql-warm.yaml
 # found that a warm start by likelihood (Kumar et al. 2020's code) does not bring CQL's
 # tanh-Gaussian actor near the expert, even at BC's rate (0.22-0.64). This spec tries the fit
 # BC itself uses, the squared error of the mean action (`bc_fit: mse`, the entropy term kept),
@@ -13,10 +13,10 @@
 # second variant's warm start alone (2000 steps); it decides nothing, it says what the fit gave
 # before the critics took over. Each is played in 50 games a cell with 1 to 4 pursuers on the
 # validation games (the selection seeds, `seed_offset: 2000000`), beside quick.yaml's own CQL
-# (`cql`, its key: from experiments/cql-warm.yaml's cache).
+# (`cql`, its key: from experiments/studies/cql/cql-warm.yaml's cache).
 # The rule, written before the run:
 # 1. A variant's budget N is the smallest N (in 1000s, from 2000 to 12 000, above its
-#    `bc_start`) at which `python3 experiments/loss-level.py LOSS.csv 2000,3000,...,12000` says
+#    `bc_start`) at which `scripts/py experiments/studies/cql/loss-level.py LOSS.csv 2000,3000,...,12000` says
 #    "level"; a variant with none is out.
 # 2. Each variant left is trained N steps and played on the same validation games (stages added
 #    below after the first run, `cql-...-N` and `val-cql-...-N`; at N = 12 000 the first run's).
@@ -25,7 +25,7 @@
 #    quick.yaml's CQL stays as it is. N <= 12 000 keeps CQL within 1.5x its present steps (on the
 #    AVX-512 AMD, 230 s for 8000: the main job stays under 25 minutes there). The evaluation
 #    seeds decide nothing.
-# `mmots run experiments/cql-mse.yaml`; `mmots outputs experiments/cql-mse.yaml` names the
+# `mmots run experiments/studies/cql/cql-mse.yaml`; `mmots outputs experiments/studies/cql/cql-mse.yaml` names the
 # loss.csv and summary files.
 name: cql-mse
 seed: 0

@@ -1,11 +1,11 @@
 # quick.yaml's CQL (3000 steps, the actor at 1e-3 after 2000 warm steps by BC's squared error:
-# experiments/cql-mse.yaml's choice, made on seed 0's data and validation games) on the expert
+# experiments/studies/cql/cql-mse.yaml's choice, made on seed 0's data and validation games) on the expert
 # data of the three seeds of experiments/quick-seeds.yaml (the same keys: from its cache; seed 0
 # from the main job's), evaluated as quick.yaml evaluates it: 50 stage-2 games a cell with 1 to
 # 4 pursuers on the evaluation seeds, with and without the safety filter. It decides nothing; it
 # says whether the choice holds on data it was not made on: the loss's level at 3000 steps
-# (`python3 experiments/loss-level.py LOSS.csv 3000` on each `cql-expert` loss.csv), the
-# capture rates and criterion 4 (`mmots outputs experiments/cql-seeds.yaml` names them).
+# (`scripts/py experiments/studies/cql/loss-level.py LOSS.csv 3000` on each `cql-expert` loss.csv), the
+# capture rates and criterion 4 (`mmots outputs experiments/studies/cql/cql-seeds.yaml` names them).
 name: cql-seeds
 seed: 0
 stages:
@@ -46,7 +46,7 @@ stages:
     params: {algo: cql, steps: 3000, hidden: 64, batch: 64, cql_gap: 5, q_lr: 0.0001, policy_lr: 0.001, bc_start: 2000, bc_fit: mse, roles: [pursuer]}
   # The same CQL for 12 000 steps, to read from its loss.csv at which budgets it is level on
   # each seed's data (`loss-level.py LOSS.csv 3000,4000,...,12000`); it is not played. Seed 0's
-  # has the key of experiments/cql-mse.yaml's `cql-a1e3-mse2000`, so it comes from that cache.
+  # has the key of experiments/studies/cql/cql-mse.yaml's `cql-a1e3-mse2000`, so it comes from that cache.
   cql-expert-12000:
     kind: offline
     inputs: {data: expert-data}

@@ -1,7 +1,7 @@
 # CQL's target critics and critic rate (issue 13, criterion 3: a budget at which CQL's critic
 # loss moves by less than 10 % over the last fifth of its steps). In quick.yaml's run (12 000
 # Lagrangian steps, gap 5, tau 0.005) the loss falls to about 15-20 by step 2000 and then rises
-# to 110-120 by step 12 000 (experiments/loss-level.py: not level at any budget). A reading:
+# to 110-120 by step 12 000 (experiments/studies/cql/loss-level.py: not level at any budget). A reading:
 # with targets that follow the critics by tau = 0.005 a step, a value 100 steps of the game
 # deep needs some 1 / tau x 1 / (1 - gamma) updates to reach the critics, about 20 000 to
 # 60 000 here, so over 12 000 steps the values and with them the TD errors are still growing.
@@ -11,8 +11,8 @@
 # first N steps of a run are those of an N-step run, so each loss.csv says the criterion at
 # every budget. Each is played in 50 games a cell with 1 to 4 pursuers on the validation games
 # (the selection seeds, `seed_offset: 2000000`), not the evaluation's.
-# `mmots run experiments/cql-target.yaml`; `mmots outputs experiments/cql-target.yaml` names
-# the loss.csv files; `python3 experiments/loss-level.py LOSS.csv 2000,3000,...,12000`.
+# `mmots run experiments/studies/cql/cql-target.yaml`; `mmots outputs experiments/studies/cql/cql-target.yaml` names
+# the loss.csv files; `python3 experiments/studies/cql/loss-level.py LOSS.csv 2000,3000,...,12000`.
 # The rule, written before the run: a variant passes at N (in 1000s, from 2000 to 12 000) when
 # loss-level.py says "level" at N. If some variant passes, quick.yaml's CQL takes the variant
 # and the N that is smallest; at the same N, the variant with the higher mean validation

@@ -14,7 +14,7 @@
 # beside quick.yaml's own CQL (`cql`, its key) on the same games.
 # The rule, written before the run:
 # 1. A variant's budget N is the smallest N (in 1000s, from 2000 to 12 000; for the warm start,
-#    above its `bc_start`) at which `python3 experiments/loss-level.py LOSS.csv
+#    above its `bc_start`) at which `scripts/py experiments/studies/cql/loss-level.py LOSS.csv
 #    2000,3000,...,12000` says "level"; a variant with none is out.
 # 2. Each variant left is then trained N steps and played on the same validation games (stages
 #    added below after the first run, named `cql-...-N` and `val-cql-...-N`; at N = 12 000 the
@@ -23,7 +23,7 @@
 #    summed over the four cells, if that sum is higher than quick.yaml's CQL's and the cold
 #    main job with it stays within 25 minutes; otherwise quick.yaml's CQL stays as it is. The
 #    evaluation seeds decide nothing.
-# `mmots run experiments/cql-warm.yaml`; `mmots outputs experiments/cql-warm.yaml` names the
+# `mmots run experiments/studies/cql/cql-warm.yaml`; `mmots outputs experiments/studies/cql/cql-warm.yaml` names the
 # loss.csv and summary files.
 name: cql-warm
 seed: 0

@@ -5,7 +5,7 @@ For every instance of STAGE in SPEC (a `rollout` stage), from its `data.parquet`
 rows, and how many of them carry a collision penalty (eq 18's r_C < 0) and a current penalty
 (eq 21's r_T < 0).
 
-    python experiments/data-penalties.py SPEC STAGE   (run where `mmots` is on PATH; pyarrow: the
+    scripts/py experiments/studies/cql/data-penalties.py SPEC STAGE   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it)
 """
 import sys

@@ -1,5 +1,5 @@
 """How much a training loss moves over the last fifth of a budget: the rule of
-experiments/cql-lagrange.yaml's header (issue 13, criterion 3).
+experiments/studies/cql/cql-lagrange.yaml's header (issue 13, criterion 3).
 
 For each budget N and each vehicle column of a `loss.csv` (step, then one loss per vehicle):
 the relative change between the loss at the last logged step at or before 0.8 N and at the
@@ -7,7 +7,7 @@ last one at or before N, and the change along the least-squares line over (0.8 N
 (slope x 0.2 N over the mean loss there). The criterion holds at N when both are below 10 %
 for every vehicle.
 
-    python3 experiments/loss-level.py LOSS.csv [N1,N2,...]   (default: the last step)
+    scripts/py experiments/studies/cql/loss-level.py LOSS.csv [N1,N2,...]   (default: the last step)
 """
 import csv
 import sys

@@ -1,12 +1,12 @@
 # The main job's expert since the barrier term (quick.yaml's `distill`, `barrier_weight: 1`)
 # on the validation games that played it before: the eighteenth and nineteenth sets
 # (`seed_offset` 21000000 and 22000000, 200 stage-2 games a cell, 1-4 pursuers, training
-# seeds 0, 1 and 2), where experiments/distill-barrier.yaml's `val18-barrier1` and
-# experiments/distill-draws.yaml's `val19-barrier1` evaluated the same model (the same keys).
+# seeds 0, 1 and 2), where experiments/studies/distillation/distill-barrier.yaml's `val18-barrier1` and
+# experiments/studies/distillation/distill-draws.yaml's `val19-barrier1` evaluated the same model (the same keys).
 # A measurement, deciding nothing: criterion 2's mean read from 400 games a cell rather than
-# the evaluation seeds' 50 (issue 13). `mmots run experiments/barrier-pooled.yaml`, then
-# `python experiments/pooled.py experiments/barrier-pooled.yaml:val18-barrier1
-# experiments/barrier-pooled.yaml:val19-barrier1`.
+# the evaluation seeds' 50 (issue 13). `mmots run experiments/studies/distillation/barrier-pooled.yaml`, then
+# `scripts/py experiments/studies/distillation/pooled.py experiments/studies/distillation/barrier-pooled.yaml:val18-barrier1
+# experiments/studies/distillation/barrier-pooled.yaml:val19-barrier1`.
 # Result (2026-12-21, 3 min 52 s with the trainings and distillations cached): the means with
 # 1 / 2 / 3 / 4 pursuers, 400 games a cell, are +593 / +608 / -26 / +203 (seed 0), +784 / +681
 # / +579 / -383 (seed 1) and +743 / +710 / +61 / -321 (seed 2); standard errors 16-50 with 1
@@ -64,7 +64,7 @@ stages:
     kind: evaluate
     inputs: {scenario: scenario, model: distill}
     params: {episodes: 200, policy: expert, label: expert distilled with a barrier term of weight 1 (validation 19), evader_policy: scripted, max_steps: 1000, seed_offset: 22000000}
-  # 100 games with 4 pursuers rolled out step by step, for `python experiments/worst-stretches.py
+  # 100 games with 4 pursuers rolled out step by step, for `scripts/py experiments/studies/distillation/worst-stretches.py
   # DATA.parquet` (the same games as distill-barrier.yaml's `far-quick-4`, whose model was
   # quick's distill before the barrier term).
   rollout-4:

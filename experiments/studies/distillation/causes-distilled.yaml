@@ -2,10 +2,10 @@
 # mean; causes-25.yaml did the same for the expert before distillation): 40 games of
 # quick.yaml's distilled expert (`distill`, with the corrected rows 10 times) with 2, 3 and 4
 # pursuers on the rollout seeds (not the evaluation's), whose penalty steps
-# `python experiments/penalty-causes.py DATA.parquet` sorts by what they were near. The
+# `scripts/py experiments/tools/penalty-causes.py DATA.parquet` sorts by what they were near. The
 # training and the distillation were quick.yaml's when it was written (the same keys); `causes`
 # is the distillation before the near-teammate games, `causes-near` the one after
-# (experiments/distill-near.yaml; quick.yaml's since). Results (penalty steps; near an
+# (experiments/studies/distillation/distill-near.yaml; quick.yaml's since). Results (penalty steps; near an
 # obstacle / a wall / a teammate / unattributed; games with any):
 #   causes, 2 / 3 / 4 pursuers: 0; 112 (9 / 0 / 98 / 5; 3 games); 251 (30 / 0 / 214 / 7; 4).
 #   causes-near: 106 (0 / 0 / 102 / 4; 1 game); 53 (50 / 0 / 0 / 3; 2); 156 (130 / 22 / 0 / 4;
@@ -13,7 +13,7 @@
 #   a cell the total moves little (363 -> 315), and between causes.
 #   causes-near-4 (200 games with 4 pursuers): 317 steps in 9 games, 242 near an obstacle, 66
 #   near a wall, 9 unattributed, **none near a teammate**; the worst 63, 55, 45, 41. `mmots run
-# experiments/causes-distilled.yaml`, then `mmots outputs experiments/causes-distilled.yaml`
+# experiments/studies/distillation/causes-distilled.yaml`, then `mmots outputs experiments/studies/distillation/causes-distilled.yaml`
 # for the rollouts' files.
 name: causes-distilled
 seed: 0
@@ -53,7 +53,7 @@ stages:
     kind: rollout
     inputs: {scenario: scenario, model: distill}
     params: {episodes: 40, policy: expert, evader_policy: scripted, max_steps: 1000}
-  # The distillation with the near-teammate games (experiments/distill-near.yaml's rule
+  # The distillation with the near-teammate games (experiments/studies/distillation/distill-near.yaml's rule
   # adopted it; quick.yaml's `distill` since), on the same games.
   distill-near:
     like: distill

@@ -6,7 +6,7 @@ interquartile mean, how many games pay any collision penalty step and the most s
 pays, the contact ends (collision, boundary and core ends, all pursuers together) a game, and the
 mean without the cell's worst game.
 
-    python experiments/cell-games.py SPEC STAGE   (run where `mmots` is on PATH; pyarrow: the
+    scripts/py experiments/studies/distillation/cell-games.py SPEC STAGE   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it)
 """
 import math

@@ -1,7 +1,7 @@
 # Adopting width-256 students, by a rule written for it (issue 13, criterion 2's mean). On three
 # validation sets fresh students of width 256 (`student_hidden: 256`) summed more than quick's
-# distill: paired z 3.2, 1.3 and 1.6 (experiments/distill-student.yaml, sets 13 and 14;
-# experiments/distill-widened.yaml, set 15), 3.5 together; pooled over those 600 games a cell
+# distill: paired z 3.2, 1.3 and 1.6 (experiments/studies/distillation/distill-student.yaml, sets 13 and 14;
+# experiments/studies/distillation/distill-widened.yaml, set 15), 3.5 together; pooled over those 600 games a cell
 # their mean is >= 0 in all 12 cells, quick's in 9. The rule those sets were played under
 # asked for a higher sum with each seed, and seed 2's was lower on all three (paired z -0.7,
 # -1.8, -1.7), so it refused width 256 each time. The last round's note (issue 13, stop 38)
@@ -12,13 +12,13 @@
 # with 1-4 pursuers, from the training seeds 0, 1 and 2, on a sixteenth set of validation
 # games (`seed_offset: 19000000`), which no model has played.
 # The rule, written before the run: quick.yaml's and quick-seeds.yaml's distill take
-# `student_hidden: 256` if, paired game by game (`python experiments/paired-diff.py
-# experiments/distill-adopt.yaml val16-quick val16-wide256`), (a) the difference of the sums
+# `student_hidden: 256` if, paired game by game (`scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/distill-adopt.yaml val16-quick val16-wide256`), (a) the difference of the sums
 # of the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers) is at least 2 of its
 # standard errors, (b) no seed's difference of its 4 cells' sums is below -2 of that seed's
 # standard errors, and (c) no cell's capture rate falls by more than 0.05 against quick's;
 # otherwise quick's distill stays. The evaluation seeds decide nothing.
-# `mmots run experiments/distill-adopt.yaml`, then `mmots outputs experiments/distill-adopt.yaml`.
+# `mmots run experiments/studies/distillation/distill-adopt.yaml`, then `mmots outputs experiments/studies/distillation/distill-adopt.yaml`.
 name: distill-adopt
 seed: 0
 stages:

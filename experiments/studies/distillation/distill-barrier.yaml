@@ -17,8 +17,8 @@
 # The rule, written before the run (distill-adopt.yaml's, and a second set, since the best of
 # two variants on one set is chosen by that set's noise too): take the variant with the
 # highest sum of the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers) if, paired
-# game by game against quick's (`python experiments/paired-diff.py
-# experiments/distill-barrier.yaml val17-quick val17-barrierW`), (a) the difference of the
+# game by game against quick's (`scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/distill-barrier.yaml val17-quick val17-barrierW`), (a) the difference of the
 # sums is at least 2 of its standard errors, (b) no seed's difference is below -2 of that
 # seed's standard errors, and (c) no cell's capture rate falls by more than 0.05; it then
 # plays an eighteenth set (`seed_offset: 21000000`, 200 games a cell, stages added after this
@@ -44,11 +44,11 @@
 # 1.0); barrier3 +1 777 / +921 / +572 (+3 270), paired -1 156 (SE 1 505, z -0.8). Neither
 # passes (a): **not adopted**, and quick's distill stays. Captures within 0.04 of quick's.
 # 9 min 27 s.
-# Rollouts for `python experiments/worst-stretches.py` (deciding nothing): `far-quick-4`
+# Rollouts for `scripts/py experiments/studies/distillation/worst-stretches.py` (deciding nothing): `far-quick-4`
 # (distill-speed.yaml's instances) and `far-barrier10-4`, 100 games with 4 pursuers a seed on
 # the rollout seeds. Stretches of 20 or more penalty steps, seeds 0 / 1 / 2: quick's 7 / 9 /
 # 1, barrier10 3 / 2 / 5.
-# `mmots run experiments/distill-barrier.yaml`, then `mmots outputs experiments/distill-barrier.yaml`.
+# `mmots run experiments/studies/distillation/distill-barrier.yaml`, then `mmots outputs experiments/studies/distillation/distill-barrier.yaml`.
 name: distill-barrier
 seed: 0
 stages:

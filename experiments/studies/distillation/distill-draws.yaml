@@ -1,5 +1,5 @@
 # A lever against three draws of the baseline, on a fresh set (issue 13, criterion 2's mean).
-# experiments/distill-reroll.yaml found that two draws of quick's own distillation (the same
+# experiments/studies/distillation/distill-reroll.yaml found that two draws of quick's own distillation (the same
 # setting, other seeds: `reroll`) differ from it by up to 1 738 in a seed's sum on one set,
 # in the pattern that refused every lever (seeds 0 and 1 higher, seed 2 lower), so a rule
 # against one baseline draw partly tests the draw. This spec applies a rule written for
@@ -14,7 +14,7 @@
 # played. Weight 10's three draws play it too and decide nothing.
 # The rule, written before the run: quick.yaml's and quick-seeds.yaml's distill take
 # `barrier_weight: 1` (with the main job and its docs regenerated) if, by `python
-# experiments/paired-diff.py experiments/distill-draws.yaml
+# experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-draws.yaml
 # val19-quick,val19-quick-r1,val19-quick-r2 val19-barrier1,val19-barrier1-r1,val19-barrier1-r2`
 # (each game's reward the mean of a side's three draws), (a) the difference of the sums of the
 # 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
@@ -32,7 +32,7 @@
 # (deciding nothing): +4 426, +2 657, +4 529; the difference +3 836, by seed +1 455 / +1 782
 # / +599, z 2.5 with both errors; its captures fall by up to 0.072 (seed 0, 1 pursuer).
 # 15 min 40 s.
-# `mmots run experiments/distill-draws.yaml`, then `mmots outputs experiments/distill-draws.yaml`.
+# `mmots run experiments/studies/distillation/distill-draws.yaml`, then `mmots outputs experiments/studies/distillation/distill-draws.yaml`.
 name: distill-draws
 seed: 0
 stages:

@@ -2,7 +2,7 @@
 # training games that start far, and why a far pursuer slows": in 200 games with 4 pursuers,
 # 191 of the distilled expert's 317 penalty steps were paid 250-350 m from the evader, by
 # pursuers that slow to 0.4-1 m/s without turning and drift into an obstacle's or a wall's
-# 15 m; `experiments/far-probe.py` puts it on the nearest vortex's danger region ahead (with
+# 15 m; `experiments/studies/distillation/far-probe.py` puts it on the nearest vortex's danger region ahead (with
 # those 3 entries set to their mean near the evader, 84 % of the slow far rows are fast).
 # The undistilled expert does the same, and the filtered teacher inherits it. The scripted
 # pursuer steers round the vortices' and obstacles' keep-out rings (docs/model.md, "Scripted
@@ -16,7 +16,7 @@
 # The rule, written before the run (distill-near.yaml's): take the variant with the highest
 # sum of the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers), if (a) it is
 # higher than quick's with each seed, (b) paired game by game (`python
-# experiments/paired-diff.py experiments/distill-far.yaml val11-quick val11-far...`) the
+# experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-far.yaml val11-quick val11-far...`) the
 # difference of the sums is at least 2 standard errors, and (c) no cell's capture rate falls
 # by more than 0.05 against quick's; otherwise quick's distill stays. The evaluation seeds
 # decide nothing.
@@ -29,7 +29,7 @@
 # quick's distill stays. The scripted teacher taught 59-61 % of the pursuer steps beyond 150 m
 # and 14-16 % beyond 250 m (`far_share` of each `model.json`). On this set quick's distilled
 # expert has a mean >= 0 in 11 of the 12 cells (seed 0 with 4 pursuers: -594). 9 min 01 s.
-# `mmots run experiments/distill-far.yaml`, then `mmots outputs experiments/distill-far.yaml`.
+# `mmots run experiments/studies/distillation/distill-far.yaml`, then `mmots outputs experiments/studies/distillation/distill-far.yaml`.
 name: distill-far
 seed: 0
 stages:

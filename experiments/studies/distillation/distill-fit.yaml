@@ -1,5 +1,5 @@
 # Longer fits for the distilled expert (issue 13, criterion 2's mean). With the near-teammate
-# games of experiments/distill-near.yaml (adopted) the student fits its set less well: the
+# games of experiments/studies/distillation/distill-near.yaml (adopted) the student fits its set less well: the
 # squared error after the last round is 0.072-0.074 against 0.015 without them
 # (`distill.csv`), and the fit takes the same 3000 steps of batch 256 a round on a set of
 # 1.2-1.4 million rows, about half an epoch. So the student may be short of steps, not of
@@ -11,7 +11,7 @@
 # the baseline (its key: from the cache).
 # The rule, written before the run (distill-near.yaml's): take the variant with the highest
 # sum of the 12 cells' mean reward a game, if (a) it is higher than quick's with each seed,
-# (b) paired game by game (`python experiments/paired-diff.py experiments/distill-fit.yaml
+# (b) paired game by game (`scripts/py experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-fit.yaml
 # val8-distilled val8-fit...`) the difference of the sums is at least 2 standard errors, and
 # (c) no cell's capture rate falls by more than 0.05 against quick's; otherwise quick's
 # distill stays. The evaluation seeds decide nothing.
@@ -23,7 +23,7 @@
 # 0.056-0.060 with 12 000, against 0.072-0.074), so the student's fit is not what holds the
 # games back. Captures within 0.02 of quick's everywhere. A distillation took 264-348 s
 # (6000) and 499-622 s (12 000) here, beside CI. 27 min 12 s in all.
-# `mmots run experiments/distill-fit.yaml`, then `mmots outputs experiments/distill-fit.yaml`.
+# `mmots run experiments/studies/distillation/distill-fit.yaml`, then `mmots outputs experiments/studies/distillation/distill-fit.yaml`.
 name: distill-fit
 seed: 0
 stages:

@@ -1,19 +1,19 @@
 # Distillation games that start near obstacles and walls (issue 13, criterion 2's mean). After
-# the near-teammate games (experiments/distill-near.yaml, adopted) the expert's penalty steps
+# the near-teammate games (experiments/studies/distillation/distill-near.yaml, adopted) the expert's penalty steps
 # with 4 pursuers, where the main job's negative cells are, are near obstacles and walls, none
-# near a teammate (experiments/causes-distilled.yaml's `causes-near-4`). The analogous lever:
+# near a teammate (experiments/studies/distillation/causes-distilled.yaml's `causes-near-4`). The analogous lever:
 # the distillation's games start nearer those hazards, so that the set holds more rows where
 # the teacher steers clear of them. No new code: `distill-hazards` reads a scenario whose
 # spawns keep 8 m (not 20 m) from walls and obstacles and 0 m (not 10 m) beyond a vortex's
 # danger region (`spawn: {obstacle_margin: 8, wall_margin: 8, vortex_margin: 0}`, as
-# experiments/spawn-near.yaml did for training) for all its games, the near-teammate ones
+# experiments/studies/training-levers/spawn-near.yaml did for training) for all its games, the near-teammate ones
 # included; everything else as quick's distill. It plays (its mean action, unfiltered) 200
 # stage-2 games a cell with 1-4 pursuers in the evaluation scenario, from the training seeds 0,
 # 1 and 2 (quick.yaml's and quick-seeds.yaml's trainings: from their caches), on a ninth set of
 # validation games (`seed_offset: 12000000`); quick's distill is the baseline (from the cache).
 # The rule, written before the run (distill-near.yaml's): the variant is taken if (a) its sum
 # of the 12 cells' mean reward a game is higher than quick's with each seed, (b) paired game
-# by game (`python experiments/paired-diff.py experiments/distill-hazards.yaml val9-distilled
+# by game (`scripts/py experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-hazards.yaml val9-distilled
 # val9-hazards`) the difference of the sums is at least 2 standard errors, and (c) no cell's
 # capture rate falls by more than 0.05 against quick's; otherwise quick's distill stays. The
 # evaluation seeds decide nothing.
@@ -24,7 +24,7 @@
 # four cells: quick's 7.0 / 4.1 / 2.8, distill-hazards 4.5 / 6.2 / 2.6. A distillation took
 # 115-122 s (two at once); 5 min 10 s in all. On this set quick's distilled expert has a mean
 # >= 0 in 10 of the 12 cells.
-# `mmots run experiments/distill-hazards.yaml`, then `mmots outputs experiments/distill-hazards.yaml`.
+# `mmots run experiments/studies/distillation/distill-hazards.yaml`, then `mmots outputs experiments/studies/distillation/distill-hazards.yaml`.
 name: distill-hazards
 seed: 0
 stages:

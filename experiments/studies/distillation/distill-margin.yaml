@@ -1,7 +1,7 @@
 # A wider teacher for the distilled expert (issue 13, criterion 2's mean). The distilled
 # expert of quick.yaml still pays eq 18's collision penalty in a few games with 2-4 pursuers
 # (reports/quick/report.md: 2, 4 and 5 games of 50, r_C -1 144 / -2 592 / -1 216 a game, no
-# vortex steps), and more DAgger did not help (experiments/distill-rounds.yaml). The student
+# vortex steps), and more DAgger did not help (experiments/studies/distillation/distill-rounds.yaml). The student
 # imitates the filtered teacher only approximately, so a teacher that keeps exactly eq 18's
 # 15 m (plus the filter's default margin of 1 m) leaves a student that strays inside it. Two
 # variants widen the teacher's filter, the inflated radius of every obstacle and vehicle:
@@ -20,7 +20,7 @@
 # -1 374); captures within 0.06 of distill's everywhere. The highest is below quick's distill
 # with seed 2, so neither is adopted: quick's distill stays. As with distill-rounds.yaml, the
 # variants move single cells by up to 2 000 either way, a few games' worth in 50.
-# `mmots run experiments/distill-margin.yaml`, then `mmots outputs experiments/distill-margin.yaml`.
+# `mmots run experiments/studies/distillation/distill-margin.yaml`, then `mmots outputs experiments/studies/distillation/distill-margin.yaml`.
 name: distill-margin
 seed: 0
 stages:

@@ -1,5 +1,5 @@
 # Distillation games that start with the pursuers near each other (issue 13, criterion 2's
-# mean). experiments/causes-distilled.yaml found the distilled expert's remaining penalty
+# mean). experiments/studies/distillation/causes-distilled.yaml found the distilled expert's remaining penalty
 # steps mostly beside a teammate; in its worst game two pursuers chase side by side at 14-15 m
 # for 85 steps (`pursuer_reward` pays 400 a step to each). The filtered teacher keeps their
 # look-ahead points 20 m apart (15 m clearance + 1 m margin + 2 x 2 m look-ahead), but in
@@ -15,8 +15,8 @@
 # 10000000`); quick's distill is the baseline (its key: from the cache).
 # The rule, written before the run: take the variant with the highest sum of the 12 cells'
 # mean reward a game (3 seeds x 4 numbers of pursuers), if (a) it is higher than quick's with
-# each seed, (b) paired game by game (`python experiments/paired-diff.py
-# experiments/distill-near.yaml val7-distilled val7-near...`) the difference of the sums is at
+# each seed, (b) paired game by game (`scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/distill-near.yaml val7-distilled val7-near...`) the difference of the sums is at
 # least 2 standard errors, and (c) no cell's capture rate falls by more than 0.05 against
 # quick's; otherwise quick's distill stays. The evaluation seeds decide nothing.
 # Result (summed means of the four cells, seeds 0 / 1 / 2): quick's -2 499 / -1 484 / -906
@@ -30,7 +30,7 @@
 # and no contact end a game above 0.005 with any.
 # The fit is harder: its loss after the last round is 0.072-0.074 against 0.015 (`distill.csv`),
 # and a distillation takes 102-106 s here against 43-44 s (two at once). 7 min 36 s in all.
-# `mmots run experiments/distill-near.yaml`, then `mmots outputs experiments/distill-near.yaml`.
+# `mmots run experiments/studies/distillation/distill-near.yaml`, then `mmots outputs experiments/studies/distillation/distill-near.yaml`.
 name: distill-near
 seed: 0
 stages:

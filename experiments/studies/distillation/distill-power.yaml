@@ -1,5 +1,5 @@
 # The weighted distillation against the unweighted one on 200 games a cell (issue 13,
-# criterion 2's mean), to decide nothing. experiments/distill-weight.yaml's rule adopted
+# criterion 2's mean), to decide nothing. experiments/studies/distillation/distill-weight.yaml's rule adopted
 # `corrected_weight: 10` on 50 games a cell; on the evaluation seeds the two were even (the
 # sums of seeds 0-2: -5 094 against -5 028), and the unweighted expert's sum moved by about
 # 2 000 from one 50-game validation set to the next. Here both are played (their mean action,
@@ -11,11 +11,11 @@
 # (sum -3 424), weighted -1 030 / -1 066 / +1 743 (sum -353): higher with each seed, and in
 # 9 of the 12 cells. Paired game by game (the same seeds), the difference of the sums is
 # +3 071 with a standard error of 1 881 (z 1.6): in the weighting's favour, but not beyond
-# doubt at 200 games a cell (`python experiments/paired-diff.py experiments/distill-power.yaml
+# doubt at 200 games a cell (`scripts/py experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-power.yaml
 # val6-distilled val6-distilled-w10`). Means >= 0: 7 of 12 cells weighted, 4 unweighted; capture rates
 # within 0.04 in every cell. Collision penalty steps a game, summed over the four cells:
 # 8.5 / 9.0 / 2.6 weighted against 9.6 / 9.7 / 7.1.
-# `mmots run experiments/distill-power.yaml`, then `mmots outputs experiments/distill-power.yaml`.
+# `mmots run experiments/studies/distillation/distill-power.yaml`, then `mmots outputs experiments/studies/distillation/distill-power.yaml`.
 name: distill-power
 seed: 0
 stages:

@@ -7,10 +7,10 @@
 # every seed of the distillation by k x 100 000 000; `distill-reroll1` and `distill-reroll2`
 # are quick's distill otherwise. They play the seventeenth and eighteenth validation sets
 # (`seed_offset: 20000000` and `21000000`, 200 games a cell), which quick's distilled expert
-# has played in experiments/distill-barrier.yaml (the same instances, from the cache).
+# has played in experiments/studies/distillation/distill-barrier.yaml (the same instances, from the cache).
 # This is a measurement, not a choice: how far apart two draws of one setting are, seed by
-# seed and in the units the rules use (`python experiments/paired-diff.py
-# experiments/distill-reroll.yaml val17-quick val17-reroll1`, and so on), against the
+# seed and in the units the rules use (`scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/distill-reroll.yaml val17-quick val17-reroll1`, and so on), against the
 # differences the levers made. Nothing is adopted from it. The evaluation seeds decide nothing.
 # Result (summed means of the four cells, seeds 0 / 1 / 2; draw 1 is quick's):
 #   set 17: draw 1 -116 / +64 / +1 946 (+1 894); draw 2 +1 623 / +1 005 / +854 (+3 481);
@@ -30,13 +30,13 @@
 # Result: seeds 0 / 1 / 2 +2 255 / +2 468 / +659 (draw 1, distill-barrier.yaml's instances),
 # +2 373 / +2 178 / -968, +2 358 / +1 577 / +1 629 (sums +5 382, +3 584, +5 563). Against
 # quick's three draws, game by game on the means of the three (`python
-# experiments/paired-diff.py experiments/distill-reroll.yaml
+# experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-reroll.yaml
 # val17-quick,val17-reroll1,val17-reroll2
 # val17-barrier10,val17-barrier10-reroll1,val17-barrier10-reroll2`): +1 509 / +1 269 / -1 005
 # (standard errors of the games 420 / 448 / 590), the sum +1 772 (SE 852, z 2.1). Seeds 0
 # and 1 gain on every draw; seed 2 loses on average; every draw's capture rate with 1 pursuer
 # is lower (0.71-0.815 against 0.82-0.875). 8 min 29 s.
-# `mmots run experiments/distill-reroll.yaml`, then `mmots outputs experiments/distill-reroll.yaml`.
+# `mmots run experiments/studies/distillation/distill-reroll.yaml`, then `mmots outputs experiments/studies/distillation/distill-reroll.yaml`.
 name: distill-reroll
 seed: 0
 stages:

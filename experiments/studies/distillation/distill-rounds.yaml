@@ -1,5 +1,5 @@
 # More DAgger for the distilled expert (issue 13, criterion 2's mean). quick.yaml's `distill`
-# (5 rounds of 10 games with each of 1-4 pursuers; experiments/distill.yaml) left the worst
+# (5 rounds of 10 games with each of 1-4 pursuers; experiments/studies/distillation/distill.yaml) left the worst
 # games with 3 and 4 pursuers, and in its own rounds the student, unfiltered, scored far below
 # the filtered teacher (distill.csv). Two variants give the student more of its own states:
 # `distill-r10`, 10 rounds; `distill-e20`, 20 games a cell a round. Each costs about twice the
@@ -14,7 +14,7 @@
 # Result (summed means of seeds 0 / 1 / 2): distill -510 / -478 / +528, distill-r10 -1 141 /
 # +295 / +1 284 (sum +438, the highest), distill-e20 +634 / -1 714 / +1 118 (sum +38). The
 # highest is below quick's distill with seed 0, so neither is adopted: quick's distill stays.
-# `mmots run experiments/distill-rounds.yaml`, then `mmots outputs experiments/distill-rounds.yaml`.
+# `mmots run experiments/studies/distillation/distill-rounds.yaml`, then `mmots outputs experiments/studies/distillation/distill-rounds.yaml`.
 name: distill-rounds
 seed: 0
 stages:

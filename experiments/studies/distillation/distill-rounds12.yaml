@@ -1,8 +1,8 @@
 # Twelve DAgger rounds against the main job's eight (issue 13, criterion 2's mean). With 8
 # rounds (quick.yaml's distill since the last regeneration of 2026-12-21) seed 0's mean with 4
-# pursuers is about 0 on fresh games (experiments/rounds8-fresh.yaml: -64 ± 565), and the
+# pursuers is about 0 on fresh games (experiments/studies/distillation/rounds8-fresh.yaml: -64 ± 565), and the
 # long penalty stretches left are mostly far pursuers that slow near a hazard. 8 rounds
-# against 5 made them rarer (experiments/distill-rounds8-draws.yaml); this asks whether 4 more
+# against 5 made them rarer (experiments/studies/distillation/distill-rounds8-draws.yaml); this asks whether 4 more
 # do it again. Five draws a side: quick's 8-round draws 3-7 (`reroll` 3 to 7, the same keys as
 # distill-rounds8-draws.yaml's `rounds8-r3`..`r7`, cached) against 12 rounds with the same
 # rerolls, each playing (its mean action, unfiltered) 200 stage-2 games a cell with 1-4
@@ -10,14 +10,14 @@
 # (`seed_offset: 26000000`), which no model has played.
 # The rule, written before the run (distill-rounds8-draws.yaml's): quick.yaml's and
 # quick-seeds.yaml's distill take `rounds: 12` (with the main job and its docs regenerated,
-# which the next round must do if it passes) if, by `python experiments/paired-diff.py
-# experiments/distill-rounds12.yaml
+# which the next round must do if it passes) if, by `scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/distill-rounds12.yaml
 # val23-rounds8-r3,val23-rounds8-r4,val23-rounds8-r5,val23-rounds8-r6,val23-rounds8-r7
 # val23-rounds12-r3,val23-rounds12-r4,val23-rounds12-r5,val23-rounds12-r6,val23-rounds12-r7`
 # (each game's reward the mean of a side's five draws), (a) the difference of the sums of the
 # 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
 # last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
-# cell's capture rate, the mean of the five draws' (`python experiments/draw-captures.py` with
+# cell's capture rate, the mean of the five draws' (`scripts/py experiments/studies/distillation/draw-captures.py` with
 # the same two stage lists), is lower than 8 rounds' by more than
 # 0.05; otherwise the distill stays at 8 rounds. The evaluation seeds decide nothing. The
 # cost: about 20 s a round on the main job's critical path.
@@ -29,12 +29,12 @@
 # holds (every seed higher) and (c) holds (the largest fall of a capture rate 0.012, seed 2
 # with 1 pursuer). **It passes**: the distill is to take `rounds: 12`. The round that ran
 # this had no time left to regenerate the main job; the next one did (2026-12-21: quick.yaml
-# and quick-seeds.yaml take `rounds: 12`, and experiments/rounds12-fresh.yaml plays the
+# and quick-seeds.yaml take `rounds: 12`, and experiments/studies/distillation/rounds12-fresh.yaml plays the
 # adopted experts on fresh games).
 # Collision penalty steps a game with 2-4 pursuers (means of five draws) fall in 8 of the 9
 # cells (seed 1 with 4 pursuers 2.66 to 1.55). Each 12-round distillation took 161-209 s,
 # two at a time (8 rounds: 117-154 s in distill-rounds8-draws.yaml's run).
-# `mmots run experiments/distill-rounds12.yaml`, then `mmots outputs experiments/distill-rounds12.yaml`.
+# `mmots run experiments/studies/distillation/distill-rounds12.yaml`, then `mmots outputs experiments/studies/distillation/distill-rounds12.yaml`.
 name: distill-rounds12
 seed: 0
 stages:

@@ -1,5 +1,5 @@
 # Eight DAgger rounds judged again, on fresh draws and a fresh set (issue 13, criterion 2's
-# mean). experiments/distill-rounds8.yaml found 8 rounds (`rounds: 8`, 5 in quick; with the
+# mean). experiments/studies/distillation/distill-rounds8.yaml found 8 rounds (`rounds: 8`, 5 in quick; with the
 # barrier term on both sides) higher on every seed, by +2 165 over the 12 cells, but z 1.88
 # with the draws' spread in the error (1 031, twice the games' 520), under its rule's 2, so it
 # was not adopted. Its note asked for a second judgement with the rule written first, a fresh
@@ -11,13 +11,13 @@
 # neither games nor draws with the one before it.
 # The rule, written before the run (distill-draws.yaml's and distill-rounds8.yaml's):
 # quick.yaml's and quick-seeds.yaml's distill take `rounds: 8` (with the main job and its docs
-# regenerated) if, by `python experiments/paired-diff.py experiments/distill-rounds8-draws.yaml
+# regenerated) if, by `scripts/py experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-rounds8-draws.yaml
 # val21-quick-r3,val21-quick-r4,val21-quick-r5,val21-quick-r6,val21-quick-r7
 # val21-rounds8-r3,val21-rounds8-r4,val21-rounds8-r5,val21-rounds8-r6,val21-rounds8-r7`
 # (each game's reward the mean of a side's five draws), (a) the difference of the sums of the
 # 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
 # last line), (b) no seed's difference is below -2 of that seed's standard errors, and (c) no
-# cell's capture rate, the mean of the five draws' (`python experiments/draw-captures.py` with
+# cell's capture rate, the mean of the five draws' (`scripts/py experiments/studies/distillation/draw-captures.py` with
 # the same two stage lists), is lower than quick's by more than 0.05;
 # otherwise quick's distill stays at 5 rounds. The evaluation seeds decide nothing. The cost:
 # an 8-round distillation took 150-173 s against about 106 s, on the main job's critical path.
@@ -31,7 +31,7 @@
 # Collision penalty steps a game with 2-4 pursuers (means of five draws) fall in 7 of the 9
 # cells (seed 0: 1.52 / 2.36 / 3.47 to 0.53 / 0.92 / 1.76). Each 8-round distillation took
 # 117-154 s, a 5-round one 68-85 s, two at a time.
-# `mmots run experiments/distill-rounds8-draws.yaml`, then `mmots outputs experiments/distill-rounds8-draws.yaml`.
+# `mmots run experiments/studies/distillation/distill-rounds8-draws.yaml`, then `mmots outputs experiments/studies/distillation/distill-rounds8-draws.yaml`.
 name: distill-rounds8-draws
 seed: 0
 stages:

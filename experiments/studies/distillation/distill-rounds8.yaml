@@ -1,6 +1,6 @@
 # More DAgger rounds in the distillation, against three draws of quick's (issue 13, criterion
 # 2's mean). With the barrier term (quick.yaml's distill since 2026-12-21) the costly games
-# left are mostly far pursuers that slow near a hazard (experiments/barrier-pooled.yaml's
+# left are mostly far pursuers that slow near a hazard (experiments/studies/distillation/barrier-pooled.yaml's
 # `rollout-4`). More rounds (`rounds: 8`, 5 in quick) add games played by the student itself,
 # so its set holds more of its own far-and-slow states with the filter's label (experiments/
 # distill-rounds.yaml tried 10 rounds on the first distillation, one draw a side). Three draws of
@@ -9,7 +9,7 @@
 # on a twentieth set of validation games (`seed_offset: 23000000`), which no model has played.
 # The rule, written before the run (distill-draws.yaml's): quick.yaml's and quick-seeds.yaml's
 # distill take `rounds: 8` (with the main job and its docs regenerated) if, by `python
-# experiments/paired-diff.py experiments/distill-rounds8.yaml
+# experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-rounds8.yaml
 # val20-quick,val20-quick-r1,val20-quick-r2 val20-rounds8,val20-rounds8-r1,val20-rounds8-r2`
 # (each game's reward the mean of a side's three draws), (a) the difference of the sums of the
 # 12 cells is at least 2 of the games' and the draws' standard errors together (the script's
@@ -27,7 +27,7 @@
 # fall in 8 of the 9 cells (seed 1: 1.38 / 1.68 / 1.55 to 0.36 / 0.85 / 0.60), and the draws'
 # spread, not the games', is what keeps z under 2. Each 8-round distillation took 150-173 s
 # (5 rounds: about 106 s).
-# `mmots run experiments/distill-rounds8.yaml`, then `mmots outputs experiments/distill-rounds8.yaml`.
+# `mmots run experiments/studies/distillation/distill-rounds8.yaml`, then `mmots outputs experiments/studies/distillation/distill-rounds8.yaml`.
 name: distill-rounds8
 seed: 0
 stages:

@@ -3,7 +3,7 @@
 # scripted teacher for it": with 4 pursuers most of the distilled expert's penalty steps are
 # paid 250-350 m from the evader by pursuers that slow to 0.4-1 m/s, without turning, before a
 # vortex's danger region, and drift into an obstacle's or a wall's 15 m. A scripted teacher
-# beyond 150 or 250 m (experiments/distill-far.yaml) took the expert's steering away and was
+# beyond 150 or 250 m (experiments/studies/distillation/distill-far.yaml) took the expert's steering away and was
 # not adopted. Here the expert keeps its steering: `far_speed: {distance: D, min: 2.0}` raises
 # the teacher's speed command of a pursuer farther than D from the evader to at least 2 m/s
 # (the stage-2 evader's speed) before the filter, which keeps clear of the danger regions and
@@ -17,7 +17,7 @@
 # The rule, written before the run (distill-near.yaml's): take the variant with the highest
 # sum of the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers), if (a) it is
 # higher than quick's with each seed, (b) paired game by game (`python
-# experiments/paired-diff.py experiments/distill-speed.yaml val12-quick val12-speed...`) the
+# experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-speed.yaml val12-quick val12-speed...`) the
 # difference of the sums is at least 2 standard errors, and (c) no cell's capture rate falls
 # by more than 0.05 against quick's; otherwise quick's distill stays. The evaluation seeds
 # decide nothing.
@@ -29,14 +29,14 @@
 # teacher's pursuer steps beyond 100 m and 5-9 % beyond 200 m (`floored_share` of each
 # `model.json`). On this set quick's distilled expert has a mean >= 0 in 7 of the 12 cells.
 # 8 min 58 s. Added after the result (they decide nothing; 19 s): `far-quick-4` (the same
-# instances as experiments/stage2-far.yaml's), `far-speed100-4` and `far-speed200-4`, 100
-# games with 4 pursuers a seed on the rollout seeds, for `python experiments/far-pursuers.py`:
+# instances as experiments/studies/distillation/stage2-far.yaml's), `far-speed100-4` and `far-speed200-4`, 100
+# games with 4 pursuers a seed on the rollout seeds, for `scripts/py experiments/studies/distillation/far-pursuers.py`:
 # the floor removes the far stalls (rows 300-350 m from the evader below 1.2 m/s: 0.124 /
 # 0.167 / 0.118 with quick's, 0.009 / 0.046 / 0.004 with speed100, 0.063 / 0.058 / 0.042
 # with speed200), and the penalty rows 250 m and more from the evader (159 / 472 / 18) fall
 # to 141 / 63 / 31 and 5 / 97 / 55, but those nearer the evader rise on some seeds (all
 # rows 285 / 801 / 69 against 426 / 401 / 37 and 486 / 136 / 152).
-# `mmots run experiments/distill-speed.yaml`, then `mmots outputs experiments/distill-speed.yaml`.
+# `mmots run experiments/studies/distillation/distill-speed.yaml`, then `mmots outputs experiments/studies/distillation/distill-speed.yaml`.
 name: distill-speed
 seed: 0
 stages:

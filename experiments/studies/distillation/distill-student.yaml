@@ -1,7 +1,7 @@
 # Wider students in the distillation (issue 13, criterion 2's mean). docs/model.md,
 # "Distilling the safety filter into the expert" and the sections after it: the distilled
 # expert's mean with 4 pursuers is below 0 on seeds 0 and 1 over 1200 validation games a cell
-# (`experiments/pooled.py`), from the 4-7 % of games in which a pursuer pays tens of collision
+# (`experiments/studies/distillation/pooled.py`), from the 4-7 % of games in which a pursuer pays tens of collision
 # penalty steps, stalled or running along an obstacle or a wall inside its 15 m, in states
 # where the filtered teacher keeps clear. Every lever so far kept the student the expert's own
 # actor (hidden 64, two layers) and moved which games pay, not how many. The student has to
@@ -17,7 +17,7 @@
 # The rule, written before the run (distill-near.yaml's): take the variant with the highest
 # sum of the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers), if (a) it is
 # higher than quick's with each seed, (b) paired game by game (`python
-# experiments/paired-diff.py experiments/distill-student.yaml val13-quick val13-...`) the
+# experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-student.yaml val13-quick val13-...`) the
 # difference of the sums is at least 2 standard errors, and (c) no cell's capture rate falls
 # by more than 0.05 against quick's; otherwise quick's distill stays. The evaluation seeds
 # decide nothing.
@@ -33,12 +33,12 @@
 # from the cache) and quick's play a fourteenth set of validation games (`val14-quick`,
 # `val14-wide256`, `seed_offset: 17000000`, 200 games a cell), and quick's distill takes
 # `student_hidden: 256` if wide256 passes the same rule (a)-(c) there against quick's
-# (`python experiments/paired-diff.py experiments/distill-student.yaml val14-quick
+# (`scripts/py experiments/studies/distillation/paired-diff.py experiments/studies/distillation/distill-student.yaml val14-quick
 # val14-wide256`); otherwise quick's distill stays.
 # Result on the fourteenth set: quick's +1 167 / +443 / +2 337 (+3 947), wide256 +1 903 /
 # +2 218 / +1 193 (+5 314); paired +1 366 (SE 1 078, z 1.3). Lower with seed 2 again: **not
 # adopted**; quick's distill stays. 3 min 59 s.
-# `mmots run experiments/distill-student.yaml`, then `mmots outputs experiments/distill-student.yaml`.
+# `mmots run experiments/studies/distillation/distill-student.yaml`, then `mmots outputs experiments/studies/distillation/distill-student.yaml`.
 name: distill-student
 seed: 0
 stages:

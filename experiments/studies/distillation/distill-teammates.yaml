@@ -1,7 +1,7 @@
 # Distillation games where the teammates are (issue 13, criterion 2's mean). After the
-# weighted distillation (experiments/distill-weight.yaml) most of the distilled expert's
+# weighted distillation (experiments/studies/distillation/distill-weight.yaml) most of the distilled expert's
 # collision penalty steps are pairs of pursuers within 15 m of each other in games with 3 and 4
-# pursuers (experiments/causes-distilled.yaml: 98 of 112 and 214 of 251 steps), while its
+# pursuers (experiments/studies/distillation/causes-distilled.yaml: 98 of 112 and 214 of 251 steps), while its
 # distillation spends a quarter of its games on 1 pursuer, where no teammate is. Two variants
 # keep about the games a round (40) and move them to where the teammates are: `distill-p234`,
 # 13 games with each of 2, 3 and 4 pursuers; `distill-p34`, 20 with each of 3 and 4; the rest
@@ -18,7 +18,7 @@
 # +2 481 (sum -995); captures within 0.06 of distill's everywhere. The highest is below
 # quick's distill with seed 1, so neither is adopted: quick's distill stays. Again single
 # cells move by up to 2 000 either way, a few games' worth in 50.
-# `mmots run experiments/distill-teammates.yaml`, then `mmots outputs experiments/distill-teammates.yaml`.
+# `mmots run experiments/studies/distillation/distill-teammates.yaml`, then `mmots outputs experiments/studies/distillation/distill-teammates.yaml`.
 name: distill-teammates
 seed: 0
 stages:

@@ -1,7 +1,7 @@
 # The corrected states weighted in the distillation (issue 13, criterion 2's mean). The
 # distilled expert of quick.yaml still pays eq 18's collision penalty in a few games with 2-4
-# pursuers, and neither more DAgger (experiments/distill-rounds.yaml) nor a wider teacher
-# (experiments/distill-margin.yaml) changed that beyond the spread of a few games. The rows
+# pursuers, and neither more DAgger (experiments/studies/distillation/distill-rounds.yaml) nor a wider teacher
+# (experiments/studies/distillation/distill-margin.yaml) changed that beyond the spread of a few games. The rows
 # where the filter changes the teacher's command, the states near a hazard, are 5-10 % of the
 # set (quick.yaml's distill.csv, `corrected_share`), so the squared error the student is fitted
 # by is mostly about states where nothing is at stake. Two variants put each such row into the
@@ -21,7 +21,7 @@
 # seeds, so it is adopted: quick.yaml's and quick-seeds.yaml's distill take `corrected_weight:
 # 10`. Its collision penalty steps a game, summed over the cells: 7.6 / 10.3 / 1.7 against
 # distill's 9.2 / 10.3 / 3.3.
-# `mmots run experiments/distill-weight.yaml`, then `mmots outputs experiments/distill-weight.yaml`.
+# `mmots run experiments/studies/distillation/distill-weight.yaml`, then `mmots outputs experiments/studies/distillation/distill-weight.yaml`.
 name: distill-weight
 seed: 0
 stages:

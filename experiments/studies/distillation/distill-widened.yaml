@@ -1,5 +1,5 @@
 # A wider student that starts as the expert (issue 13, criterion 2's mean). In
-# experiments/distill-student.yaml fresh students of width 256 (`student_hidden: 256`) summed
+# experiments/studies/distillation/distill-student.yaml fresh students of width 256 (`student_hidden: 256`) summed
 # +6 136 against quick's +2 613 on the thirteenth validation set (paired z 3.2) and +1 366
 # more on the fourteenth (z 1.3), higher with seeds 0 and 1 on both and lower with seed 2 on
 # both, so not adopted; fresh students of the expert's width 64 summed far less than quick's
@@ -15,8 +15,8 @@
 # The rule, written before the run (distill-near.yaml's, for widened256 alone): quick's
 # distill takes `student_hidden: 256, student_init: widened` if (a) the sum of widened256's 12
 # cells' mean reward a game (3 seeds x 4 numbers of pursuers) is higher than quick's with each
-# seed, (b) paired game by game (`python experiments/paired-diff.py
-# experiments/distill-widened.yaml val15-quick val15-widened256`) the difference of the sums
+# seed, (b) paired game by game (`scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/distill-widened.yaml val15-quick val15-widened256`) the difference of the sums
 # is at least 2 standard errors, and (c) no cell's capture rate falls by more than 0.05
 # against quick's; otherwise quick's distill stays. The evaluation seeds decide nothing.
 # Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +319 / +1 198 / +2 220
@@ -27,7 +27,7 @@
 # (SE 1 119). The widened students start from the expert's loss (round 0: 0.1334, as
 # quick's) and end lower than the fresh ones (0.034-0.040 against 0.047-0.051); they took
 # 429-514 s here, two at once. 18 min 54 s.
-# `mmots run experiments/distill-widened.yaml`, then `mmots outputs experiments/distill-widened.yaml`.
+# `mmots run experiments/studies/distillation/distill-widened.yaml`, then `mmots outputs experiments/studies/distillation/distill-widened.yaml`.
 name: distill-widened
 seed: 0
 stages:

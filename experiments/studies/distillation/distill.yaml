@@ -16,7 +16,7 @@
 # (its data sets and its evaluations read `distill`) if, on these validation games, its mean
 # reward summed over the four cells is higher than the expert's with all three seeds, and no
 # cell's capture rate falls by more than 0.10. The evaluation seeds decide nothing.
-# `mmots run experiments/distill.yaml`, then `mmots outputs experiments/distill.yaml`.
+# `mmots run experiments/studies/distillation/distill.yaml`, then `mmots outputs experiments/studies/distillation/distill.yaml`.
 name: distill
 seed: 0
 stages:

@@ -1,14 +1,14 @@
 """Two sides of draws compared cell by cell on capture rate and penalty steps (issue 13: part (c)
-of the adoption rules of experiments/distill-rounds8-draws.yaml and distill-rounds12.yaml).
+of the adoption rules of experiments/studies/distillation/distill-rounds8-draws.yaml and distill-rounds12.yaml).
 
 A and B each name one or more evaluation stages of SPEC, comma-separated (the draws of one
-setting), as experiments/paired-diff.py takes them. For every instance of A's first stage (each
+setting), as experiments/studies/distillation/paired-diff.py takes them. For every instance of A's first stage (each
 seed and number of pursuers of the sweep) it prints, for each side, the mean over the side's
 stages of the capture rate, of the collision penalty steps a game and of the contact ends
 (collision, boundary and core ends, all pursuers together) a game, read from each instance's
 `eval.parquet`; then the largest fall of a capture rate from A to B.
 
-    python experiments/draw-captures.py SPEC A1,A2,... B1,B2,...   (run where `mmots` is on
+    scripts/py experiments/studies/distillation/draw-captures.py SPEC A1,A2,... B1,B2,...   (run where `mmots` is on
     PATH; pyarrow: the libtorch venv of scripts/env.sh has it)
 """
 import sys

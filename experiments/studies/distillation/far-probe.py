@@ -1,7 +1,7 @@
 """Does the evader-distance entry make a far pursuer slow? The distilled actors' mean speed command
 on a rollout's own observations, as recorded and with eq 14's evader distance / diagonal capped.
 
-Usage: python experiments/far-probe.py DATA.parquet ACTOR_0 ACTOR_1  (a rollout's `data.parquet`
+Usage: scripts/py experiments/studies/distillation/far-probe.py DATA.parquet ACTOR_0 ACTOR_1  (a rollout's `data.parquet`
 and the two pursuer actors of the model that played it, `expert-pursuer_0.safetensors` and
 `expert-pursuer_1.safetensors` of a `distill` or `maisac` instance; `mmots outputs SPEC` names
 them; the libtorch venv of scripts/env.sh has torch and pyarrow:

@@ -1,6 +1,6 @@
 """How fast the pursuers move, and where they pay eq 18's penalty, by their distance to the evader.
 
-Usage: python experiments/far-pursuers.py DATA.parquet [...]  (a rollout's `data.parquet`;
+Usage: scripts/py experiments/studies/distillation/far-pursuers.py DATA.parquet [...]  (a rollout's `data.parquet`;
 `mmots outputs SPEC` names it; the libtorch venv of scripts/env.sh has pyarrow:
 ~/.cache/mmots/torch-2.13.0/bin/python). For every pursuer row after the first 30 steps of its
 game (a game starts at rest, and every vehicle turns first) it bins the distance to the evader

@@ -1,4 +1,4 @@
-"""Two evaluation stages of one spec compared game by game (issue 13: experiments/distill-power.yaml).
+"""Two evaluation stages of one spec compared game by game (issue 13: experiments/studies/distillation/distill-power.yaml).
 
 For every instance of stage A (each seed and number of pursuers of the sweep), the instance of
 stage B with the same coordinates; their `eval.parquet` files are matched on `seed` (the same
@@ -16,9 +16,9 @@ the draws' standard error of the difference of the two sides' mean sums (from th
 each side's sums: sqrt(var_A / k_A + var_B / k_B), a side of one stage adding nothing), and z
 against both errors together, sqrt(games^2 + draws^2).
 
-    python experiments/paired-diff.py SPEC A B   (run where `mmots` is on PATH; pyarrow: the
+    scripts/py experiments/studies/distillation/paired-diff.py SPEC A B   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it, ~/.cache/mmots/torch-2.13.0/bin/python)
-    python experiments/paired-diff.py SPEC A1,A2,A3 B1,B2,B3
+    scripts/py experiments/studies/distillation/paired-diff.py SPEC A1,A2,A3 B1,B2,B3
 """
 import math
 import sys

@@ -9,7 +9,7 @@ step, and the capture rate; then, per cell, the mean of each set, so that the sp
 sets can be read beside the pooled standard error. The caller names pairs of one model; the
 script checks only that the games differ.
 
-    python experiments/pooled.py SPEC:STAGE [...]   (run where `mmots` is on PATH; pyarrow: the
+    scripts/py experiments/studies/distillation/pooled.py SPEC:STAGE [...]   (run where `mmots` is on PATH; pyarrow: the
     libtorch venv of scripts/env.sh has it, ~/.cache/mmots/torch-2.13.0/bin/python)
 """
 import collections

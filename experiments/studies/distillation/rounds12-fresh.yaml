@@ -1,15 +1,15 @@
 # The main job's expert since 12 DAgger rounds (quick.yaml's `distill`, `rounds: 12`, by
-# experiments/distill-rounds12.yaml's rule) on games no model has played: a twenty-fourth set
+# experiments/studies/distillation/distill-rounds12.yaml's rule) on games no model has played: a twenty-fourth set
 # (`seed_offset: 27000000`, 400 stage-2 games a cell, 1-4 pursuers, training seeds 0, 1 and
 # 2). A measurement, deciding nothing, written before its run, as
-# experiments/rounds8-fresh.yaml was for 8 rounds: criterion 2's mean (issue 13) read from
+# experiments/studies/distillation/rounds8-fresh.yaml was for 8 rounds: criterion 2's mean (issue 13) read from
 # 400 fresh games a cell rather than the evaluation seeds' 50. (The twenty-third set was
 # read by the 12 rounds' judgement, with other draws.) `rollout-4` plays the 100 games with
-# 4 pursuers of experiments/barrier-pooled.yaml's and rounds8-fresh.yaml's `rollout-4`, for
-# `python experiments/worst-stretches.py DATA.parquet` (run from experiments/). `mmots run
-# experiments/rounds12-fresh.yaml`, then `python experiments/pooled.py
-# experiments/rounds12-fresh.yaml:val24-quick` and `python experiments/cell-games.py
-# experiments/rounds12-fresh.yaml val24-quick`.
+# 4 pursuers of experiments/studies/distillation/barrier-pooled.yaml's and rounds8-fresh.yaml's `rollout-4`, for
+# `scripts/py experiments/studies/distillation/worst-stretches.py DATA.parquet` (run from experiments/). `mmots run
+# experiments/studies/distillation/rounds12-fresh.yaml`, then `scripts/py experiments/studies/distillation/pooled.py
+# experiments/studies/distillation/rounds12-fresh.yaml:val24-quick` and `scripts/py experiments/studies/distillation/cell-games.py
+# experiments/studies/distillation/rounds12-fresh.yaml val24-quick`.
 # Result (2026-12-21, 1 min 13 s on the Zen 4 machine with the trainings and distillations
 # cached, alone): the means with 1 / 2 / 3 / 4 pursuers, 400 games a cell, are +714 / +786 /
 # +299 / +492 (seed 0), +639 / +765 / +642 / +435 (seed 1) and +742 / +851 / +617 / +447

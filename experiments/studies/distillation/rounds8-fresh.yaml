@@ -5,10 +5,10 @@
 # the evaluation seeds' 50, for the expert that meets it there on seeds 0 and 1. (The
 # twentieth set, where the same models played 200 games a cell, was read by the lever's
 # first judgement; the twenty-first by its second, with other draws.) `rollout-4` plays the
-# 100 games with 4 pursuers of experiments/barrier-pooled.yaml's `rollout-4` (the 5-round
-# expert's), for `python experiments/worst-stretches.py DATA.parquet` (run from
-# experiments/). `mmots run experiments/rounds8-fresh.yaml`, then `python
-# experiments/pooled.py experiments/rounds8-fresh.yaml:val22-quick`.
+# 100 games with 4 pursuers of experiments/studies/distillation/barrier-pooled.yaml's `rollout-4` (the 5-round
+# expert's), for `scripts/py experiments/studies/distillation/worst-stretches.py DATA.parquet` (run from
+# experiments/). `mmots run experiments/studies/distillation/rounds8-fresh.yaml`, then `python
+# experiments/studies/distillation/pooled.py experiments/studies/distillation/rounds8-fresh.yaml:val22-quick`.
 # Result (2026-12-21, 5 min 11 s with the trainings and distillations cached, one job beside
 # CI): the means with 1 / 2 / 3 / 4 pursuers, 400 games a cell, are +735 / +710 / +269 / -64
 # (seed 0), +781 / +766 / +702 / +422 (seed 1) and +634 / +811 / +451 / +206 (seed 2);

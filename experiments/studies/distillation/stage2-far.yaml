@@ -1,8 +1,8 @@
 # Stage-2 training games that start far (issue 13, criterion 2's mean). In 200 games of quick's
-# distilled expert with 4 pursuers (experiments/causes-distilled.yaml's `causes-near-4`), 191
+# distilled expert with 4 pursuers (experiments/studies/distillation/causes-distilled.yaml's `causes-near-4`), 191
 # of the 317 penalty steps were paid by a pursuer 250-350 m from the evader, moving at
 # 0.4-1 m/s and drifting into an obstacle's or a wall's 15 m (`python
-# experiments/far-pursuers.py DATA.parquet`: after step 30, a pursuer 300-350 m from the evader
+# experiments/studies/distillation/far-pursuers.py DATA.parquet`: after step 30, a pursuer 300-350 m from the evader
 # is below 1.2 m/s in 17 % of its steps, one 50-100 m away in 1 %). Such starts are rare in
 # training: every training game spawns the evader at least 40 m from the pursuers (the
 # evaluations and the data sets: 100 m), the stage-1 evader is caught fast, and the stage-2
@@ -14,8 +14,8 @@
 # caches), on a tenth set of validation games (`seed_offset: 13000000`).
 # The rule, written before the run (distill-near.yaml's): take `train-far` if (a) its sum of
 # the 12 cells' mean reward a game (3 seeds x 4 numbers of pursuers) is higher than quick's,
-# and higher with each seed, (b) paired game by game (`python experiments/paired-diff.py
-# experiments/stage2-far.yaml val10-quick val10-far`) the difference of the sums is at least 2
+# and higher with each seed, (b) paired game by game (`scripts/py experiments/studies/distillation/paired-diff.py
+# experiments/studies/distillation/stage2-far.yaml val10-quick val10-far`) the difference of the sums is at least 2
 # standard errors, and (c) no cell's capture rate falls by more than 0.05 against quick's;
 # otherwise quick's training stays. The evaluation seeds decide nothing.
 # Result (summed means of the four cells, seeds 0 / 1 / 2): quick's +732 / +1 262 / +1 476
@@ -27,7 +27,7 @@
 # did: share of rows below 1.2 m/s 300-350 m from the evader 0.124 -> 0.070 with seed 0, 0.167
 # -> 0.479 with seed 1, 0.118 -> 0.257 with seed 2. 31 min 48 s in all (the three trainings
 # 880-888 s, two at once, and the third beside the evaluations).
-# `mmots run experiments/stage2-far.yaml`, then `mmots outputs experiments/stage2-far.yaml`.
+# `mmots run experiments/studies/distillation/stage2-far.yaml`, then `mmots outputs experiments/studies/distillation/stage2-far.yaml`.
 name: stage2-far
 seed: 0
 stages:
@@ -79,7 +79,7 @@ stages:
     inputs: {scenario: scenario, model: distill-far}
     params: {episodes: 200, policy: expert, label: expert trained with far stage-2 starts then distilled (validation 10), evader_policy: scripted, max_steps: 1000, seed_offset: 13000000}
   # What the far starts did to the far pursuers' speed (a description, not the rule):
-  # `python experiments/far-pursuers.py DATA.parquet` on each rollout's data.
+  # `scripts/py experiments/studies/distillation/far-pursuers.py DATA.parquet` on each rollout's data.
   far-quick-4:
     kind: rollout
     inputs: {scenario: scenario, model: distill}

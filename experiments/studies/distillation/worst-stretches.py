@@ -3,7 +3,7 @@ penalty steps of eq 18, with where it started (clearance and distance to the eva
 the step its first penalty step came, the distance to the evader then, and its mean speed
 command over the 30 steps before and over its penalty steps.
 
-Usage: python experiments/worst-stretches.py DATA.parquet [...]  (a rollout's `data.parquet`;
+Usage: scripts/py experiments/studies/distillation/worst-stretches.py DATA.parquet [...]  (a rollout's `data.parquet`;
 `mmots outputs SPEC` names it; pyarrow: ~/.cache/mmots/torch-2.13.0/bin/python)
 """
 import collections

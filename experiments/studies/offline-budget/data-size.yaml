@@ -6,7 +6,7 @@
 # of 40 games, their 6000-step MAIDTs (quick.yaml's since maidt-steps.yaml chose 6000) and BC
 # are quick.yaml's own instances (cached after the main job).
 # About 15 minutes after the main job, two at once, in the reproducible mode.
-# `mmots run experiments/data-size.yaml`, then `mmots outputs experiments/data-size.yaml`.
+# `mmots run experiments/studies/offline-budget/data-size.yaml`, then `mmots outputs experiments/studies/offline-budget/data-size.yaml`.
 name: data-size
 seed: 0
 stages:

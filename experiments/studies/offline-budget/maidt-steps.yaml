@@ -8,7 +8,7 @@
 # pursuers on these games (a tie: the fewer steps), for both data sets alike. The training, the
 # data sets and the 3000- and 6000-step MAIDTs are quick.yaml's and data-size.yaml's own
 # instances (cached after those); the 9000-step ones take about 13 minutes, two at once.
-# `mmots run experiments/maidt-steps.yaml`, then `mmots outputs experiments/maidt-steps.yaml`.
+# `mmots run experiments/studies/offline-budget/maidt-steps.yaml`, then `mmots outputs experiments/studies/offline-budget/maidt-steps.yaml`.
 name: maidt-steps
 seed: 0
 stages:

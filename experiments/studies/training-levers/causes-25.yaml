@@ -1,9 +1,9 @@
 # Where the quick expert's collision penalty steps come from, now that it is picked on 25
 # games a cell (issue 13; margin.yaml's `causes-*` did the same for the 10-game expert): 40
 # games of quick.yaml's expert with 2, 3 and 4 pursuers on the rollout seeds (not the
-# evaluation's), whose penalty steps `python experiments/penalty-causes.py DATA.parquet` sorts
+# evaluation's), whose penalty steps `scripts/py experiments/tools/penalty-causes.py DATA.parquet` sorts
 # by what they were near. The training is quick.yaml's (the same key: from its cache). `mmots
-# run experiments/causes-25.yaml`, then `mmots outputs experiments/causes-25.yaml` for the
+# run experiments/studies/training-levers/causes-25.yaml`, then `mmots outputs experiments/studies/training-levers/causes-25.yaml` for the
 # rollouts' files.
 name: causes-25
 seed: 0

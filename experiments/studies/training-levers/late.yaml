@@ -6,7 +6,7 @@
 # evaluation game 16 000, and the expert's worst games hug an obstacle for tens of penalty
 # steps to save a detour. Each expert is evaluated in 50 stage-2 games with 1 to 4 pursuers on
 # the evaluation seeds. About 12 minutes with the two trainings at once in the reproducible
-# mode. `mmots run experiments/late.yaml`, then `mmots outputs experiments/late.yaml`.
+# mode. `mmots run experiments/studies/training-levers/late.yaml`, then `mmots outputs experiments/studies/training-levers/late.yaml`.
 name: late
 seed: 0
 stages:

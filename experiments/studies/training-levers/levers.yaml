@@ -3,7 +3,7 @@
 # the expert picked by playing 10 stage-2 games with each of 1 to 4 pursuers) with one change
 # at a time, each expert evaluated in 50 stage-2 games with 1 to 4 pursuers on the evaluation
 # seeds. `today` is the quick profile before this work (eq 14's observation, approach weight
-# 0.2). The figures quoted in docs/model.md come from `mmots run experiments/levers.yaml
+# 0.2). The figures quoted in docs/model.md come from `mmots run experiments/studies/training-levers/levers.yaml
 # --numeric fast` on an Intel Xeon with AVX-512 (about 4 minutes a training with two at once);
 # in the reproducible mode each takes about twice as long and gives other bytes.
 name: levers

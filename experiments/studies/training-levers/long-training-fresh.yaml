@@ -11,8 +11,8 @@
 # `selection.reward`) is higher than the 3200-episode one's (the same candidate, which gives
 # the same reward, is not higher), and the cold main job stays within its 25 minutes with it.
 # The evaluation games are reported beside it and do not decide.
-# `mmots run experiments/long-training-fresh.yaml`, then `mmots outputs
-# experiments/long-training-fresh.yaml`.
+# `mmots run experiments/studies/training-levers/long-training-fresh.yaml`, then `mmots outputs
+# experiments/studies/training-levers/long-training-fresh.yaml`.
 name: long-training-fresh
 seed: 0
 stages:

@@ -12,8 +12,8 @@
 # games, the 4800-episode expert's mean reward summed over the four cells is higher than the
 # 3200-episode one's with at least one of the seeds 5 and 6 and lower with neither (the same
 # expert gives the same games: equal), and the cold main job stays within its 25 minutes.
-# `mmots run experiments/long-training-validation.yaml`, then `mmots outputs
-# experiments/long-training-validation.yaml`.
+# `mmots run experiments/studies/training-levers/long-training-validation.yaml`, then `mmots outputs
+# experiments/studies/training-levers/long-training-validation.yaml`.
 name: long-training-validation
 seed: 0
 stages:

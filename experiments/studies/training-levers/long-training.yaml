@@ -11,8 +11,8 @@
 # the quick profile takes 4800 episodes at utd 1/24 if its expert's mean reward on the
 # selection games (model.json `selection.reward`) is higher than quick's with all three seeds
 # and the cold main job stays within its 25 minutes with it.
-# `mmots run experiments/long-training.yaml`, then `mmots outputs
-# experiments/long-training.yaml`.
+# `mmots run experiments/studies/training-levers/long-training.yaml`, then `mmots outputs
+# experiments/studies/training-levers/long-training.yaml`.
 name: long-training
 seed: 0
 stages:

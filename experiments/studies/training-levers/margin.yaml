@@ -5,9 +5,9 @@
 # and every evaluation keep 15 m. Each expert is evaluated in 50 stage-2 games with 1 to 4
 # pursuers on the evaluation seeds. `causes-*`: 40 games of the quick expert and of the 20 m one
 # with 3 and 4 pursuers on the rollout seeds (not the evaluation's), whose penalty steps
-# `python experiments/penalty-causes.py DATA.parquet` sorts by what they were near. About 11
+# `scripts/py experiments/tools/penalty-causes.py DATA.parquet` sorts by what they were near. About 11
 # minutes a training with two at once in the reproducible mode. `mmots run
-# experiments/margin.yaml`, then `mmots outputs experiments/margin.yaml` for the summary and the
+# experiments/studies/training-levers/margin.yaml`, then `mmots outputs experiments/studies/training-levers/margin.yaml` for the summary and the
 # rollouts' files.
 name: margin
 seed: 0

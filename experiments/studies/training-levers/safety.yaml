@@ -4,8 +4,8 @@
 # that add the nearest vortex's danger region to the observation (`extended-vortex`) and then
 # one more change each; `train-vc-long` is what quick.yaml now trains. Every expert is
 # evaluated in 50 stage-2 games with 1 to 4 pursuers on the evaluation seeds. About 11 minutes
-# a training with two at once in the reproducible mode. `mmots run experiments/safety.yaml`, then
-# `mmots outputs experiments/safety.yaml` for the summary.
+# a training with two at once in the reproducible mode. `mmots run experiments/studies/training-levers/safety.yaml`, then
+# `mmots outputs experiments/studies/training-levers/safety.yaml` for the summary.
 name: safety
 seed: 0
 stages:

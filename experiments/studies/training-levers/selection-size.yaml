@@ -13,7 +13,7 @@
 # validation games, the expert's mean reward summed over the four cells is higher than quick's
 # with at least one of the seeds and lower with neither (the same candidate gives the same
 # games: equal), and the cold main job stays within its 25 minutes with it.
-# `mmots run experiments/selection-size.yaml`, then `mmots outputs experiments/selection-size.yaml`.
+# `mmots run experiments/studies/training-levers/selection-size.yaml`, then `mmots outputs experiments/studies/training-levers/selection-size.yaml`.
 name: selection-size
 seed: 0
 stages:

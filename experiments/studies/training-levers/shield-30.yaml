@@ -10,7 +10,7 @@
 # penalty 30 if its expert's mean reward on the selection games (model.json `selection.reward`,
 # the held-out games the expert was picked on) is higher than quick's with all three seeds.
 # The evaluation is reported beside it and does not decide.
-# `mmots run experiments/shield-30.yaml`, then `mmots outputs experiments/shield-30.yaml`.
+# `mmots run experiments/studies/training-levers/shield-30.yaml`, then `mmots outputs experiments/studies/training-levers/shield-30.yaml`.
 name: shield-30
 seed: 0
 stages:

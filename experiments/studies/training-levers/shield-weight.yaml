@@ -6,7 +6,7 @@
 # quick.yaml's (from its cache; seeds 1 and 2 from quick-seeds.yaml's). The expert's selection and the evaluations play the actor
 # unfiltered; each expert in 50 stage-2 games with 1 to 4 pursuers on the evaluation seeds,
 # from the training seeds 0, 1 and 2 (one summary each).
-# `mmots run experiments/shield-weight.yaml`, then `mmots outputs experiments/shield-weight.yaml`.
+# `mmots run experiments/studies/training-levers/shield-weight.yaml`, then `mmots outputs experiments/studies/training-levers/shield-weight.yaml`.
 name: shield-weight
 seed: 0
 stages:

@@ -7,7 +7,7 @@
 # expert's selection and the evaluations play the actor unfiltered (its mean action), so what
 # is measured is whether the learner has learned to need no correction. Each expert is
 # evaluated in 50 stage-2 games with 1 to 4 pursuers on the evaluation seeds. `mmots run
-# experiments/shield.yaml`, then `mmots outputs experiments/shield.yaml`.
+# experiments/studies/training-levers/shield.yaml`, then `mmots outputs experiments/studies/training-levers/shield.yaml`.
 name: shield
 seed: 0
 stages:

@@ -14,7 +14,7 @@
 # quick profile takes these spawns if its expert's mean reward on the selection games
 # (model.json `selection.reward`, the held-out games the expert was picked on) is higher than
 # quick's with all three seeds. The evaluation is reported beside it and does not decide.
-# `mmots run experiments/spawn-near.yaml`, then `mmots outputs experiments/spawn-near.yaml`.
+# `mmots run experiments/studies/training-levers/spawn-near.yaml`, then `mmots outputs experiments/studies/training-levers/spawn-near.yaml`.
 name: spawn-near
 seed: 0
 stages:

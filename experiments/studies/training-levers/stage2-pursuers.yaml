@@ -12,7 +12,7 @@
 # quick profile takes `stage2_pursuers: 4` if its expert's mean reward on the selection games
 # (model.json `selection.reward`, the held-out games the expert was picked on) is higher than
 # quick's with all three seeds. The evaluation is reported beside it and does not decide.
-# `mmots run experiments/stage2-pursuers.yaml`, then `mmots outputs experiments/stage2-pursuers.yaml`.
+# `mmots run experiments/studies/training-levers/stage2-pursuers.yaml`, then `mmots outputs experiments/studies/training-levers/stage2-pursuers.yaml`.
 name: stage2-pursuers
 seed: 0
 stages:

@@ -394,7 +394,7 @@ fn squashed_density(z: &Tensor, log_std: &Tensor, a: &Tensor) -> Tensor {
 /// Actions are first pulled `ACT_EDGE` inside the interval: at +-1 the pre-squash value is
 /// infinite, and an expert that saturates its commands gives such actions (5.8 % of quick's
 /// expert speed commands are within 0.01 of the edge:
-/// `python3 experiments/saturation.py` on its data set).
+/// `scripts/py experiments/tools/saturation.py` on its data set).
 pub(crate) fn squashed_log_prob(out: &Tensor, act_dim: i64, act: &Tensor) -> Tensor {
     let parts = out.split(act_dim, -1);
     let (mean, log_std) = (&parts[0], parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX));
