@@ -11,7 +11,6 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 use mmots_game::policy::{ModelLoader, PolicyChoice, TrainedModel};
-use mmots_kinds::offline::Algo;
 use mmots_learn::dt::{DecisionTransformer, DtRow, DtState};
 use mmots_learn::maisac::{to_command, SacPolicy};
 use mmots_learn::sac::Actor;
@@ -43,15 +42,16 @@ impl TrainedModel for Model {
     ) -> Result<Box<dyn Policy + Send>, String> {
         let t = self.pick(role, k, obs_dim)?;
         let offline = |c: &OfflineCard| which == c.settings.algo().policy();
-        match (&self.card, Algo::of(which)) {
-            (Card::Maisac(c), None) if which == mmots_kinds::maisac::EXPERT_POLICY && c.expert.is_none() => {
+        let maisac = mmots_kinds::maisac::POLICIES.contains(&which.name());
+        match (&self.card, maisac) {
+            (Card::Maisac(c), true) if which == mmots_kinds::maisac::EXPERT_POLICY && c.expert.is_none() => {
                 Err(format!(
                     "policy 'expert' needs a whole training; model {} stopped at its suboptimal checkpoint \
                  (`stop: suboptimal`) and has no expert",
                     self.instance
                 ))
             }
-            (Card::Maisac(c), None) => {
+            (Card::Maisac(c), true) => {
                 let file = format!("{}-{}.safetensors", which.name(), c.agents[t].0);
                 let hidden = c.actor_hidden(which == mmots_kinds::maisac::EXPERT_POLICY, role);
                 let actor =
@@ -63,7 +63,7 @@ impl TrainedModel for Model {
                 let target = c.target_returns.get(t).copied();
                 c.settings.learner().policy(self.path(&file)?, obs_dim, c.norms[t].clone(), target, &self.dts)
             }
-            (Card::Maisac(_), Some(_)) => Err(format!(
+            (Card::Maisac(_), false) => Err(format!(
                 "policy '{}' needs an offline model; model {} is a MAISAC run",
                 which.name(),
                 self.instance

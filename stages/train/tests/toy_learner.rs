@@ -175,17 +175,25 @@ fn a_toy_learner_plugs_in_with_a_module_on_each_side() {
 
     let store = Store::open(dir.path().join("store")).unwrap();
     let cancel = AtomicBool::new(false);
-    let r = Runner { plan: &p, kinds: &kinds, store: &store, registry: None, progress: &Quiet, cancel: &cancel, remote: None }
-        .run(&LocalExecutor { jobs: 1 }, &RunOptions::default(), None)
-        .unwrap();
+    let r = Runner {
+        plan: &p,
+        kinds: &kinds,
+        store: &store,
+        registry: None,
+        progress: &Quiet,
+        cancel: &cancel,
+        remote: None,
+    }
+    .run(&LocalExecutor { jobs: 1 }, &RunOptions::default(), None)
+    .unwrap();
     assert!(r.instances.iter().all(|i| i.outcome == Outcome::Ran), "{r:?}");
     let m = |id: &str| store.cached(r.instances.iter().find(|i| i.id == id).unwrap().key.as_deref().unwrap()).unwrap();
     let t = m("toy");
     for f in ["model.json", "loss.csv", "toy-pursuer_0.safetensors", "toy-pursuer_1.safetensors"] {
         assert!(t.outputs.contains_key(f), "{f}: {:?}", t.outputs.keys().collect::<Vec<_>>());
     }
-    let card: Value = serde_json::from_slice(&std::fs::read(store.blob_path(&t.outputs["model.json"].sha256)).unwrap())
-        .unwrap();
+    let card: Value =
+        serde_json::from_slice(&std::fs::read(store.blob_path(&t.outputs["model.json"].sha256)).unwrap()).unwrap();
     assert_eq!(card["settings"], serde_json::json!({"algo": "toy", "steps": 5, "gain": 0.5}), "{card}");
     // The evaluation played the toy's mean action: 2 games of 2 pursuers, labelled by its name.
     let table = mmots_game::table::read(&store.blob_path(&m("eval").outputs["eval.parquet"].sha256)).unwrap();

@@ -18,7 +18,7 @@ pub mod bc;
 pub mod cql;
 pub mod maidt;
 
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
 use mmots_sim::Role;
@@ -86,38 +86,18 @@ pub const MODEL_CARD: OutputSpec = OutputSpec::file("model.json");
 /// The candidates played when the model is picked by playing (`select`).
 pub const SELECTION_CSV: OutputSpec = OutputSpec::optional("selection.csv");
 
-/// The kind's outputs with `learners`' network files (`<name>-*.safetensors`).
-fn outputs_of(learners: &[&'static Contract]) -> Vec<OutputSpec> {
-    let mut v = vec![LOSS, MODEL_CARD];
-    for l in learners {
-        let glob: &'static str = Box::leak(format!("{}-*.safetensors", l.name).into_boxed_str());
-        v.push(OutputSpec::optional(glob));
-    }
-    v.push(SELECTION_CSV);
-    v
-}
+/// The networks, one file a vehicle, named by the learner (`<algo>-<vehicle>.safetensors`).
+pub const NETWORKS: OutputSpec = OutputSpec::optional("*.safetensors");
+static OUTPUTS: [OutputSpec; 4] = [LOSS, MODEL_CARD, NETWORKS, SELECTION_CSV];
 
 /// An offline learner, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Algo(&'static str);
 
 impl Algo {
-    /// MAIDT.
-    pub const MAIDT: Algo = Algo("maidt");
-
     /// The learners of [`LEARNERS`].
     pub fn all() -> impl Iterator<Item = Algo> {
         LEARNERS.iter().map(|c| Algo(c.name))
-    }
-
-    /// The learner called `name` among `learners`.
-    pub fn find(learners: &[&'static Contract], name: &str) -> Option<Algo> {
-        learners.iter().find(|c| c.name == name).map(|c| Algo(c.name))
-    }
-
-    /// The learner whose models policy `p` plays, if it is one of [`LEARNERS`].
-    pub fn of(p: mmots_game::policy::PolicyChoice) -> Option<Self> {
-        Algo::all().find(|a| p == a.policy())
     }
 
     /// The policy that plays this learner's models.
@@ -224,7 +204,6 @@ pub struct OfflineKind {
     pub run: Option<Run<OfflineParams>>,
     /// Its learners.
     pub learners: Vec<&'static Contract>,
-    outputs: &'static [OutputSpec],
 }
 
 impl Default for OfflineKind {
@@ -236,21 +215,7 @@ impl Default for OfflineKind {
 impl OfflineKind {
     /// The kind with `learners`, trained by `run`.
     pub fn new(run: Option<Run<OfflineParams>>, learners: Vec<&'static Contract>) -> Self {
-        // Built once a set of learners (a process has one or two): the contract hands out
-        // `&'static` outputs.
-        type Built = Vec<(Vec<&'static str>, &'static [OutputSpec])>;
-        static BUILT: OnceLock<std::sync::Mutex<Built>> = OnceLock::new();
-        let names: Vec<&'static str> = learners.iter().map(|c| c.name).collect();
-        let mut built = BUILT.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
-        let outputs = match built.iter().find(|(n, _)| *n == names) {
-            Some((_, o)) => *o,
-            None => {
-                let o: &'static [OutputSpec] = Box::leak(outputs_of(&learners).into_boxed_slice());
-                built.push((names, o));
-                o
-            }
-        };
-        Self { run, learners, outputs }
+        Self { run, learners }
     }
 }
 
@@ -263,7 +228,7 @@ impl StageKind for OfflineKind {
         "offline"
     }
     fn outputs(&self) -> &'static [OutputSpec] {
-        self.outputs
+        &OUTPUTS
     }
     fn version(&self) -> u32 {
         // 2: torch's draws seeded per draw (`mmots_learn::draw`), so trainings run at once.
