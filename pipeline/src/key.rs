@@ -110,6 +110,61 @@ impl KeyMaterial {
     }
 }
 
+/// What a kind's params put in its key, declared: every field of `p` as serde writes it,
+/// except a field at its default, unless `always` names it. A field (a dotted path for one in
+/// a nested struct, e.g. `select.score`) is at its default when the params without it
+/// deserialise to `p` again, so a field added later with a serde default leaves every
+/// earlier key alone, with no `skip_serializing_if`. `always` lists the fields with a default
+/// that entered the key before, each with everything below it (a required field is always
+/// kept: without it nothing deserialises).
+pub fn key_params<P: Serialize + serde::de::DeserializeOwned + PartialEq>(p: &P, always: &[&str]) -> Value {
+    let mut v = serde_json::to_value(p).expect("params serialise");
+    let mut paths = Vec::new();
+    object_paths(&v, "", &mut paths);
+    // Children before their parents: a nested struct whose fields are all at their defaults
+    // is then itself judged whole.
+    for path in paths.iter().rev() {
+        // A declared path keeps itself and everything below it.
+        if always.iter().any(|a| path == a || path.strip_prefix(a).is_some_and(|r| r.starts_with('.'))) {
+            continue;
+        }
+        let mut w = v.clone();
+        if remove_path(&mut w, path) && serde_json::from_value::<P>(w.clone()).is_ok_and(|q| q == *p) {
+            v = w;
+        }
+    }
+    v
+}
+
+/// Every key path of the objects in `v`, parents before their children (not into arrays).
+fn object_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
+    if let Value::Object(m) = v {
+        for (k, child) in m {
+            let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            out.push(path.clone());
+            object_paths(child, &path, out);
+        }
+    }
+}
+
+/// Remove the dotted `path` from `v`; false when it is not there.
+fn remove_path(v: &mut Value, path: &str) -> bool {
+    let (parent, last) = match path.rsplit_once('.') {
+        Some((a, b)) => (Some(a), b),
+        None => (None, path),
+    };
+    let mut at = v;
+    if let Some(parent) = parent {
+        for k in parent.split('.') {
+            match at.get_mut(k) {
+                Some(next) => at = next,
+                None => return false,
+            }
+        }
+    }
+    at.as_object_mut().is_some_and(|m| m.remove(last).is_some())
+}
+
 fn diff_values(path: &str, old: &Value, new: &Value, out: &mut Vec<String>) {
     diff_present(path, Some(old), Some(new), out)
 }
@@ -172,6 +227,48 @@ pub fn outputs_digest(files: &BTreeMap<String, String>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(Debug, PartialEq, Serialize, Deserialize)]
+    struct Inner {
+        every: u32,
+        #[serde(default)]
+        score: u8,
+        #[serde(default)]
+        max_steps: Option<u32>,
+    }
+
+    #[derive(Debug, PartialEq, Serialize, Deserialize)]
+    struct P {
+        steps: u32,
+        #[serde(default = "ten")]
+        batch: u32,
+        #[serde(default)]
+        gap: Option<f64>,
+        #[serde(default)]
+        select: Option<Inner>,
+        #[serde(default)]
+        added_later: bool,
+    }
+
+    fn ten() -> u32 {
+        10
+    }
+
+    #[test]
+    fn a_field_at_its_default_stays_out_of_the_key_unless_declared() {
+        let p = P { steps: 5, batch: 10, gap: None, select: None, added_later: false };
+        // `batch` was in the key before: declared; the rest at their defaults stay out.
+        assert_eq!(key_params(&p, &["batch"]), serde_json::json!({"steps": 5, "batch": 10}));
+        let q = P { gap: Some(2.5), added_later: true, ..p };
+        assert_eq!(
+            key_params(&q, &["batch"]),
+            serde_json::json!({"steps": 5, "batch": 10, "gap": 2.5, "added_later": true})
+        );
+        // Nested: a declared path stays (as null), a default one goes, a required one stays.
+        let s = P { select: Some(Inner { every: 50, score: 0, max_steps: None }), ..q };
+        let v = key_params(&s, &["batch", "select.max_steps"]);
+        assert_eq!(v["select"], serde_json::json!({"every": 50, "max_steps": null}));
+    }
     use proptest::prelude::*;
     use serde_json::json;
 

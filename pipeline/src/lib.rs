@@ -21,7 +21,7 @@ pub mod worker;
 
 pub use error::{Error, Result, SpecError};
 pub use executor::{ranks, tie_broken, Executor, LocalExecutor, TaskState};
-pub use key::{KeyMaterial, KEY_FORMAT};
+pub use key::{key_params, KeyMaterial, KEY_FORMAT};
 pub use lockfile::Lockfile;
 pub use plan::{plan, Instance, Plan};
 pub use progress::{reporter, Progress, StageProgress};

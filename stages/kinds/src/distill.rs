@@ -56,7 +56,7 @@ pub struct DistillParams {
     #[serde(default = "d_pursuers")]
     pub pursuers: Vec<usize>,
     /// Step limit of the games (default: the scenario's).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub max_steps: Option<u32>,
     /// Gradient steps of the fit after each round.
     #[serde(default = "d_steps")]
@@ -73,12 +73,12 @@ pub struct DistillParams {
     /// Times a row enters the fitted set when the filter changed the teacher's command there
     /// (the states near a hazard, where the student's error costs eq 18's penalty); the other
     /// rows enter once. 1 (the default, left out of the key): every row once.
-    #[serde(default = "d_corrected_weight", skip_serializing_if = "is_one")]
+    #[serde(default = "d_corrected_weight")]
     pub corrected_weight: u32,
     /// More games a round, for each number of pursuers of `pursuers` above 1, that start with
     /// the pursuers near each other (`spawn.pursuer_spread` of the scenario), so that the set
     /// holds the states where teammates meet. None (the default, left out of the key): none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub near_teammates: Option<NearTeammates>,
     /// The teacher of a pursuer farther than this from the evader (m) is the scripted
     /// pursuer (its potential field goes round the vortices' and the obstacles' keep-out
@@ -87,7 +87,7 @@ pub struct DistillParams {
     /// (docs/model.md, "Stage-2 training games that start far, why a far pursuer slows, and a
     /// scripted teacher for it"; not adopted). None (the default, left out of the key): the
     /// expert everywhere.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub far_teacher: Option<FarTeacher>,
     /// The teacher's speed command of a pursuer farther than `distance` from the evader (m) is
     /// raised to at least `min` (m/s) before the filter; its turn command stays the expert's.
@@ -96,7 +96,7 @@ pub struct DistillParams {
     /// danger region too) do the going round (docs/model.md, "Stage-2 training games that start
     /// far, ..."; not adopted: the stalls go, the costly games do not). None (the default, left
     /// out of the key): the expert's command as it is. Not with `far_teacher`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub far_speed: Option<FarSpeed>,
     /// The students' hidden width: fresh actors of this width (seeded from the stage seed),
     /// fitted from round 0's set on, instead of copies of the expert's actors (the
@@ -104,13 +104,13 @@ pub struct DistillParams {
     /// the card's `expert_hidden` says its width (docs/model.md, "Wider students": 256 sums
     /// more over four validation sets, but not on the fourth, and was not adopted). None (the
     /// default, left out of the key): the copies.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub student_hidden: Option<i64>,
     /// With `student_hidden`: how the students start. `fresh` (the default, left out of the
     /// key): a fresh initialisation; `widened`: the expert's actor widened to that width, acting
     /// as the expert does until the fit moves it (Net2WiderNet with zero outgoing weights for
     /// the new units; the width must be at least the expert's).
-    #[serde(default, skip_serializing_if = "StudentInit::is_fresh")]
+    #[serde(default)]
     pub student_init: StudentInit,
     /// The weight of a barrier term in the fit, beside the squared error: in every row the
     /// filter's barrier rows at that state (the half-planes of commands that keep the CBF
@@ -122,32 +122,29 @@ pub struct DistillParams {
     /// it (docs/model.md, "A barrier term in the fit"; weight 1 passed its rule and is the
     /// quick profile's since 2026-12-21). 0 (the default, left out of the key): the squared
     /// error alone.
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default)]
     pub barrier_weight: f64,
     /// Another draw of the same distillation: every seed of its games, its fits and its fresh
     /// students moves by this times [`REROLL_STRIDE`], so that the spread of one setting's
     /// students (from one expert) can be measured beside the difference a lever makes
     /// (docs/model.md, "How far apart two draws of one distillation are"). 0 (the default,
     /// left out of the key): the stage seed's draw.
-    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    #[serde(default)]
     pub reroll: u32,
 }
+
+/// The distillation's settings with a default that enter its key even at it (those of before
+/// the key was declared, with everything below them); any other enters only away from its
+/// default.
+const KEY: &[&str] = &["rounds", "episodes", "pursuers", "steps", "batch", "lr", "filter"];
 
 /// `reroll` k moves the distillation's seeds by k times this: apart from every other band
 /// (validation games of experiment specs lie below 100 000 000).
 pub const REROLL_STRIDE: u64 = 100_000_000;
 
-fn is_zero_u32(k: &u32) -> bool {
-    *k == 0
-}
-
 /// The half-planes a row keeps for `barrier_weight`: the filter's rows nearest the teacher's
 /// action.
 pub const BARRIER_ROWS: usize = 4;
-
-fn is_zero(w: &f64) -> bool {
-    *w == 0.0
-}
 
 /// `student_init`: how students of `student_hidden` units start.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -158,12 +155,6 @@ pub enum StudentInit {
     Fresh,
     /// The expert's actor widened, acting as it does.
     Widened,
-}
-
-impl StudentInit {
-    fn is_fresh(&self) -> bool {
-        *self == StudentInit::Fresh
-    }
 }
 
 /// `far_speed`: from how far, and to what speed, the teacher's speed command is raised.
@@ -234,9 +225,6 @@ fn d_lr() -> f64 {
 }
 fn d_corrected_weight() -> u32 {
     1
-}
-fn is_one(w: &u32) -> bool {
-    *w == 1
 }
 
 /// Parse and check a `distill` stage's params.
@@ -357,7 +345,7 @@ impl StageKind for DistillKind {
         ]
     }
     fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
-        Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+        Ok(mmots_pipeline::key_params(&parse(params)?, KEY))
     }
     fn numeric(&self, _: &Value) -> bool {
         true
@@ -417,7 +405,7 @@ mod tests {
         let p = super::parse(&json!({})).unwrap();
         assert_eq!((p.rounds, p.episodes, p.pursuers.len(), p.steps), (5, 10, 4, 3000));
         // The default weight is left out of the resolved params, so keys from before it stay.
-        let resolved = serde_json::to_value(&p).unwrap();
+        let resolved = mmots_pipeline::key_params(&p, super::KEY);
         assert!(resolved.get("corrected_weight").is_none(), "{resolved}");
         assert!(resolved.get("near_teammates").is_none(), "{resolved}");
         assert!(resolved.get("far_teacher").is_none(), "{resolved}");

@@ -87,6 +87,37 @@ macro_rules! training_params {
     };
 }
 
+/// The settings every training has, with a default, that enter its key even at it.
+macro_rules! common_key {
+    ($($more:literal),*) => {
+        &["replicate", "hidden", "lr", "reward_scale", "pursuers", "stage", "max_steps", "evader_v_max" $(, $more)*]
+    };
+}
+
+/// MAISAC's settings with a default that enter its key even at it (those of before the key
+/// was declared, with everything below them); any other enters only away from its default.
+const MAISAC_KEY: &[&str] = common_key!(
+    "warmup",
+    "batch",
+    "replay",
+    "suboptimal_at",
+    "learn_evaders",
+    "select.pursuers",
+    "select.max_steps",
+    "shaping.pursuit",
+    "shaping.pursuit_range",
+    "shaping.safety",
+    "shaping.safety_range",
+    "shaping.current",
+    "shaping.contact",
+    "shaping.penalty_ramp",
+    "shield.execute",
+    "shield.filter"
+);
+
+/// IPPO's, the same way.
+const IPPO_KEY: &[&str] = common_key!("horizon", "epochs", "minibatch");
+
 training_params! {
     /// Parameters of a MAISAC run.
     pub struct MaisacParams {
@@ -108,43 +139,43 @@ training_params! {
         pub learn_evaders: bool,
         /// Pick the expert by playing candidate checkpoints (default: by training reward, as in
         /// the paper).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(default)]
         pub select: Option<Selection>,
         /// Games played side by side with one actor pass (default 1, the paper's).
-        #[serde(default = "d_games", skip_serializing_if = "is_one")]
+        #[serde(default = "d_games")]
         pub games: usize,
         /// Updates of every vehicle per environment step of one game (default 1, the paper's).
-        #[serde(default = "d_utd", skip_serializing_if = "is_one_f")]
+        #[serde(default = "d_utd")]
         pub utd: f64,
         /// How many of the `games` are stage-2 games of the training scenario (all pursuers on one
         /// evader of `stage2_evader_v_max`; default 0). Needs `learn_evaders: false`.
-        #[serde(default, skip_serializing_if = "is_zero")]
+        #[serde(default)]
         pub stage2_games: usize,
         /// Largest speed of the stage-2 games' evader (default 2 m/s, the data sets' game).
-        #[serde(default = "d_evader2", skip_serializing_if = "is_two")]
+        #[serde(default = "d_evader2")]
         pub stage2_evader_v_max: f64,
         /// Pursuers of the stage-2 games (default: `pursuers`, the training's). With more, pursuer
         /// k is driven by trained pursuer k mod `pursuers` and its transitions go to that
         /// pursuer's buffer, the map the evaluations use (docs/model.md, "Training levers").
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(default)]
         pub stage2_pursuers: Option<usize>,
         /// Least distance (m) between the evader and every pursuer at the start of a stage-2
         /// game (default: the training scenario's `spawn.min_separation`). The evaluations and
         /// the data sets start at least 100 m apart (`simple`), so the stage-2 games can start
         /// farther than the training's 40 m (docs/model.md, "Stage-2 training games that start
         /// far, why a far pursuer slows, and a scripted teacher for it"; not adopted).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(default)]
         pub stage2_separation: Option<f64>,
         /// Training-only reward terms ([`Shaping`]; default none: eq 22 as the paper has it;
         /// docs/model.md, "Training levers"). Histories, data sets and evaluations keep eq 22's.
-        #[serde(default, skip_serializing_if = "Shaping::is_default")]
+        #[serde(default)]
         pub shaping: Shaping,
         /// The CBF-QP safety filter in training ([`ShieldParams`]; default none, the paper's
         /// training; docs/model.md, "A safety filter in training").
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(default)]
         pub shield: Option<ShieldParams>,
         /// Where the training stops early ([`Stop`]; default: it trains every episode).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(default)]
         pub stop: Option<Stop>,
     }
 }
@@ -207,18 +238,6 @@ fn d_utd() -> f64 {
 }
 fn d_evader2() -> f64 {
     2.0
-}
-fn is_two(v: &f64) -> bool {
-    *v == 2.0
-}
-fn is_zero(v: &usize) -> bool {
-    *v == 0
-}
-fn is_one(v: &usize) -> bool {
-    *v == 1
-}
-fn is_one_f(v: &f64) -> bool {
-    *v == 1.0
 }
 
 /// How a checkpoint is picked by playing (the `select` parameter of `maisac`, for its expert,
@@ -468,7 +487,7 @@ impl StageKind for MaisacKind {
         ]
     }
     fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
-        Ok(serde_json::to_value(parse(params)?).expect("serialisable"))
+        Ok(mmots_pipeline::key_params(&parse(params)?, MAISAC_KEY))
     }
     fn numeric(&self, _: &Value) -> bool {
         true
@@ -568,7 +587,7 @@ impl StageKind for IppoKind {
         &[InputSpec { name: "scenario", all: false, optional: false }]
     }
     fn resolve(&self, params: &Value) -> Result<Value, ParamError> {
-        Ok(serde_json::to_value(parse_ippo(params)?).expect("serialisable"))
+        Ok(mmots_pipeline::key_params(&parse_ippo(params)?, IPPO_KEY))
     }
     fn numeric(&self, _: &Value) -> bool {
         true

@@ -29,7 +29,7 @@ struct ToyParams {
     /// The mean action times this.
     #[serde(default = "one")]
     gain: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     roles: Option<Vec<Role>>,
 }
 
@@ -55,7 +55,8 @@ impl LearnerParams for ToyParams {
         self.roles.as_deref()
     }
     fn to_value(&self) -> Value {
-        serde_json::to_value(self).unwrap()
+        // Declared: nothing enters the key at its default (the toy has no earlier keys).
+        mmots_pipeline::key_params(self, &[])
     }
     fn as_any(&self) -> &dyn std::any::Any {
         self
@@ -160,6 +161,12 @@ fn a_toy_learner_plugs_in_with_a_module_on_each_side() {
     let toy = p.instances.iter().find(|i| i.id == "toy").unwrap();
     assert_eq!(toy.params["algo"], "toy");
     assert_eq!(toy.params["gain"], 0.5);
+    // A setting at its default stays out of the key, with no serde trick.
+    let plain = SPEC.replace("gain: 0.5, ", "");
+    std::fs::write(dir.path().join("plain.yaml"), plain).unwrap();
+    let q = plan(&SpecFile::read(&dir.path().join("plain.yaml")).unwrap(), None, &kinds).unwrap();
+    let params = &q.instances.iter().find(|i| i.id == "toy").unwrap().params;
+    assert_eq!(params, &serde_json::json!({"algo": "toy", "steps": 5, "roles": ["pursuer"]}));
     // A setting of another learner, and an out-of-range one, are refused by name.
     let bad = SPEC.replace("gain: 0.5", "gain: 0.5, context: 4");
     std::fs::write(dir.path().join("bad.yaml"), bad).unwrap();

@@ -12,6 +12,10 @@ use super::{range, Contract, LearnerParams};
 /// BC as the `offline` kind has it (`algo: bc`).
 pub static CONTRACT: Contract = Contract { name: "bc", settings: &["steps", "batch", "lr", "hidden", "roles"], parse };
 
+/// The settings with a default that enter the key even at it (those before the key was
+/// declared); any other enters only away from its default.
+const KEY: &[&str] = &["batch", "lr", "hidden"];
+
 /// Behaviour cloning's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -28,7 +32,7 @@ pub struct BcParams {
     #[serde(default = "hidden")]
     pub hidden: i64,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub roles: Option<Vec<Role>>,
 }
 
@@ -58,7 +62,7 @@ impl LearnerParams for BcParams {
         self.roles.as_deref()
     }
     fn to_value(&self) -> Value {
-        serde_json::to_value(self).expect("serialisable")
+        mmots_pipeline::key_params(self, KEY)
     }
     fn as_any(&self) -> &dyn std::any::Any {
         self

@@ -31,6 +31,10 @@ pub static CONTRACT: Contract = Contract {
     parse,
 };
 
+/// The settings with a default that enter the key even at it (those before the key was
+/// declared); any other enters only away from its default.
+const KEY: &[&str] = &["batch", "hidden", "cql_weight", "samples", "policy_lr", "q_lr", "reward_scale"];
+
 /// CQL's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -60,30 +64,30 @@ pub struct CqlParams {
     pub reward_scale: f64,
     /// The Lagrangian form: the target of `cql_weight` x (logsumexp_a Q - Q(s, a_data)), held
     /// by a learned multiplier (default: none, the fixed weight).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub cql_gap: Option<f64>,
     /// Soft-update coefficient of the target critics (default: none, 0.005, Kumar et al.
     /// 2020's; left out of the key then, so the keys of earlier specs stand).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub cql_tau: Option<f64>,
     /// The actor's warm start (Kumar et al. 2020's code, `policy_eval_start`): its first this
     /// many steps learn the data's actions by likelihood, the critics learn throughout
     /// (default: none, left out of the key).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub bc_start: Option<u32>,
     /// How the warm start fits the data's actions (needs `bc_start`): by likelihood (the
     /// default, Kumar et al.'s code; left out of the key) or by the squared error of the mean
     /// action, BC's loss.
-    #[serde(default, skip_serializing_if = "BcFit::is_likelihood")]
+    #[serde(default)]
     pub bc_fit: BcFit,
     /// A behaviour term throughout (TD3+BC's form, Fujimoto and Gu 2021, their alpha): once
     /// the actor follows the critics its loss is `bc_lambda (alpha log pi - Q) / mean |Q|` plus
     /// BC's squared error of the mean action (default: none, SAC's term alone; left out of the
     /// key).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub bc_lambda: Option<f64>,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub roles: Option<Vec<Role>>,
 }
 
@@ -99,7 +103,7 @@ pub enum BcFit {
 }
 
 impl BcFit {
-    /// Whether it is the default (left out of the resolved params, so no key moves).
+    /// Whether it is the default.
     pub fn is_likelihood(&self) -> bool {
         *self == BcFit::Likelihood
     }
@@ -163,7 +167,7 @@ impl LearnerParams for CqlParams {
         self.roles.as_deref()
     }
     fn to_value(&self) -> Value {
-        serde_json::to_value(self).expect("serialisable")
+        mmots_pipeline::key_params(self, KEY)
     }
     fn as_any(&self) -> &dyn std::any::Any {
         self

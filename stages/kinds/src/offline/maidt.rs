@@ -34,6 +34,24 @@ pub static CONTRACT: Contract = Contract {
     parse,
 };
 
+/// The settings with a default that enter the key even at it (those before the key was
+/// declared); any other enters only away from its default.
+const KEY: &[&str] = &[
+    "batch",
+    "lr",
+    "context",
+    "width",
+    "layers",
+    "heads",
+    "dropout",
+    "weight_decay",
+    "warmup",
+    "clip",
+    "rtg_scale",
+    "select.pursuers",
+    "select.max_steps",
+];
+
 /// MAIDT's settings (the paper's Decision Transformer, eqs 34-37).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,18 +94,18 @@ pub struct MaidtParams {
     pub rtg_scale: f64,
     /// Target return when acting (default: the best episode return of that vehicle in the
     /// data; the paper conditions on 18817).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub target_return: Option<f64>,
     /// Train the vehicles of these roles only (default: every vehicle of the data set).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub roles: Option<Vec<Role>>,
     /// Write the candidate (every `select.every` steps, and the last) that plays best in games
     /// of the `selection` input's scenario, on the selection seeds (stage seed + 2 000 000 + i;
     /// default: the last step's model). `selection.csv` lists the candidates.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub select: Option<Selection>,
     /// The blocks' GELU (default `tanh`, GPT-2's approximation; `exact`).
-    #[serde(default, skip_serializing_if = "Gelu::is_tanh")]
+    #[serde(default)]
     pub gelu: Gelu,
 }
 
@@ -102,13 +120,6 @@ pub enum Gelu {
     Tanh,
     /// 0.5 x (1 + erf(x / sqrt 2)).
     Exact,
-}
-
-impl Gelu {
-    /// Whether it is the default (left out of the resolved params, so no key moves).
-    pub fn is_tanh(&self) -> bool {
-        *self == Gelu::Tanh
-    }
 }
 
 impl MaidtParams {
@@ -186,7 +197,7 @@ impl LearnerParams for MaidtParams {
         self.select.as_ref()
     }
     fn to_value(&self) -> Value {
-        serde_json::to_value(self).expect("serialisable")
+        mmots_pipeline::key_params(self, KEY)
     }
     fn as_any(&self) -> &dyn std::any::Any {
         self
