@@ -127,9 +127,23 @@ pub struct StageError {
     pub path: Option<String>,
     /// What went wrong.
     pub message: String,
+    /// The run was cancelled: the stage stopped because it was asked to, not because
+    /// something went wrong ([`StageError::cancelled`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub cancelled: bool,
 }
 
 impl StageError {
+    /// The error of a stage that stopped because the run was cancelled.
+    pub fn cancelled() -> Self {
+        Self { message: "cancelled".into(), cancelled: true, ..Self::default() }
+    }
+
+    /// Whether the stage stopped because the run was cancelled.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancelled
+    }
+
     /// An error with no location yet.
     pub fn new(message: impl Into<String>) -> Self {
         Self { message: message.into(), ..Self::default() }

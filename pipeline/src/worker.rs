@@ -144,7 +144,7 @@ impl Worker {
         }
         match result {
             Some(r) => r,
-            None if signalled => Err("cancelled".into()),
+            None if signalled => Err(StageError::cancelled()),
             None => Err(format!("the worker {what} ended ({status}) without an answer").into()),
         }
     }

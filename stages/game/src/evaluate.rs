@@ -157,7 +157,7 @@ impl StageKind for EvaluateKind {
         let mut envs: Vec<Env> = (0..BATCH.min(game.episodes as usize)).map(|_| env.clone()).collect();
         for first in (0..game.episodes).step_by(BATCH) {
             if ctx.cancelled() {
-                return Err("cancelled".into());
+                return Err(StageError::cancelled());
             }
             let here = (game.episodes - first).min(BATCH as u32) as usize;
             let seeds: Vec<u64> =

@@ -237,7 +237,7 @@ pub fn run_distill(p: &DistillParams, ctx: &StageContext<'_>) -> Result<StageOut
             let np = env.config().pursuers;
             for g in 0..*episodes {
                 if ctx.cancelled() {
-                    return Err("cancelled".into());
+                    return Err(StageError::cancelled());
                 }
                 let seed = seed0.wrapping_add(DISTILL_SEED_OFFSET + 10_000 * round as u64 + *first_seed + g as u64);
                 let (steps, corrected, far_rows, floored_rows) =

@@ -234,13 +234,20 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
     // A vehicle or the selection that fails stops the others.
     let failed = std::sync::atomic::AtomicBool::new(false);
     let stop = || ctx.cancelled() || failed.load(std::sync::atomic::Ordering::Relaxed);
+    // A vehicle or the selection that stopped because another failed (or the run was
+    // cancelled) says so here, so that the error reported is the first one's own.
+    let stopped: Vec<std::sync::atomic::AtomicBool> = (0..=n).map(|_| Default::default()).collect();
+    let halt = |who: usize| {
+        stopped[who].store(true, std::sync::atomic::Ordering::Relaxed);
+        String::from("stopped")
+    };
     let train_one = |i: usize, name: &str, data: &OfflineData| -> Result<LossCurve, String> {
         // Each vehicle's seed differs, so that two vehicles with the same data still differ.
         let seed = ctx.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
         let file = out.join(format!("{}-{name}.safetensors", algo.name()));
         let r = settings.learner().train(data, seed, &file, &mut |step, loss, save| {
             if stop() {
-                return Err("cancelled".into());
+                return Err(halt(i));
             }
             // The last step's networks are the stage's own files.
             if step < steps && candidates.contains(&step) {
@@ -269,7 +276,7 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
             let mut upto = kept_upto.lock().unwrap_or_else(|e| e.into_inner());
             while upto.iter().any(|&s| s < step) {
                 if stop() {
-                    return Err("cancelled".into());
+                    return Err(halt(n));
                 }
                 upto = kept_more
                     .wait_timeout(upto, std::time::Duration::from_millis(200))
@@ -311,29 +318,28 @@ pub fn run_offline(p: &OfflineParams, ctx: &StageContext<'_>) -> Result<StageOut
         (results, early_scores)
     });
     if ctx.cancelled() {
-        return Err("cancelled".into());
+        return Err(StageError::cancelled());
     }
-    // The first vehicle's own error (or the selection's), not the "cancelled" it caused in the
-    // others.
+    // The first vehicle's own error (or the selection's), not the stop it caused in the others.
     let mut curves: Vec<LossCurve> = Vec::with_capacity(n);
     let mut errors = Vec::new();
-    for r in results {
+    for (i, r) in results.into_iter().enumerate() {
         match r {
             Ok(c) => curves.push(c),
-            Err(e) => errors.push(e),
+            Err(e) => errors.push((i, e)),
         }
     }
     let early_scores = match early_scores {
         Some(Ok(s)) => Some(s),
         Some(Err(e)) => {
-            errors.push(e);
+            errors.push((n, e));
             None
         }
         None => None,
     };
-    let first_err = errors.iter().find(|e| *e != "cancelled").or(errors.first()).cloned();
-    if let Some(e) = first_err {
-        return Err(e.into());
+    let own = |(i, _): &&(usize, String)| !stopped[*i].load(std::sync::atomic::Ordering::Relaxed);
+    if let Some((_, e)) = errors.iter().find(own).or(errors.first()) {
+        return Err(e.clone().into());
     }
     let mut csv = String::from("step");
     for (name, _) in &vd.agents {
