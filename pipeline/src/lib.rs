@@ -7,12 +7,14 @@ pub mod error;
 pub mod executor;
 pub mod gc;
 pub mod key;
+pub mod kinds;
 pub mod lockfile;
 pub mod plan;
 pub mod progress;
 pub mod registry;
 pub mod resources;
 pub mod run;
+pub mod serve;
 pub mod slurm;
 pub mod spec;
 pub mod stage;
@@ -22,6 +24,7 @@ pub mod worker;
 pub use error::{Error, Result, SpecError};
 pub use executor::{ranks, tie_broken, Executor, LocalExecutor, TaskState};
 pub use key::{key_params, KeyMaterial, KEY_FORMAT};
+pub use kinds::Kinds;
 pub use lockfile::Lockfile;
 pub use plan::{plan, Instance, Plan};
 pub use progress::{reporter, Progress, StageProgress};
@@ -31,8 +34,8 @@ pub use run::{
 };
 pub use spec::{Spec, SpecFile};
 pub use stage::{
-    check_outputs, DatasetOut, InputArtifact, InputSpec, Kinds, OutputSpec, ParamError, Publish, StageContext,
-    StageError, StageKind, StageOutput,
+    check_outputs, DatasetOut, InputArtifact, InputSpec, OutputSpec, ParamError, Publish, StageContext, StageError,
+    StageKind, StageOutput,
 };
 pub use store::{Manifest, Store};
 pub use worker::Worker;

@@ -11,9 +11,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use serde_json::Value;
 
 use crate::error::SpecError;
+use crate::kinds::Kinds;
 use crate::resources::Request;
 use crate::spec::{check_override_path, set_path, Spec, SpecFile};
-use crate::stage::Kinds;
 
 /// One stage instance of the plan.
 #[derive(Debug, Clone, PartialEq)]

@@ -23,10 +23,10 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::kinds::Kinds;
 use crate::plan::Plan;
 use crate::progress::{Progress, StageProgress};
 use crate::resources::Request;
-use crate::stage::Kinds;
 use crate::store::{write_atomic, Manifest, Store};
 
 /// A job as the queue shows it.

@@ -1,7 +1,7 @@
 //! `mmots-worker`: the process in which the stages that compute with libtorch run (trainings,
 //! and rollouts and evaluations of trained policies). `mmots`, which never links libtorch,
 //! starts one per such instance with the numeric mode's variables already set (MKL and ATen
-//! read them when libtorch loads) and talks to it through `mmots_pipeline::worker`. Not meant
+//! read them when libtorch loads) and talks to it through `mmots_pipeline::serve`. Not meant
 //! to be started by hand.
 //!
 //! - `mmots-worker stage`: read one request on stdin, run it, answer on stdout.
@@ -34,11 +34,11 @@ fn main() -> ExitCode {
             let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::SeqCst));
             match mode(rest).and_then(numeric::check) {
                 Ok(_) => {
-                    let ok = mmots_pipeline::worker::serve(&mmots_train::kinds(), &CANCEL);
+                    let ok = mmots_pipeline::serve::serve(&mmots_train::kinds(), &CANCEL);
                     return if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE };
                 }
                 Err(e) => {
-                    mmots_pipeline::worker::refuse(&e);
+                    mmots_pipeline::serve::refuse(&e);
                     return ExitCode::FAILURE;
                 }
             }

@@ -17,11 +17,12 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::executor::{Executor, TaskState};
 use crate::key::{KeyMaterial, KEY_FORMAT};
+use crate::kinds::Kinds;
 use crate::lockfile::{LockedInstance, Lockfile, LOCK_FORMAT};
 use crate::plan::{Instance, Plan};
 use crate::progress::Progress;
 use crate::registry::{now_unix, DatasetFile, DatasetManifest, Producer, Registry, DATASET_FORMAT};
-use crate::stage::{InputArtifact, Kinds, StageContext, StageError};
+use crate::stage::{InputArtifact, StageContext, StageError};
 use crate::store::{Manifest, Store};
 
 use keys::{dependencies, inputs_of, missing_inputs, owned_inputs};
