@@ -11,8 +11,9 @@ use std::path::Path;
 use tch::{Kind, Tensor};
 
 use crate::replay::Batch;
-use crate::sac::{SacConfig, Stack};
+use crate::sac::SacConfig;
 use crate::sac_core::{CoreShape, SacCore};
+use crate::stack::Stack;
 
 /// The SACs of `vehicles` vehicles with the same observation and action sizes.
 pub struct SacEnsemble {
@@ -170,7 +171,7 @@ impl SacEnsemble {
     pub fn member_weights(&self, i: i64) -> Vec<f32> {
         let mut out = Vec::new();
         for vs in self.core.stores() {
-            for (_, t) in crate::sac::sorted_vars(vs) {
+            for (_, t) in crate::sorted_vars(vs) {
                 let part = if t.size()[0] == 2 * self.vehicles { t.narrow(0, 2 * i, 2) } else { t.get(i) };
                 out.extend(Vec::<f32>::try_from(part.flatten(0, -1)).expect("float tensor"));
             }

@@ -19,6 +19,7 @@ pub mod ppo;
 pub mod replay;
 pub mod sac;
 mod sac_core;
+pub mod stack;
 
 use tch::nn::{self, Module};
 
@@ -135,6 +136,14 @@ pub fn mlp_init(vs: &nn::Path, sizes: &[i64], zeros: bool) -> nn::Sequential {
     seq
 }
 
+/// A var store's variables sorted by name: the order checkpoints and target pairs use, so it
+/// does not depend on the store's hash map.
+pub(crate) fn sorted_vars(vs: &tch::nn::VarStore) -> Vec<(String, tch::Tensor)> {
+    let mut v: Vec<(String, tch::Tensor)> = vs.variables().into_iter().collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
 /// ReLU, the same values and gradients as `x.relu()` for every finite input (a negative one
 /// gives -0 for +0, which no sum or product downstream tells apart from +0; only at -inf or
 /// NaN, where the loss is no number already, do they differ). In a graph it is `x` times the
@@ -219,7 +228,7 @@ pub fn fill(
 pub fn flat_weights(stores: &[&nn::VarStore]) -> Vec<f32> {
     let mut out = Vec::new();
     for vs in stores {
-        for (_, t) in sac::sorted_vars(vs) {
+        for (_, t) in sorted_vars(vs) {
             out.extend(Vec::<f32>::try_from(t.flatten(0, -1)).expect("float tensor"));
         }
     }

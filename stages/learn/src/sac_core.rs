@@ -10,7 +10,7 @@ use tch::nn;
 use tch::Tensor;
 
 use crate::optim::Adam;
-use crate::sac::Stack;
+use crate::stack::Stack;
 
 /// Sizes and rates of a [`SacCore`].
 pub(crate) struct CoreShape<'a> {
@@ -65,9 +65,9 @@ impl<A> SacCore<A> {
         let actor_opt = Adam::new(&actor_vs, shape.lr.0)?;
         let critic_opt = Adam::new(&critic_vs, shape.lr.1)?;
         let alpha_opt = Adam::new(&alpha_vs, shape.lr.2)?;
-        let pairs = crate::sac::sorted_vars(&target_vs)
+        let pairs = crate::sorted_vars(&target_vs)
             .into_iter()
-            .zip(crate::sac::sorted_vars(&critic_vs))
+            .zip(crate::sorted_vars(&critic_vs))
             .map(|((_, t), (_, s))| (t, s))
             .collect();
         Ok(Self {

@@ -12,7 +12,7 @@
 use mmots_sim::{Action, Env};
 use nalgebra::Vector2;
 
-use crate::filter::FilterConfig;
+use crate::config::FilterConfig;
 
 /// One constraint `a . (v, w) <= b`, scaled so that `a` is a unit-ish direction.
 #[derive(Debug, Clone, Copy, PartialEq)]

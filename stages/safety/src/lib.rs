@@ -4,6 +4,7 @@
 //! "Safety filter").
 
 pub mod barrier;
+pub mod config;
 pub mod filter;
 
 pub use filter::{FilterConfig, FilterStats, Filtered, SafetyFilter, Verdict};

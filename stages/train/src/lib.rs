@@ -3,6 +3,8 @@
 //! rollouts and evaluations ([`policy::Loader`]), and the numeric environment read back. The
 //! worker process runs stages with [`kinds`]; the command line never links this crate.
 
+pub mod batched;
+pub mod cards;
 pub mod distill;
 pub mod learners;
 pub mod maisac;

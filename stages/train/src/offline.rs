@@ -15,40 +15,14 @@ use std::path::Path;
 use mmots_kinds::maisac::SELECTION_SEED_OFFSET;
 use mmots_kinds::offline::{self, OfflineParams};
 use mmots_learn::maisac::from_command;
-use mmots_learn::offline::{LossCurve, Normaliser, OfflineData, Trajectory};
+use mmots_learn::offline::{LossCurve, OfflineData, Trajectory};
 use mmots_pipeline::{StageContext, StageError, StageOutput};
 use mmots_sim::{Action, Role, ScenarioConfig};
-use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+pub use crate::cards::OfflineCard;
 use crate::learners::Settings;
 use crate::pick::SelectionCard;
-
-/// What `model.json` of an offline stage holds (as [`crate::policy::Card::Offline`], with the
-/// type tag `offline`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct OfflineCard {
-    /// The learner and its settings (`algo` names the learner).
-    pub settings: Settings,
-    /// Trained vehicles in order: name and role.
-    pub agents: Vec<(String, Role)>,
-    /// Observation size per vehicle.
-    pub obs_dims: Vec<usize>,
-    /// Observation statistics per vehicle.
-    pub norms: Vec<Normaliser>,
-    /// Best episode return per vehicle in the data.
-    pub best_returns: Vec<f64>,
-    /// MAIDT: the target return per vehicle (empty for the others).
-    pub target_returns: Vec<f64>,
-    /// Where the data came from (the rollout's `dataset.json`).
-    pub data: Value,
-    /// Where the second data set came from (`extra_data`), when there is one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub extra_data: Option<Value>,
-    /// How the written model was picked, when it was picked by playing (`select`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub selection: Option<SelectionCard>,
-}
 
 /// A rollout's data set split by vehicle: names and roles, and each vehicle's trajectories
 /// with actions mapped back to [-1, 1] by its role's limits.

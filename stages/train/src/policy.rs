@@ -8,17 +8,18 @@
 //! (the paper's scalability claim): pursuers 0 and 2 share one actor, 1 and 3 the other.
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use mmots_game::policy::{ModelLoader, PolicyChoice, TrainedModel};
-use mmots_learn::dt::{DecisionTransformer, DtRow, DtState};
-use mmots_learn::maisac::{to_command, SacPolicy};
+use mmots_learn::maisac::SacPolicy;
 use mmots_learn::sac::Actor;
 use mmots_pipeline::{InputArtifact, StageError};
 use mmots_sim::policy::Policy;
-use mmots_sim::{Action, Env, Role};
+use mmots_sim::Role;
 
-use crate::offline::OfflineCard;
+use crate::batched::{lock, DtCache};
+pub use crate::batched::{DtBatch, SharedDt};
+use crate::cards::OfflineCard;
 use serde::{Deserialize, Serialize};
 
 /// Opens `model` inputs as [`Model`]s.
@@ -119,7 +120,7 @@ pub struct ModelCard {
     /// How the expert's actors were distilled from its filtered commands, when they were
     /// (a `distill` stage's model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub distilled: Option<Box<crate::distill::DistillCard>>,
+    pub distilled: Option<Box<crate::cards::DistillCard>>,
 }
 
 impl ModelCard {
@@ -154,47 +155,10 @@ pub struct Model {
     dts: DtCache,
 }
 
-/// The Decision Transformers of a model, by file, loaded once each.
-pub type DtCache = Arc<Mutex<std::collections::BTreeMap<String, SharedDt>>>;
-
 impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Model").field("card", &self.card).field("instance", &self.instance).finish()
     }
-}
-
-/// A Decision Transformer that vehicles of several games act with, one forward pass for all
-/// their queued requests ([`Policy::request`], then [`TrainedModel::flush`]).
-pub type SharedDt = Arc<Mutex<DtBatch>>;
-
-/// A Decision Transformer and its queue of requests.
-pub struct DtBatch {
-    dt: DecisionTransformer,
-    queue: Vec<DtRow>,
-    out: Vec<Vec<f32>>,
-}
-
-impl DtBatch {
-    /// A network with an empty queue.
-    pub fn new(dt: DecisionTransformer) -> Self {
-        Self { dt, queue: Vec::new(), out: Vec::new() }
-    }
-
-    /// The network.
-    pub fn net(&self) -> &DecisionTransformer {
-        &self.dt
-    }
-
-    fn flush(&mut self) {
-        if !self.queue.is_empty() {
-            self.out = self.dt.act_rows(&self.queue);
-            self.queue.clear();
-        }
-    }
-}
-
-pub(crate) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Model {
@@ -252,50 +216,6 @@ impl Model {
 
     fn path(&self, file: &str) -> Result<&std::path::Path, String> {
         self.files.get(file).map(PathBuf::as_path).ok_or_else(|| format!("model {} has no file {file}", self.instance))
-    }
-}
-
-/// A vehicle driven by its Decision Transformer, conditioned on a falling target return. It
-/// acts alone (`act`), or queues its context with the other vehicles' of the same network
-/// (`request`) for one batched pass.
-pub(crate) struct DtPolicy {
-    shared: SharedDt,
-    state: DtState,
-    slot: Option<usize>,
-}
-
-impl DtPolicy {
-    /// A vehicle acting with the shared network `shared` from `state`.
-    pub(crate) fn new(shared: SharedDt, state: DtState) -> Self {
-        Self { shared, state, slot: None }
-    }
-}
-
-impl Policy for DtPolicy {
-    fn act(&mut self, env: &Env, agent: usize) -> Action {
-        // The reward of the previous step (0 after a reset) lowers the return still to come.
-        let batch = lock(&self.shared);
-        let row = self.state.push(&batch.dt, env.obs(agent), env.rewards()[agent]);
-        let a = batch.dt.act_rows(std::slice::from_ref(&row)).swap_remove(0);
-        self.state.record(&a);
-        to_command(&a, env.limits(env.role(agent)))
-    }
-    fn reset(&mut self, _seed: u64) {
-        self.state.reset();
-        self.slot = None;
-    }
-    fn request(&mut self, env: &Env, agent: usize) -> Option<Action> {
-        let mut batch = lock(&self.shared);
-        let row = self.state.push(&batch.dt, env.obs(agent), env.rewards()[agent]);
-        self.slot = Some(batch.queue.len());
-        batch.queue.push(row);
-        None
-    }
-    fn deferred(&mut self, env: &Env, agent: usize) -> Action {
-        let slot = self.slot.take().expect("a request before the flush");
-        let a = lock(&self.shared).out[slot].clone();
-        self.state.record(&a);
-        to_command(&a, env.limits(env.role(agent)))
     }
 }
 

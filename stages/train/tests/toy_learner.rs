@@ -14,8 +14,8 @@ use mmots_pipeline::progress::Quiet;
 use mmots_pipeline::{plan, LocalExecutor, Outcome, ParamError, RunOptions, Runner, SpecFile, Store};
 use mmots_sim::policy::Policy;
 use mmots_sim::{Action, Env, Role};
+use mmots_train::batched::DtCache;
 use mmots_train::learners::{fields, Built, Learner, Registration, StepHook};
-use mmots_train::policy::DtCache;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 

@@ -13,7 +13,7 @@ use mmots_sim::{Action, Env};
 use serde_json::Value;
 
 use super::{fields, tch, Learner, Registration, StepHook};
-use crate::policy::DtCache;
+use crate::batched::DtCache;
 
 /// BC as the worker has it.
 pub static LEARNER: Registration = Registration { contract: &offline::bc::CONTRACT, from_params, load };

@@ -13,7 +13,7 @@ use mmots_sim::policy::Policy;
 use serde_json::Value;
 
 use super::{fields, tch, Learner, Registration, StepHook};
-use crate::policy::{lock, DtBatch, DtCache};
+use crate::batched::{lock, DtBatch, DtCache};
 
 /// MAIDT as the worker has it.
 pub static LEARNER: Registration = Registration { contract: &offline::maidt::CONTRACT, from_params, load };
@@ -94,7 +94,7 @@ impl Learner for Maidt {
             }
         };
         let state = DtState::new(lock(&net).net(), target);
-        Ok(Box::new(crate::policy::DtPolicy::new(net, state)))
+        Ok(Box::new(crate::batched::DtPolicy::new(net, state)))
     }
 
     fn as_any(&self) -> &dyn std::any::Any {

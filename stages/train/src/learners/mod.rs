@@ -22,7 +22,7 @@ use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
 
-use crate::policy::DtCache;
+use crate::batched::DtCache;
 
 /// Every offline learner the worker trains, one line each.
 pub static LEARNERS: &[&Registration] = &[&maidt::LEARNER, &bc::LEARNER, &cql::LEARNER];
