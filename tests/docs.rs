@@ -256,3 +256,95 @@ fn todays_code_gives_the_committed_lockfiles_their_keys() {
     assert!(checked >= 30, "checked {checked} lockfiles");
     assert!(bad.is_empty(), "keys moved:\n{}", bad.join("\n"));
 }
+
+/// The modules of a crate's `src` and, for each, the modules it names by a `crate::` path
+/// outside comments and its tests.
+fn module_graph(src: &Path) -> std::collections::BTreeMap<String, BTreeSet<String>> {
+    fn files(d: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut all = Vec::new();
+    files(src, &mut all);
+    let name = |p: &Path| {
+        let rel = p.strip_prefix(src).unwrap().with_extension("");
+        let s = rel.to_string_lossy().replace("/mod", "").replace('/', "::");
+        if s == "lib" || s == "main" {
+            "crate".to_string()
+        } else {
+            s
+        }
+    };
+    let mods: BTreeSet<String> = all.iter().map(|p| name(p)).collect();
+    let mut g = std::collections::BTreeMap::new();
+    for p in &all {
+        let m = name(p);
+        let text = std::fs::read_to_string(p).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        let mut uses = BTreeSet::new();
+        for line in code.lines().filter(|l| !l.trim_start().starts_with("//")) {
+            for (i, _) in line.match_indices("crate::") {
+                let path: String =
+                    line[i + 7..].chars().take_while(|c| c.is_ascii_lowercase() || *c == '_' || *c == ':').collect();
+                let parts: Vec<&str> = path.split("::").filter(|s| !s.is_empty()).collect();
+                let two = parts.iter().take(2).copied().collect::<Vec<_>>().join("::");
+                for cand in [two, parts.first().map(|s| s.to_string()).unwrap_or_default()] {
+                    let related =
+                        cand == m || m.starts_with(&format!("{cand}::")) || cand.starts_with(&format!("{m}::"));
+                    if mods.contains(&cand) && !related {
+                        uses.insert(cand);
+                        break;
+                    }
+                }
+            }
+        }
+        g.insert(m, uses);
+    }
+    g
+}
+
+/// Every path from a module of `src` back to itself.
+fn circles(src: &Path) -> Vec<String> {
+    let g = module_graph(src);
+    let mut out = Vec::new();
+    for start in g.keys() {
+        let mut stack = vec![(start.clone(), vec![start.clone()])];
+        while let Some((at, path)) = stack.pop() {
+            for next in &g[&at] {
+                if next == start {
+                    out.push(format!("{}: {}", src.display(), path.join(" -> ")));
+                } else if !path.contains(next) && path.len() < 8 {
+                    let mut p = path.clone();
+                    p.push(next.clone());
+                    stack.push((next.clone(), p));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_module_imports_one_that_imports_it() {
+    let crates = ["src", "pipeline/src", "remote/src"].into_iter().map(|s| root().join(s)).chain(
+        std::fs::read_dir(root().join("stages")).unwrap().map(|e| e.unwrap().path().join("src")).filter(|p| p.is_dir()),
+    );
+    let found: Vec<String> = crates.flat_map(|src| circles(&src)).collect();
+    assert!(found.is_empty(), "import circles:\n{}", found.join("\n"));
+    // The check sees one: a.rs and b.rs that name each other (a comment and a test do not count).
+    let dir = std::env::temp_dir().join(format!("mmots-circle-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("lib.rs"), "pub mod a;\npub mod b;\n").unwrap();
+    std::fs::write(dir.join("a.rs"), "use crate::b::B;\npub struct A;\n").unwrap();
+    std::fs::write(dir.join("b.rs"), "// crate::a::A\npub struct B;\n#[cfg(test)]\nuse crate::a::A;\n").unwrap();
+    assert!(circles(&dir).is_empty());
+    std::fs::write(dir.join("b.rs"), "pub struct B(crate::a::A);\n").unwrap();
+    assert_eq!(circles(&dir).len(), 2, "{:?}", circles(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
