@@ -69,6 +69,8 @@ fn short(y: f64) -> String {
         } else {
             format!("{k:.1}k")
         }
+    } else if a.fract() != 0.0 && a < 10.0 {
+        format!("{a:.1}")
     } else {
         format!("{a:.0}")
     };
@@ -199,6 +201,13 @@ where
                     m *= 10.0;
                 }
                 v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                if v.len() < 3 {
+                    // Everything within the linear part: steps of the values themselves.
+                    v = nice_ticks(symlog_inv(lo, t), symlog_inv(hi, t))
+                        .into_iter()
+                        .map(|y| (symlog(y, t), y))
+                        .collect();
+                }
                 v
             }
             None => nice_ticks(lo, hi).into_iter().map(|y| (y, y)).collect(),
@@ -262,6 +271,7 @@ mod tests {
         assert_eq!(short(-150_000.0), "-150k");
         assert_eq!(short(1_200.0), "1.2k");
         assert_eq!(short(100.0), "100");
+        assert_eq!(short(2.5), "2.5");
     }
 
     #[test]

@@ -117,7 +117,8 @@ impl StageKind for ReportKind {
         //    names are of key format 2.
         // 7: Fig 13 as grouped bars (a panel per game and condition, symmetric-log axis, mean
         //    intervals); at most six lines a panel, legends beside the plots.
-        7
+        // 8: Fig 13's ticks where every bar is within the symmetric log's linear part.
+        8
     }
     fn code(&self) -> &'static str {
         CODE
