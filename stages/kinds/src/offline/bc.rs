@@ -54,17 +54,4 @@ fn parse(v: &Value) -> Result<Box<dyn LearnerParams>, ParamError> {
     Ok(Box::new(b))
 }
 
-impl LearnerParams for BcParams {
-    fn steps(&self) -> u32 {
-        self.steps
-    }
-    fn roles(&self) -> Option<&[Role]> {
-        self.roles.as_deref()
-    }
-    fn to_value(&self) -> Value {
-        mmots_pipeline::key_params(self, KEY)
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
-}
+super::learner_params!(BcParams, KEY);

@@ -186,20 +186,4 @@ fn parse(v: &Value) -> Result<Box<dyn LearnerParams>, ParamError> {
     Ok(Box::new(m))
 }
 
-impl LearnerParams for MaidtParams {
-    fn steps(&self) -> u32 {
-        self.steps
-    }
-    fn roles(&self) -> Option<&[Role]> {
-        self.roles.as_deref()
-    }
-    fn select(&self) -> Option<&Selection> {
-        self.select.as_ref()
-    }
-    fn to_value(&self) -> Value {
-        mmots_pipeline::key_params(self, KEY)
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
-}
+super::learner_params!(MaidtParams, KEY, select);

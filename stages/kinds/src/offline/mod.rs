@@ -14,10 +14,6 @@
 //! policy), each registered by one line: [`LEARNERS`] here, `mmots_train::learners::LEARNERS`
 //! there (docs/architecture.md).
 
-pub mod bc;
-pub mod cql;
-pub mod maidt;
-
 use std::sync::Arc;
 
 use mmots_pipeline::{InputSpec, OutputSpec, ParamError, StageContext, StageError, StageKind, StageOutput};
@@ -64,6 +60,35 @@ pub trait LearnerParams: std::fmt::Debug + Send + Sync {
     /// For the training side, which downcasts to its own params struct.
     fn as_any(&self) -> &dyn std::any::Any;
 }
+
+/// `impl LearnerParams` for a params struct with `steps` and `roles` fields whose key is
+/// `key_params(self, $key)`; `select` for one with a `select` field too.
+macro_rules! learner_params {
+    ($t:ty, $key:expr $(, $select:ident)?) => {
+        impl $crate::offline::LearnerParams for $t {
+            fn steps(&self) -> u32 {
+                self.steps
+            }
+            fn roles(&self) -> Option<&[mmots_sim::Role]> {
+                self.roles.as_deref()
+            }
+            $(fn $select(&self) -> Option<&$crate::maisac::Selection> {
+                self.select.as_ref()
+            })?
+            fn to_value(&self) -> serde_json::Value {
+                mmots_pipeline::key_params(self, $key)
+            }
+            fn as_any(&self) -> &dyn std::any::Any {
+                self
+            }
+        }
+    };
+}
+use learner_params;
+
+pub mod bc;
+pub mod cql;
+pub mod maidt;
 
 /// The check of a value, `Err` naming `k`, what was found and what was wanted.
 pub(crate) fn range(k: &str, ok: bool, found: String, want: &str) -> Result<(), ParamError> {
